@@ -29,7 +29,7 @@ def _same(a, b):
 
 
 def test_registry_names_and_ros_typed_defaults():
-    assert set(ALGORITHMS) == {'aggregate_bbo', 'aggregate_pso', 'vebbo', 'nsbbo', 'vepso', 'nspso'}
+    assert set(ALGORITHMS) == {'aggregate_bbo', 'aggregate_pso', 'vebbo', 'nsbbo', 'vepso', 'nspso', 'random_search'}
     for name in ALGORITHMS:
         params = algorithm_parameters(name)
         assert params['population_size'] == 50 and params['iterations'] == 30

@@ -6,11 +6,12 @@ from .bbo import AggregateBBO
 from .nsbbo import NSBBO
 from .nspso import NSPSO
 from .pso import AggregatePSO
+from .random_search import RandomSearch
 from .vebbo import VEBBO
 from .vepso import VEPSO
 
 #: name -> Algorithm class.
-ALGORITHMS = {cls.name: cls for cls in (AggregateBBO, AggregatePSO, VEBBO, NSBBO, VEPSO, NSPSO)}
+ALGORITHMS = {cls.name: cls for cls in (AggregateBBO, AggregatePSO, VEBBO, NSBBO, VEPSO, NSPSO, RandomSearch)}
 #: The multi-objective ones (their result is a front).
 PARETO_ALGORITHMS = ('vebbo', 'nsbbo', 'vepso', 'nspso')
 
