@@ -1,6 +1,4 @@
 """Optimisers: interface, validation, determinism, checkpoints, and quality floors on real runs."""
-import pickle
-
 import numpy as np
 import pytest
 
@@ -95,17 +93,29 @@ def test_same_seed_same_result_other_seed_other_result(name):
 
 
 @pytest.mark.parametrize('name', sorted(ALGORITHMS))
-def test_pickled_checkpoint_continues_exactly(name):
+def test_replaying_recorded_generations_continues_exactly(name):
+    """The checkpoint contract: a fresh algorithm told the recorded objectives asks the recorded points."""
     problem = _problem_for(name)
     whole = minimize(problem, make_algorithm(name, **SMALL), seed=3)
+    sizes = np.diff([0] + [h['evaluations'] for h in whole.history])
     algo = make_algorithm(name, **SMALL).setup(problem, seed=3)
-    for _ in range(3):
-        algo.tell(problem.evaluate(algo.ask()))
-    algo.ask()                                     # a checkpoint may even fall between ask and tell
-    algo = pickle.loads(pickle.dumps(algo))
+    start = 0
+    for size in sizes[:3]:
+        asked = algo.ask()
+        assert np.array_equal(asked, whole.X_evaluated[start:start + size])
+        algo.tell(whole.F_evaluated[start:start + size])
+        start += size
     while algo.has_next():
         algo.tell(problem.evaluate(algo.ask()))
     assert _same(algo.result(), whole)
+
+
+@pytest.mark.parametrize('name', sorted(ALGORITHMS))
+def test_recorded_evaluations_are_what_was_evaluated(name):
+    # VEPSO once updated its personal-best objectives in place, in the array also kept as the record
+    problem = _problem_for(name)
+    result = minimize(problem, make_algorithm(name, **SMALL), seed=5)
+    assert np.array_equal(result.F_evaluated, problem.evaluate(result.X_evaluated))
 
 
 @pytest.mark.parametrize('name', sorted(ALGORITHMS))

@@ -3,9 +3,9 @@
 A run is ``setup`` then, while ``has_next()``, ``X = ask()``, evaluate X, ``tell(F)``. Generation 0
 is the initial population (seed vectors first, the rest uniform in the box); every generation
 evaluates ``population_size`` points, so a run costs ``population_size * iterations`` evaluations.
-All randomness comes from one ``numpy.random.Generator``; an algorithm holds no reference to the
-problem (only its bounds), so ``pickle`` of a mid-run algorithm is a checkpoint that continues
-bit-for-bit.
+All randomness comes from one ``numpy.random.Generator``, so the same seed and the same told
+objectives give the same asks: a run's checkpoint is its evaluated points, replayed into a fresh
+algorithm (``run.Tuning``). An algorithm holds no reference to the problem (only its bounds).
 """
 from __future__ import annotations
 
@@ -165,7 +165,7 @@ class Algorithm(ABC):
         X = self._pending
         F = check_objectives(F, len(X), self.n_obj, self.name).copy()
         self._pending = None
-        self._evaluated.append((X, F))
+        self._evaluated.append((X.copy(), F.copy()))  # the record is ours: algorithms may update theirs
         self._tell(X, F)
         self.generation += 1
         self.n_evals += len(X)
@@ -199,16 +199,6 @@ class Algorithm(ABC):
     def uniform(self, n: int) -> np.ndarray:
         """n points uniform in the box."""
         return self.xl + (self.xu - self.xl) * self.rng.random((n, self.n_var))
-
-    # -- checkpoints: the wall clock restarts on load ----------------------------------------------
-    def __getstate__(self):
-        state = dict(self.__dict__)
-        state.pop('_mark', None)
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._mark = time.perf_counter()
 
     # -- hooks -------------------------------------------------------------------------------------
     @abstractmethod
