@@ -7,7 +7,8 @@ import time
 
 import pytest
 
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+if not os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip():  # empty is no choice: rmw reads SUBNET
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # A domain per test run, so concurrent runs on this machine never cross-talk (ids 0-101 are safe).
 os.environ['ROS_DOMAIN_ID'] = str(int(os.environ.get('DRONETUNE_TEST_DOMAIN', 10 + os.getpid() % 90)))
 
@@ -51,3 +52,17 @@ def processes():
     group = Processes()
     yield group
     group.end_all()
+
+
+@pytest.fixture
+def probe():
+    """``probe(namespace)``: a ROS node of the test in a context of its own, closed after the test."""
+    from support import Probe
+    probes = []
+
+    def make(namespace):
+        probes.append(Probe(namespace))
+        return probes[-1]
+    yield make
+    for p in probes:
+        p.close()

@@ -5,141 +5,39 @@ Each test runs its nodes in a namespace of its own; every process is ended by pi
 """
 import json
 import math
-import os
 import signal
-import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, model_of, objectives, start, wait_for,
+                     write_params)
 
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, BatchController, QuadrotorParams,
-                                 Scenario, read_param_file, rollout, split_config)
+                                 Scenario, rollout)
 from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack, unpack
 from dronetune_ros.nodes.processes import node_command
 from dronetune_ros.nodes.ros_evaluator import RosEvaluator, ros_backend
+from dronetune_ros.nodes.runtime import Spinner
 from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
-from dronetune_ros.results import OBJECTIVE_COLUMNS, atomic_write, gains_block, parameter_file, read_csv
-from dronetune_ros.run import Tuning, TuningSettings
-
-QUADROTOR = Path(__file__).resolve().parents[1] / 'config' / 'quadrotor.yaml'
+from dronetune_ros.results import gains_block
 
 
-def write_params(path: Path, blocks: dict) -> Path:
-    return atomic_write(path, parameter_file(blocks))
-
-
-def model_of(*files):
-    """(params, scenario) of parameter files layered like the nodes read them."""
-    block = {}
-    for path in files:
-        block.update(read_param_file(path).get('/**', {}))
-    return split_config(block)
-
-
-def experiment(tmp_path: Path, name: str, seed: int, simulator=None, optimiser=None, batch=4) -> Path:
-    """A small tuning: nsbbo, 10 x 3, episodes of 1 s in batches of ``batch``."""
-    return write_params(tmp_path / f'{name}.yaml', {
-        '/**': {'duration': 1.0},
-        '/**/simulator': {'batch_size': batch, 'publish_clock': False, **(simulator or {})},
-        '/**/controller': {'batch_size': batch},
-        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 10, 'iterations': 3, 'seed': seed,
-                          **(optimiser or {})}})
-
-
-def expected_run(exp: Path, out: Path):
-    """The uninterrupted in-process run of an experiment file (what every path must reproduce)."""
-    params, scenario = model_of(QUADROTOR, exp)
-    values = read_param_file(exp)['/**/optimiser']
-    return Tuning(TuningSettings.from_parameters({**values, 'output_dir': str(out)}, params, scenario)).run()
-
-
-def objectives(run_dir: Path) -> np.ndarray:
-    table = read_csv(run_dir / 'evaluations.csv')
-    return np.column_stack([table[c] for c in OBJECTIVE_COLUMNS])
-
-
-def start(processes, tmp_path: Path, node: str, files, namespace: str):
-    """A node process with its output in ``<tmp_path>/<node>.log``; returns (process, log path)."""
-    log = tmp_path / f'{node}.log'
-    with open(log, 'ab') as stream:
-        proc = processes.start(node_command(node, files, namespace), stdout=stream, stderr=subprocess.STDOUT)
-    return proc, log
-
-
-def wait_for(predicate, timeout: float, what: str):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < deadline, f'timed out waiting for {what}'
-        time.sleep(0.05)
-
-
-def log_has(path: Path, text: str):
-    return lambda: path.exists() and text in path.read_text(errors='replace')
-
-
-def leftovers(tmp_path: Path) -> list:
-    """Pids of processes whose command line mentions this test's directory."""
-    pids = []
-    for entry in Path('/proc').iterdir():
-        if entry.name.isdigit() and int(entry.name) != os.getpid():
-            try:
-                if str(tmp_path) in (entry / 'cmdline').read_bytes().decode(errors='replace'):
-                    pids.append(int(entry.name))
-            except OSError:
-                pass
-    return pids
-
-
-class Probe:
-    """A ROS node of the test, in a context of its own."""
-
-    def __init__(self, namespace: str):
-        self.context = rclpy.Context()
-        rclpy.init(args=[], context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = Node('probe', namespace=namespace, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, predicate, timeout: float = 20.0, what: str = 'a condition'):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, f'timed out waiting for {what}'
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def call(self, client, request, timeout: float = 20.0):
-        self.spin_until(client.service_is_ready, timeout, client.srv_name)
-        future = client.call_async(request)
-        self.spin_until(future.done, timeout, f'an answer of {client.srv_name}')
-        return future.result()
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-
-
-@pytest.fixture
-def probe():
-    probes = []
-
-    def make(namespace):
-        probes.append(Probe(namespace))
-        return probes[-1]
-    yield make
-    for p in probes:
-        p.close()
+def _start_episode(p, reset, refused_with=None):
+    """Reset until the simulator (past its namespace check) starts an episode; returns its id."""
+    deadline = time.monotonic() + 30
+    while not (answer := p.call(reset, Trigger.Request())).success:
+        assert time.monotonic() < deadline, answer.message
+        if refused_with is not None and not answer.message.startswith('starting'):
+            assert refused_with in answer.message
+        time.sleep(0.1)
+    return float(answer.message)
 
 
 def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_path, processes, probe):
@@ -154,39 +52,57 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
     p.node.create_subscription(Odometry, 'simulator/odom', odoms.append, 10)
     p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
     reset = p.node.create_client(Trigger, 'simulator/reset')
+    get = p.node.create_client(GetParameters, 'simulator/get_parameters')
+    simulator_id = p.call(get, GetParameters.Request(names=['instance_id'])).values[0].double_value
+    p.spin_until(lambda: not p.call(reset, Trigger.Request()).message.startswith('starting'), 30, 'the namespace check')
     refused = p.call(reset, Trigger.Request())
     assert not refused.success and 'no controller' in refused.message
 
     commands = p.node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
     p.spin_until(lambda: commands.get_subscription_count() > 0, what='the simulator to see our commands')
-    started = p.call(reset, Trigger.Request())
-    assert started.success and started.message == '1'
+    started = _start_episode(p, reset)
+    assert started >= 1 and started == int(started)
     gains = np.array([CONVENTIONAL_GAINS, CONVENTIONAL_GAINS * 1.5, CONVENTIONAL_GAINS * 0.7])
     law = BatchController(params, scenario, gains)
     garbage = np.full((3, 4), np.nan)
+    me, gain_set = 77.0, 5.0  # this test's controller id and gain set
     answered, last = 0, None
     while answered < scenario.steps:
         p.spin_until(lambda: states, what=f'state {answered}')
         (episode, step), x = unpack(states.pop(0), STATE, 3)
         if step < answered:
             continue  # a state sent again while we were slow
+        assert episode == started
         if step == 5:
             busy = p.call(reset, Trigger.Request())
-            assert not busy.success and 'episode 1 is running' in busy.message
-        commands.publish(pack(COMMAND, [episode, step - 1], garbage))   # stale: an earlier step
-        commands.publish(pack(COMMAND, [episode + 1, step], garbage))   # stale: another episode
-        commands.publish(pack(COMMAND, [episode, step], law.compute(x)))
+            assert not busy.success and f'episode {started:.0f} is running' in busy.message
+        commands.publish(pack(COMMAND, [episode, step - 1, me, gain_set], garbage))  # stale: an earlier step
+        commands.publish(pack(COMMAND, [episode + 1, step, 9.0, 9.0], garbage))       # stale: another episode
+        commands.publish(pack(COMMAND, [episode, step, me, gain_set], law.compute(x)))
         answered, last = answered + 1, x
     p.spin_until(lambda: results, what='the episode result')
-    (episode,), values = unpack(results[-1], RESULT, 3)
+    header, values = unpack(results[-1], RESULT, 3)
     expected = rollout(gains, params, scenario)
-    assert episode == 1
+    assert header.tolist() == [started, simulator_id, me, gain_set]
     assert np.array_equal(values[:, :4], expected.objectives)  # bit for bit, stale NaNs never applied
     assert np.array_equal(values[:, 4], expected.diverged)
     p.spin_until(lambda: clocks and odoms, what='clock and odometry')
     assert clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec == (scenario.steps - 1) * 10_000_000
     position = odoms[-1].pose.pose.position
     assert (position.x, position.y, position.z) == tuple(last[1, :3])
+
+    # A second controller answering the same episode aborts it: no result row may mix two controllers.
+    second = _start_episode(p, reset)
+    results.clear()
+    for answered in range(2):
+        p.spin_until(lambda: states, what=f'state {answered}')
+        (episode, step), x = unpack(states.pop(-1), STATE, 3)
+        states.clear()
+        commands.publish(pack(COMMAND, [episode, step, me, gain_set], law.compute(x)))
+        commands.publish(pack(COMMAND, [episode, step, me + 1, gain_set], law.compute(x)))
+    p.spin_until(lambda: results, what='the aborted episode')
+    header, values = unpack(results[-1], RESULT)
+    assert header[0] == second and values.shape == (0, 5)
 
 
 def test_controller_loads_best_gains_and_refuses_bad_ones_keeping_the_old(tmp_path, processes, probe):
@@ -221,10 +137,11 @@ def test_controller_loads_best_gains_and_refuses_bad_ones_keeping_the_old(tmp_pa
     states = p.node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
     p.spin_until(lambda: states.get_subscription_count() > 0, what='the controller to subscribe')
     x = np.repeat(scenario.initial_state()[None, :], 3, axis=0) + np.linspace(0.0, 0.1, 36).reshape(3, 12)
-    states.publish(pack(STATE, [9, 0], x))
-    p.spin_until(lambda: got, what='a command')
+    # sent again until answered: the controller says nothing while it checks its namespace
+    p.spin_until(lambda: got or states.publish(pack(STATE, [9, 0], x)), what='a command')
     header, command = unpack(got[0], COMMAND, 3)
-    assert header.tolist() == [9.0, 0.0]
+    controller_id = p.call(get, GetParameters.Request(names=['instance_id'])).values[0].double_value
+    assert header.tolist() == [9.0, 0.0, controller_id, 0.0]  # gains set by hand: gain set 0
     assert np.array_equal(command, BatchController(params, scenario, per_drone).compute(x))
 
 
@@ -314,7 +231,7 @@ def test_controller_that_stays_away_stops_the_run_with_a_message_and_no_partial_
     assert 'retry 1 of 1' in text and 'giving up after 2 attempts (max_retries 1)' in text
     assert 'Traceback' not in text
     run_dir = tmp_path / 'out' / 'nsbbo_seed3'
-    assert {p.name for p in run_dir.iterdir()} <= {'parameters.yaml', 'checkpoint.pkl', 'history.csv'}
+    assert {p.name for p in run_dir.iterdir()} <= {'parameters.yaml', 'checkpoint.npz', 'history.csv'}
 
 
 @pytest.mark.parametrize('signals', [
@@ -333,7 +250,7 @@ def test_every_node_exits_cleanly_on_sigint_and_sigterm_mid_episode(tmp_path, pr
         assert proc.wait(20) == 0, log.read_text()
         assert 'Traceback' not in log.read_text()
     assert 'interrupted at generation 1: checkpoint' in procs['optimiser'][1].read_text()
-    assert (run_dir / 'checkpoint.pkl').exists() and not (run_dir / 'front.csv').exists()
+    assert (run_dir / 'checkpoint.npz').exists() and not (run_dir / 'front.csv').exists()
 
 
 @pytest.mark.parametrize('sig, resume', [(signal.SIGINT, True), (signal.SIGTERM, False)])
@@ -348,7 +265,7 @@ def test_tune_interrupted_then_resumed_ends_with_the_uninterrupted_front(tmp_pat
     tune.send_signal(sig)
     _, err = tune.communicate(timeout=30)
     assert tune.returncode == 130 and 'interrupted' in err and 'Traceback' not in err
-    assert (run_dir / 'checkpoint.pkl').exists() and not (run_dir / 'front.csv').exists()
+    assert (run_dir / 'checkpoint.npz').exists() and not (run_dir / 'front.csv').exists()
     assert not leftovers(tmp_path)
     if not resume:
         return
@@ -378,8 +295,12 @@ def test_the_optimiser_refuses_nodes_that_simulate_another_drone(tmp_path, proce
     for node in ('simulator', 'controller'):
         start(processes, tmp_path, node, files, '/heavy')
     p = probe('/heavy')
-    with pytest.raises(ValueError, match=r'the simulator node has mass = 0.5, the optimiser 0.468'):
-        RosEvaluator(p.node, p.executor, startup_timeout=60.0).connect(QuadrotorParams(), Scenario())
+    spinner = Spinner(p.executor)
+    try:
+        with pytest.raises(ValueError, match=r'the simulator node has mass = 0.5, the optimiser 0.468'):
+            RosEvaluator(p.node, startup_timeout=60.0).connect(QuadrotorParams(), Scenario())
+    finally:
+        spinner.stop()
 
 
 @pytest.mark.parametrize('blocks, words', [

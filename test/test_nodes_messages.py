@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
 
-from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, unpack
+from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, random_id, unpack
 
 
 def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
@@ -21,22 +21,30 @@ def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
 
 
 def test_results_with_no_rows_mean_an_aborted_episode():
-    header, values = unpack(pack(RESULT, [5], np.empty((0, 5))), RESULT)
-    assert header.tolist() == [5.0] and values.shape == (0, 5)
+    header, values = unpack(pack(RESULT, [5, 6, 7, 8], np.empty((0, 5))), RESULT)
+    assert header.tolist() == [5.0, 6.0, 7.0, 8.0] and values.shape == (0, 5)
+
+
+def test_ids_are_exact_in_a_float64_header_and_do_not_repeat():
+    ids = [random_id() for _ in range(1000)]
+    assert len(set(ids)) == 1000
+    assert all(1 <= i < 2**52 and i == int(i) and float(int(i)) == i for i in ids)
+    header, _ = unpack(pack(COMMAND, [ids[0], 3, ids[1], ids[2]], np.ones((1, 4))), COMMAND, 1)
+    assert header.tolist() == [ids[0], 3.0, ids[1], ids[2]]
 
 
 @pytest.mark.parametrize('change, words', [
     (lambda m: setattr(m.layout, 'data_offset', 1), 'data_offset 1'),
     (lambda m: setattr(m.layout.dim[1], 'label', 'state'), r"\('state', 4\)"),
-    (lambda m: setattr(m, 'data', m.data[:-1]), 'needs 10 values, got 9'),
+    (lambda m: setattr(m, 'data', m.data[:-1]), 'needs 12 values, got 11'),
 ])
 def test_malformed_batches_are_refused_with_the_reason(change, words):
-    msg = pack(COMMAND, [1, 2], np.ones((2, 4)))
+    msg = pack(COMMAND, [1, 2, 3, 4], np.ones((2, 4)))
     change(msg)
     with pytest.raises(ValueError, match=words):
         unpack(msg, COMMAND, 2)
     with pytest.raises(ValueError):
-        unpack(pack(COMMAND, [1, 2], np.ones((3, 4))), COMMAND, 2)
+        unpack(pack(COMMAND, [1, 2, 3, 4], np.ones((3, 4))), COMMAND, 2)
 
 
 def test_odometry_pose_and_body_twist():

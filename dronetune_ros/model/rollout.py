@@ -160,7 +160,11 @@ class BatchSimulator:
 
 
 class BatchController:
-    """The batched PD/PID law, the controller node's core: commands [N, 4] from states [N, 12]."""
+    """The batched PD/PID law, the controller node's core: commands [N, 4] from states [N, 12].
+
+    A drone whose state is not finite (a NaN from a sensor or a garbled message) gets its previous
+    command again and its integrator is left as it was: a non-finite input never enters the law's state.
+    """
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, ki=None):
         self._P = pack_params(params)
@@ -177,11 +181,18 @@ class BatchController:
 
     def reset(self) -> None:
         self.integ = np.zeros((self.gains.shape[0], 4))
+        self.last = np.zeros((self.gains.shape[0], 4))
 
     def compute(self, states: np.ndarray) -> np.ndarray:
         s = np.ascontiguousarray(states, dtype=float)
         if s.shape != (self.gains.shape[0], 12):
             raise ValueError(f'states must have shape ({self.gains.shape[0]}, 12), got {s.shape}')
-        out = np.empty((s.shape[0], 4))
-        kernel.batch_control(s, self.gains, self.ki, self.integ, self._ref, self._P, self.dt, out)
-        return out
+        finite = np.isfinite(s).all(axis=1)
+        if finite.all():
+            kernel.batch_control(s, self.gains, self.ki, self.integ, self._ref, self._P, self.dt, self.last)
+            return self.last.copy()
+        rows = np.flatnonzero(finite)
+        integ, out = self.integ[rows], np.empty((len(rows), 4))
+        kernel.batch_control(s[rows], self.gains[rows], self.ki[rows], integ, self._ref, self._P, self.dt, out)
+        self.integ[rows], self.last[rows] = integ, out
+        return self.last.copy()

@@ -1,9 +1,12 @@
 """The controller node: the batched PD/PID law between ``simulator/state`` and ``controller/command``.
 
-Each state ``[episode_id, step]`` + states [N, 12] is answered by a command echoing the pair, with
-(T, tau_phi, tau_theta, tau_psi) per drone. The gains are ROS parameters (double arrays: one value
-for every drone, or one per drone), checked in an on-set callback that refuses non-finite,
-negative or wrongly sized values with a reason and keeps the old gains.
+Each state ``[episode_id, step]`` + states [N, 12] is answered by a command
+``[episode_id, step, controller_id, gains_id]`` with (T, tau_phi, tau_theta, tau_psi) per drone. The
+gains are ROS parameters (double arrays: one value for every drone, or one per drone), checked in an
+on-set callback that refuses non-finite, negative or wrongly sized values with a reason and keeps
+the old gains. ``gains_id`` names the gain set (the optimiser sets it with every batch; a change of
+gains without it sets it to 0). New gains take effect at the next episode's step 0, so an episode
+never mixes two gain sets.
 """
 from __future__ import annotations
 
@@ -14,28 +17,19 @@ import time
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
-from ..model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, BatchController
+from ..model import GAIN_NAMES, KI_NAMES, BatchController
 from .messages import COMMAND, STATE, Outbox, unpack
-from .parameters import declare, declare_model, reject_unknown
-from .runtime import SERVICE_PERIOD, SubscriptionWaiter, run_node
+from .parameters import declare_identity, declare_model, declare_table, reject_unknown
+from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
 from .simulator import LOCKSTEP_QOS
+from .specs import CONTROLLER, check_controller, gain_error
 
 #: Seconds without a state after which the node goes back to spinning its executor only.
 IDLE_AFTER = 0.5
 GAIN_PARAMETERS = GAIN_NAMES + KI_NAMES
-
-
-def gain_error(name: str, values, n: int) -> str | None:
-    """Why ``values`` cannot be the gain ``name`` of a batch of ``n`` drones, or None if they can."""
-    values = list(values)
-    if len(values) not in (1, n):
-        return f'{name} has {len(values)} values; expected 1 (all drones) or {n} (one per drone)'
-    for i, v in enumerate(values):
-        if not math.isfinite(v) or v < 0:
-            return f'{name}[{i}] = {v!r}: gains must be finite and >= 0'
-    return None
 
 
 class ControllerNode(Node):
@@ -44,30 +38,27 @@ class ControllerNode(Node):
     def __init__(self):
         super().__init__('controller')
         self.params, self.scenario = declare_model(self)
-        self.batch_size = declare(self, 'batch_size', 50, 'drones per state batch (the simulator\'s batch_size)',
-                                  constraints='integer >= 1')
-        if self.batch_size < 1:
-            raise ValueError(f"parameter 'batch_size' must be >= 1, got {self.batch_size}")
-        rule = '1 value (all drones) or batch_size values (one per drone), each finite and >= 0'
-        for name, default in zip(GAIN_NAMES, CONVENTIONAL_GAINS):
-            declare(self, name, [default], f'PD gain {name}', read_only=False, constraints=rule)
-        for name in KI_NAMES:
-            declare(self, name, [0.0], f'integral gain {name} (0: PD)', read_only=False, constraints=rule)
+        self.instance_id = declare_identity(self)
+        values = declare_table(self, CONTROLLER)
         reject_unknown(self)
-        for name in GAIN_PARAMETERS:
-            reason = gain_error(name, self.get_parameter(name).value, self.batch_size)
-            if reason:
-                raise ValueError(f'parameter {name!r}: {reason}')
+        check_controller(values)
+        self.batch_size = values['batch_size']
         self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES))
         self.law.compute(np.zeros((self.batch_size, 12)))  # compile or load the kernel now
+        self.gains_id = self.get_parameter('gains_id').value
+        self._pending = False  # gains set since the current episode began
+        self.add_pre_set_parameters_callback(self._name_gain_set)
         self.add_on_set_parameters_callback(self._check_gains)
-        self.add_post_set_parameters_callback(self._apply_gains)
+        self.add_post_set_parameters_callback(self._note_gains)
         self._out = Outbox(COMMAND, self.batch_size)
         self._pub = self.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
         self._sub = self.create_subscription(Float64MultiArray, 'simulator/state', self._on_state, LOCKSTEP_QOS)
+        self.guard = NamespaceGuard(self, 'controller', 'controller/command')
         self._last = (math.nan, math.nan)  # (episode, step) last answered
         self._busy_until = 0.0
         self._last_step = self.scenario.steps - 1
+        self.established = False           # has answered a whole episode
+        self.foreign_states = 0
         self.get_logger().info(f'{self.batch_size} drones; gains of drone 0: '
                                + ', '.join(f'{n} {v:g}' for n, v in zip(GAIN_NAMES, self.law.gains[0])))
 
@@ -75,20 +66,44 @@ class ControllerNode(Node):
         return np.column_stack([np.broadcast_to(np.asarray(self.get_parameter(n).value, dtype=float),
                                                 (self.batch_size,)) for n in names])
 
+    @staticmethod
+    def _name_gain_set(parameters):
+        """Gains set without a ``gains_id`` are a gain set of nobody's: their id is 0."""
+        names = {p.name for p in parameters}
+        if names & set(GAIN_PARAMETERS) and 'gains_id' not in names:
+            parameters = [*parameters, Parameter('gains_id', value=0.0)]
+        return parameters
+
     def _check_gains(self, parameters) -> SetParametersResult:
         for p in parameters:
             if p.name in GAIN_PARAMETERS:
                 reason = gain_error(p.name, p.value, self.batch_size)
-                if reason:
-                    self.get_logger().warning(f'refused {p.name}: {reason}')
-                    return SetParametersResult(successful=False, reason=reason)
+            elif p.name == 'gains_id':
+                ok = isinstance(p.value, float) and math.isfinite(p.value) and p.value >= 0 and p.value == int(p.value)
+                reason = None if ok else f'gains_id = {p.value!r}: must be a whole number >= 0'
+            else:
+                continue
+            if reason:
+                self.get_logger().warning(f'refused {p.name}: {reason}')
+                return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
-    def _apply_gains(self, parameters) -> None:
-        if any(p.name in GAIN_PARAMETERS for p in parameters):
+    def _note_gains(self, parameters) -> None:
+        if any(p.name in GAIN_PARAMETERS or p.name == 'gains_id' for p in parameters):
+            self._pending = True
+
+    def _start_episode(self) -> None:
+        """Step 0: the gains set since the last episode take effect; integrators start from zero."""
+        if self._pending:
             self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES))
+            self.gains_id = self.get_parameter('gains_id').value
+            self._pending = False
+        else:
+            self.law.reset()
 
     def _on_state(self, msg) -> None:
+        if not self.guard.settled:
+            return  # not a word before the namespace is known to be ours
         try:
             header, states = unpack(msg, STATE, self.batch_size)
         except ValueError as err:
@@ -96,23 +111,38 @@ class ControllerNode(Node):
             return
         episode, step = header
         if (episode, step) != self._last:  # a state sent again is answered with the same command
-            if episode != self._last[0] or step == 0:
-                self.law.reset()
+            if step == 0:
+                self._start_episode()
+            elif episode != self._last[0]:
+                self.foreign_states += 1  # an episode whose step 0 this controller never saw
+                self.get_logger().warning(f'ignoring states of episode {episode:.0f} (step {step:.0f}) whose start '
+                                          'this controller did not see', throttle_duration_sec=5.0)
+                return
             self._out.values[:] = self.law.compute(states)
-            self._out.header[:] = header
+            self._out.header[:] = (episode, step, self.instance_id, self.gains_id)
             self._last = (episode, step)
         self._pub.publish(self._out.msg)
         # After the last step of an episode the next request is for the gains: idle at once.
-        self._busy_until = 0.0 if step >= self._last_step else time.monotonic() + IDLE_AFTER
+        if step >= self._last_step:
+            self._busy_until = 0.0
+            self.established = True
+        else:
+            self._busy_until = time.monotonic() + IDLE_AFTER
+
+    def _check_namespace(self) -> None:
+        if not self.established and (reason := self.guard.intruder()):
+            raise NamespaceTaken(reason)
 
     def run(self, executor) -> int:
         """Answer states through the fast waiter while they come, through the executor when idle."""
         waiter = SubscriptionWaiter(self, self._sub)
         serve_at = 0.0
         try:
+            self.guard.wait(executor)
             while True:
                 if time.monotonic() >= self._busy_until:
-                    executor.spin_once(timeout_sec=0.1)
+                    executor.spin_once(timeout_sec=SERVICE_PERIOD)
+                    self._check_namespace()
                     continue
                 msg = waiter.take(SERVICE_PERIOD)
                 if msg is not None:

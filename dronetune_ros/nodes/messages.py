@@ -1,13 +1,23 @@
 """Batches as ``std_msgs/Float64MultiArray`` (design §5), and the odometry of one drone.
 
 A batch message has two labelled dimensions, (rows, columns), and ``layout.data_offset`` header
-values in front of the row-major array: ``[episode_id, step]`` for states and commands,
-``[episode_id]`` for episode results, ``[generation]`` for the optimiser's front.
+values in front of the row-major array:
+
+- states ``[episode_id, step]``;
+- commands ``[episode_id, step, controller_id, gains_id]``: the state's pair echoed, the id of the
+  controller process that computed them and the id of the gain set it used;
+- episode results ``[episode_id, simulator_id, controller_id, gains_id]``: who ran the episode with
+  which gains (the optimiser accepts a result only if all four are the ones it expects);
+- the optimiser's front ``[generation]``.
+
+Ids are random integers below 2**52 from :func:`random_id`, exact in a float64 header and
+unguessable for anyone who does not read the topics (see docs/ros.md, "Threat model and faults").
 """
 from __future__ import annotations
 
 import array
 import math
+import secrets
 from typing import NamedTuple
 
 import numpy as np
@@ -24,9 +34,14 @@ class Layout(NamedTuple):
 
 
 STATE = Layout('drone', 'state', 12, 2)
-COMMAND = Layout('drone', 'command', 4, 2)
-RESULT = Layout('drone', 'objective', 5, 1)        # F_phi F_theta F_psi F_z diverged
+COMMAND = Layout('drone', 'command', 4, 4)
+RESULT = Layout('drone', 'objective', 5, 4)        # F_phi F_theta F_psi F_z diverged
 FRONT = Layout('point', 'gains_objectives', 12, 1)  # 8 gains, 4 objectives
+
+
+def random_id() -> float:
+    """A fresh unguessable id in [1, 2**52), exactly representable as a float64 header value."""
+    return float(secrets.randbelow(2**52 - 1) + 1)
 
 
 def _set_layout(msg: Float64MultiArray, layout: Layout, rows: int) -> None:

@@ -18,45 +18,13 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_UPPER
-from ..optim import ALGORITHMS
-from ..optim.selection import METHODS
 from ..run import Tuning, TuningSettings, eta_seconds
 from .messages import FRONT, pack
-from .parameters import declare, declare_model, reject_unknown
+from .parameters import declare, declare_model, declare_table, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
-from .runtime import run_node
+from .runtime import NamespaceGuard, Spinner, run_node
 from .simulator import RESULT_QOS
-
-BACKENDS = ('ros', 'inprocess')
-_ORDER = 'GAIN_NAMES order: kp_phi kd_phi kp_theta kd_theta kp_psi kd_psi kp_z kd_z'
-#: The optimiser's own parameters besides the algorithm's: (name, default, description).
-NODE_PARAMETERS = (
-    ('seed', 1, 'seed of the algorithm\'s random generator'),
-    ('lower_bounds', GAIN_LOWER, f'search box, lower ({_ORDER})'),
-    ('upper_bounds', GAIN_UPPER, f'search box, upper ({_ORDER})'),
-    ('initial_gains', CONVENTIONAL_GAINS, f'gain sets seeding the first population, 8 values each ({_ORDER})'),
-    ('selection', 'knee', 'how the chosen gain set is picked from the front: ' + ', '.join(METHODS)),
-    ('output_dir', 'results', 'results go to <output_dir>/<run_id>/'),
-    ('run_id', '', 'run directory name (empty: <algorithm>_seed<seed>)'),
-    ('resume', False, 'continue from the run directory\'s checkpoint'),
-    ('backend', 'ros', 'ros: episodes on the simulator and controller nodes; inprocess: the model here'),
-    ('episode_timeout', 60.0, 'seconds an episode may take, from setting the gains to its result'),
-    ('max_retries', 3, 'retries of a failed episode (after 1, 2, 4, ... s) before the run stops'),
-    ('startup_timeout', 30.0, 'seconds to wait for the simulator and controller at start'),
-)
-
-
-def _constraints(spec) -> str:
-    parts = []
-    if spec.choices:
-        parts.append('one of ' + ', '.join(spec.choices))
-    if spec.low is not None:
-        parts.append(f'{">" if spec.low_open else ">="} {spec.low}')
-    if spec.high is not None:
-        parts.append(f'<= {spec.high}')
-    return '; '.join(parts)
-
+from .specs import OPTIMISER, check_optimiser, optimiser_table
 
 class OptimiserNode(Node):
     """Thin ROS shell around a :class:`Tuning` with a ROS or in-process evaluator."""
@@ -64,35 +32,38 @@ class OptimiserNode(Node):
     def __init__(self):
         super().__init__('optimiser')
         self.params, self.scenario = declare_model(self)
-        algorithm = declare(self, 'algorithm', 'aggregate_bbo', 'optimiser', constraints='one of ' + ', '.join(ALGORITHMS))
-        if algorithm not in ALGORITHMS:
-            raise ValueError(f"parameter 'algorithm' must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
-        record = {'algorithm': algorithm}
-        for name, spec in ALGORITHMS[algorithm].parameter_specs().items():
-            if name != 'weights':  # the aggregated cost's weights are the model block's
-                record[name] = declare(self, name, spec.default, spec.help, constraints=_constraints(spec))
-        for name, default, description in NODE_PARAMETERS:
-            record[name] = declare(self, name, default, description)
+        algorithm = declare(self, 'algorithm', OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description)
+        table = optimiser_table(algorithm)
+        record = {'algorithm': algorithm, **declare_table(self, {k: v for k, v in table.items() if k != 'algorithm'})}
         reject_unknown(self)
-        if record['backend'] not in BACKENDS:
-            raise ValueError(f"parameter 'backend' must be one of {', '.join(BACKENDS)}, got {record['backend']!r}")
+        check_optimiser(record)
         self.record = record
         self.settings = TuningSettings.from_parameters(record, self.params, self.scenario)
         self.generations, self.budget = self.settings.budget
         self._progress_pub = self.create_publisher(DiagnosticStatus, 'optimiser/progress', RESULT_QOS)
         self._front_pub = self.create_publisher(Float64MultiArray, 'optimiser/pareto_front', RESULT_QOS)
+        self.guard = NamespaceGuard(self, 'optimiser', 'optimiser/progress')
 
     def run(self, executor) -> int:
+        self.guard.wait(executor)  # before anything touches the simulator or controller
+        spinner = Spinner(executor)  # services and parameters answered while the tuning computes
+        try:
+            return self._tune()
+        finally:
+            spinner.stop()
+
+    def _tune(self) -> int:
         log, rec = self.get_logger(), self.record
         evaluator = None
         if rec['backend'] == 'ros':
-            evaluator = RosEvaluator(self, executor, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'])
+            evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'])
+        tuning = Tuning(self.settings, evaluator, rec['resume'], rec['overwrite'], record=rec)  # refuses early
+        if evaluator is not None:
             try:
                 evaluator.connect(self.params, self.scenario)
             except EpisodeError as err:
                 log.error(str(err))
                 return 1
-        tuning = Tuning(self.settings, evaluator, rec['resume'], record=rec)
         log.info(f'{"resuming" if tuning.resumed else "starting"} {self.settings.algorithm} at generation '
                  f'{tuning.generation} of {self.generations} ({rec["backend"]} backend); results in {tuning.files.dir}')
         self._publish_progress(tuning, 'running', {})
@@ -101,7 +72,7 @@ class OptimiserNode(Node):
                                  should_stop=lambda: not self.context.ok())
         except EpisodeError as err:
             log.error(f'stopping at generation {tuning.generation}: {err}. The checkpoint {tuning.files.checkpoint} '
-                      'holds the generations done; run again with resume:=true')
+                      'holds the generations done; continue with resume: true (dronetune tune --resume)')
             self._publish_progress(tuning, 'failed', {}, level=DiagnosticStatus.ERROR, message=str(err))
             return 1
         except KeyboardInterrupt:
@@ -113,7 +84,7 @@ class OptimiserNode(Node):
             outcome = None
         if outcome is None:
             log.info(f'interrupted at generation {tuning.generation}: checkpoint {tuning.files.checkpoint}; '
-                     'run again with resume:=true to continue')
+                     'continue with resume: true (dronetune tune --resume)')
             return 0
         sel = outcome.summary['selection']
         log.info(f'done: {outcome.summary["evaluations"]} evaluations; chosen by {outcome.method}: cost '

@@ -3,7 +3,8 @@
 Used by ``dronetune tune``, ``dronetune bench ros``, :func:`ros_evaluator.ros_backend` and the
 tests. Each node runs as ``python -m dronetune_ros.nodes.<name> --ros-args ...`` in a session of
 its own (so a terminal's Ctrl-C reaches only the parent, which stops the children in order), with
-stdout and stderr in a log file.
+stdout and stderr in a log file, and gets SIGTERM from the kernel when its parent dies however it
+dies (Linux's parent-death signal), so a killed ``dronetune tune`` leaves no node behind.
 
 The simulator and controller take turns (one runs while the other waits), so nothing is lost by
 putting both on one CPU, and much is gained: a wake-up across CPUs costs more than the whole
@@ -12,6 +13,7 @@ docs/ros.md). :func:`lockstep_cpu` picks that CPU.
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -37,8 +39,9 @@ def node_command(node: str, params_files=(), namespace: str | None = None) -> li
 
 def localhost_dds() -> None:
     """Keep this process's DDS discovery on this machine unless the user chose otherwise (call
-    before ``rclpy.init``)."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    before ``rclpy.init``). An empty value is no choice: rmw would read it as the default, SUBNET."""
+    if not os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip():
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
 def node_environment() -> dict:
@@ -63,15 +66,30 @@ def lockstep_cpu(choice: int | None = None) -> int | None:
     return choice
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with(parent: int):
+    """A pre-exec hook: SIGTERM to the child when ``parent`` exits (and at once if it already has)."""
+    libc = ctypes.CDLL(None, use_errno=True)
+
+    def arm() -> None:
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+        if os.getppid() != parent:
+            os.kill(os.getpid(), signal.SIGTERM)
+    return arm
+
+
 class NodeProcess:
-    """One node process writing to ``log_path``, optionally bound to one CPU."""
+    """One node process writing to ``log_path``, optionally bound to one CPU, ended with its parent."""
 
     def __init__(self, node: str, command: list, log_path: Path, cpu: int | None = None):
         self.node, self.log_path = node, Path(log_path)
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, 'wb') as log:
             self.popen = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                                          start_new_session=True, env=node_environment())
+                                          start_new_session=True, env=node_environment(),
+                                          preexec_fn=_die_with(os.getpid()))
         if cpu is not None:
             os.sched_setaffinity(self.pid, {cpu})
 
@@ -114,6 +132,13 @@ class NodeProcess:
         lines = [line for line in self.log().splitlines() if line.strip()]
         errors = [line for line in lines if 'error' in line.lower()]
         return (errors or lines or ['(no output)'])[-1]
+
+    def ending(self) -> str:
+        """How the process ended, in words: killed by a signal, or its exit status and last error."""
+        code = self.returncode
+        if code is not None and code < 0:
+            return f'the {self.node} node was killed by {signal.Signals(-code).name}'
+        return f'the {self.node} node exited ({code}): {self.last_error()}'
 
 
 def start_node(node: str, log_dir, params_files=(), namespace: str | None = None,

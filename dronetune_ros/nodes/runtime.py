@@ -1,21 +1,100 @@
-"""What the three nodes share at run time: a fast wait on one subscription, and ``main``.
+"""What the three nodes share at run time: a fast wait on one subscription, the namespace guard,
+a background spinner, and ``main``.
 
 The lockstep loop (design §5) is one DDS round trip per step; rclpy's executor rebuilds its wait
 set over every entity of the node on each ``spin_once``, which costs more than the round trip
 itself. :class:`SubscriptionWaiter` waits on the one subscription that matters (as
-``rclpy.wait_for_message`` does), and the nodes let the executor serve their services in between.
+``rclpy.wait_for_message`` does), and the nodes let the executor serve their services in between,
+every :data:`SERVICE_PERIOD` of wall time whatever the steps do.
 """
 from __future__ import annotations
 
 import sys
+import threading
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
 
-#: Seconds between two turns of the executor while a lockstep loop runs (services, parameters).
-SERVICE_PERIOD = 0.05
+#: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); a
+#: turn costs about 0.1 ms, so this is 0.5 % of the time for answers within about 20 ms.
+SERVICE_PERIOD = 0.02
+#: Seconds after start during which a node looks for another node of its kind in its namespace
+#: before it acts (DDS discovery between processes takes 1-2 s on this machine, docs/ros.md).
+GUARD_SECONDS = 3.0
+
+
+class NamespaceTaken(ValueError):
+    """Another node of the same kind runs in this namespace: the newcomer refuses to start."""
+
+
+class NamespaceGuard:
+    """One node of a kind per namespace, told by the publishers of the topic only that kind publishes.
+
+    ``settled`` is False during the first :data:`GUARD_SECONDS`, while the node must not act; a
+    second publisher seen by then (:meth:`check`) makes the newcomer refuse to start. Later, a
+    second publisher is reported by :meth:`intruder` so the running node can stop trusting its
+    lockstep (the simulator aborts the episode).
+    """
+
+    def __init__(self, node, kind: str, topic: str):
+        self.node, self.kind, self.topic = node, kind, node.resolve_topic_name(topic)
+        self.until = time.monotonic() + GUARD_SECONDS
+
+    @property
+    def settled(self) -> bool:
+        return time.monotonic() >= self.until
+
+    def publishers(self) -> int:
+        return self.node.count_publishers(self.topic)
+
+    def intruder(self) -> str | None:
+        """Why this namespace holds another node of this kind, or None."""
+        count = self.publishers()
+        if count <= 1:
+            return None
+        return (f'namespace {self.node.get_namespace()!r} already has another publisher on {self.topic!r} '
+                f'({count} in all: another {self.kind}, or a stranger on its topic); run one tuning per namespace '
+                '(dronetune tune --namespace NS, or -r __ns:=NS)')
+
+    def check(self) -> None:
+        """Refuse to start (NamespaceTaken) if the namespace holds another node of this kind."""
+        reason = self.intruder()
+        if reason:
+            raise NamespaceTaken(reason)
+
+    def wait(self, executor) -> None:
+        """Spin until settled, refusing to start as soon as another node of this kind shows."""
+        while not self.settled:
+            self.check()
+            executor.spin_once(timeout_sec=0.1)
+        self.check()
+
+
+class Spinner:
+    """Spins an executor in a daemon thread until the context shuts down, so that services and
+    parameters are answered at any time while the main thread computes or waits."""
+
+    def __init__(self, executor):
+        self.executor = executor
+        self.thread = threading.Thread(target=self._spin, name='spinner', daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self.executor.spin()
+        except (ExternalShutdownException, KeyboardInterrupt):
+            pass
+        except Exception:  # noqa: BLE001 - an entity destroyed while shutting down
+            if self.executor.context.ok():
+                raise
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop spinning and wait for the thread."""
+        self.executor.shutdown(timeout_sec=timeout)
+        self.thread.join(timeout)
 
 
 class SubscriptionWaiter:

@@ -1,10 +1,14 @@
 """The simulator node: a batch of quadrotors stepped in lockstep with the controller (design §5).
 
-``simulator/reset`` (std_srvs/Trigger) starts an episode and answers with its id; the node then
-publishes ``simulator/state`` ``[episode_id, step]`` + states, waits at most ``command_timeout``
-for the ``controller/command`` carrying the same pair (others are stale and ignored), integrates
-one step, and so on; at the end it publishes ``simulator/episode_result`` (objectives and diverged
-flag per drone; no rows if the episode was aborted) and idles.
+``simulator/reset`` (std_srvs/Trigger) starts an episode and answers with its id, a fresh random
+number; the node then publishes ``simulator/state`` ``[episode_id, step]`` + states, waits at most
+``command_timeout`` for the ``controller/command`` carrying the same pair, integrates one step, and
+so on; at the end it publishes ``simulator/episode_result`` (objectives and diverged flag per drone,
+no rows if the episode was aborted) behind ``[episode_id, simulator_id, controller_id, gains_id]``,
+and idles. The first command of an episode fixes its controller and gain set: a command of the
+episode from another controller or with other gains aborts it, as does a second publisher on a
+lockstep topic. ``simulator/abort`` ends a running episode. The node's status (idle, running,
+aborted and why, step, step rate, stale commands) goes to ``/diagnostics`` twice a second.
 """
 from __future__ import annotations
 
@@ -12,18 +16,21 @@ import sys
 import time
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
+from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from ..model import BatchSimulator
-from .messages import COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, unpack
-from .parameters import declare, declare_model, reject_unknown
-from .runtime import SERVICE_PERIOD, SubscriptionWaiter, run_node
+from .messages import COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, random_id, unpack
+from .parameters import declare_identity, declare_model, declare_table, reject_unknown
+from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
+from .specs import SIMULATOR, check_simulator
 
 #: Reliable keep-last, for states and commands (a few deep, so that a stale command never
 #: pushes out the awaited one).
@@ -34,6 +41,8 @@ RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Re
 #: Seconds without a command after which the state is sent again (a controller that has just
 #: been matched missed it).
 RESEND_PERIOD = 0.1
+#: Seconds between two status messages on /diagnostics (the optimiser's sign that an episode progresses).
+STATUS_PERIOD = 0.5
 
 
 class SimulatorNode(Node):
@@ -42,24 +51,13 @@ class SimulatorNode(Node):
     def __init__(self):
         super().__init__('simulator')
         self.params, self.scenario = declare_model(self)
-        self.batch_size = declare(self, 'batch_size', 50, 'drones simulated at once (one per candidate)',
-                                  constraints='integer >= 1')
-        self.command_timeout = declare(self, 'command_timeout', 1.0,
-                                       'seconds to wait for the command of a step before aborting the episode',
-                                       read_only=False, constraints='> 0')
-        self.realtime_factor = declare(self, 'realtime_factor', 0.0,
-                                       'simulated seconds per wall second; 0 runs as fast as possible',
-                                       read_only=False, constraints='>= 0')
-        self.publish_clock = declare(self, 'publish_clock', True,
-                                     'publish /clock (turn off when several simulators share a domain)')
-        self.inspect_drone = declare(self, 'inspect_drone', 0, 'drone published on simulator/odom',
-                                     constraints='0 <= inspect_drone < batch_size')
+        self.instance_id = declare_identity(self)
+        values = declare_table(self, SIMULATOR)
         reject_unknown(self)
-        if self.batch_size < 1:
-            raise ValueError(f'parameter \'batch_size\' must be >= 1, got {self.batch_size}')
-        if not 0 <= self.inspect_drone < self.batch_size:
-            raise ValueError(f'parameter \'inspect_drone\' must be in [0, {self.batch_size}), got {self.inspect_drone}')
-        self._check_rates(self.command_timeout, self.realtime_factor)
+        check_simulator(values)
+        self.batch_size, self.publish_clock = values['batch_size'], values['publish_clock']
+        self.inspect_drone = values['inspect_drone']
+        self.command_timeout, self.realtime_factor = values['command_timeout'], values['realtime_factor']
         self.add_on_set_parameters_callback(self._check_set)
 
         self.sim = BatchSimulator(self.params, self.scenario, self.batch_size)
@@ -68,59 +66,105 @@ class SimulatorNode(Node):
         self._state_pub = self.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         self._result_pub = self.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'simulator/odom', 10)
-        self._clock_pub = self.create_publisher(Clock, '/clock', 10) if self.publish_clock else None
+        self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10) if self.publish_clock else None
+        self._status_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._command_sub = self.create_subscription(Float64MultiArray, 'controller/command', self._on_command,
                                                      LOCKSTEP_QOS)
+        self._command_topic = self._command_sub.topic_name
+        self.guard = NamespaceGuard(self, 'simulator', 'simulator/state')
         self.create_service(Trigger, 'simulator/reset', self._on_reset)
+        self.create_service(Trigger, 'simulator/abort', self._on_abort)
+        self.create_timer(STATUS_PERIOD, self._publish_status, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._odom = Odometry()
         self._odom.header.frame_id, self._odom.child_frame_id = 'odom', f'drone{self.inspect_drone}'
-        self._clock = Clock()
+        self._clock_msg = ClockMsg()
         self._dt_ns = round(self.scenario.dt * 1e9)
         self._sim_steps = 0          # steps simulated since start: the /clock time
-        self.episode = 0             # id of the current or last episode
+        self.episode = 0.0           # id of the current or last episode
         self.running = False
+        self.completed = 0           # episodes run to the end
         self._command = None         # the awaited command, once it arrived
+        self._driver = None          # (controller_id, gains_id) of the episode's first command
+        self._abort_reason = None    # set while an episode runs: why it must stop
+        self._last_outcome = 'idle'
+        self._step_rate = 0.0
+        self._serve_at = 0.0
         self.stale_commands = 0      # commands of other (episode, step) pairs, this episode
         self.get_logger().info(f'{self.batch_size} drones, {self.scenario.steps} steps of {self.scenario.dt} s; '
                                f'waiting for {self.resolve_service_name("simulator/reset")}')
 
     # -- parameters ---------------------------------------------------------------------------------
-    @staticmethod
-    def _check_rates(timeout, factor) -> None:
-        if not timeout > 0:
-            raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
-        if not factor >= 0:
-            raise ValueError(f"parameter 'realtime_factor' must be >= 0, got {factor}")
-
     def _check_set(self, parameters) -> SetParametersResult:
         """Refuse a non-positive command_timeout or a negative realtime_factor (read at episode start)."""
-        values = {p.name: p.value for p in parameters}
+        values = {name: self.get_parameter(name).value for name in SIMULATOR}
+        values.update({p.name: p.value for p in parameters if p.name in values})
         try:
-            self._check_rates(values.get('command_timeout', self.get_parameter('command_timeout').value),
-                              values.get('realtime_factor', self.get_parameter('realtime_factor').value))
+            check_simulator(values)
         except ValueError as err:
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
 
-    # -- callbacks ----------------------------------------------------------------------------------
-    def _on_reset(self, request, response):
+    # -- services -----------------------------------------------------------------------------------
+    def _why_not_start(self) -> str | None:
+        if not self.guard.settled:
+            return f'starting: checking namespace {self.get_namespace()!r} for another simulator'
         if self.running:
-            response.success = False
-            response.message = f'episode {self.episode} is running (step {self.sim.step_index} of {self.scenario.steps})'
-        elif self._state_pub.get_subscription_count() == 0 or self.count_publishers(self._command_sub.topic_name) == 0:
-            response.success = False
-            response.message = (f'no controller: nothing subscribes to {self._state_pub.topic_name} '
-                                f'and publishes {self._command_sub.topic_name}')
-        else:
-            self.episode += 1
+            return f'episode {self.episode:.0f} is running (step {self.sim.step_index} of {self.scenario.steps})'
+        intruder = self._intruder()
+        if intruder:
+            return intruder
+        if self._state_pub.get_subscription_count() == 0 or self.count_publishers(self._command_topic) == 0:
+            return (f'no controller: nothing subscribes to {self._state_pub.topic_name} '
+                    f'and publishes {self._command_topic}')
+        return None
+
+    def _on_reset(self, request, response):
+        reason = self._why_not_start()
+        response.success = reason is None
+        if reason is None:
+            self.episode = random_id()
             self.running = True
-            response.success = True
-            response.message = str(self.episode)
+            self._abort_reason = None
+            response.message = f'{self.episode:.0f}'
+        else:
+            response.message = reason
         return response
 
+    def _on_abort(self, request, response):
+        response.success = self.running
+        if self.running:
+            self._abort_reason = 'aborted on request (simulator/abort)'
+            response.message = f'episode {self.episode:.0f} aborted'
+        else:
+            response.message = 'no episode is running'
+        return response
+
+    def _intruder(self) -> str | None:
+        """Why the lockstep cannot be trusted now: a second publisher on one of its topics."""
+        reason = self.guard.intruder()
+        if reason is None and self.count_publishers(self._command_topic) > 1:
+            reason = (f'{self.count_publishers(self._command_topic)} publishers on {self._command_topic!r} '
+                      '(a second controller, or a stranger on its topic)')
+        return reason
+
+    def _serve(self, executor) -> None:
+        """Give the executor a turn (services, parameters, status) and check the namespace; at most
+        every SERVICE_PERIOD of wall time, however short the steps are."""
+        now = time.monotonic()
+        if now < self._serve_at:
+            return
+        self._serve_at = now + SERVICE_PERIOD
+        executor.spin_once(timeout_sec=0.0)
+        if self.completed == 0 and not self.running and (reason := self.guard.intruder()):
+            raise NamespaceTaken(reason)
+        if self.running and self._abort_reason is None:
+            self._abort_reason = self._intruder()
+
+    # -- commands -----------------------------------------------------------------------------------
     def _on_command(self, msg) -> None:
-        """Keep the command of the awaited (episode, step); count and drop the others."""
-        if not self.running or self._command is not None:
+        """Keep the command of the awaited (episode, step); count and drop the others; abort the episode
+        when a command of it comes from another controller or gain set than its first one."""
+        if not self.running:
             self.stale_commands += 1
             return
         try:
@@ -128,21 +172,34 @@ class SimulatorNode(Node):
         except ValueError as err:
             self.get_logger().warning(f'ignoring a malformed command: {err}', throttle_duration_sec=5.0)
             return
-        if header[0] == self.episode and header[1] == self.sim.step_index:
+        episode, step, controller, gains = header
+        if episode != self.episode:
+            self.stale_commands += 1
+            return
+        if self._driver is None:
+            self._driver = (controller, gains)
+        elif (controller, gains) != self._driver and self._abort_reason is None:
+            what = ('two controllers answer' if controller != self._driver[0] else 'the gains changed during')
+            self._abort_reason = (f'{what} episode {self.episode:.0f} (controller {self._driver[0]:.0f} with gains '
+                                  f'{self._driver[1]:.0f}, then controller {controller:.0f} with gains {gains:.0f})')
+            return
+        if step == self.sim.step_index and self._command is None:
             self._command = commands
         else:
             self.stale_commands += 1
-            self.get_logger().debug(f'stale command {header} (awaiting {self.episode}, {self.sim.step_index})')
 
     # -- episodes -----------------------------------------------------------------------------------
     def run(self, executor) -> int:
         waiter = SubscriptionWaiter(self, self._command_sub)
         try:
+            self.guard.wait(executor)
             while True:
                 if self.running:
                     self._episode(executor, waiter)
                 else:
-                    executor.spin_once(timeout_sec=0.1)
+                    executor.spin_once(timeout_sec=SERVICE_PERIOD)
+                    self._serve_at = 0.0
+                    self._serve(executor)
         finally:
             waiter.destroy()
 
@@ -151,16 +208,21 @@ class SimulatorNode(Node):
         self._state.values[:] = self.sim.states
         self._state_pub.publish(self._state.msg)
         if self._clock_pub is not None and self._clock_pub.get_subscription_count():
-            self._clock_pub.publish(self._clock)
+            self._clock_pub.publish(self._clock_msg)
         if self._odom_pub.get_subscription_count():
-            self._odom.header.stamp = self._clock.clock
+            self._odom.header.stamp = self._clock_msg.clock
             fill_odometry(self._odom, self.sim.states[self.inspect_drone])
             self._odom_pub.publish(self._odom)
 
     def _tick(self) -> None:
         """One step of simulated time: the /clock (and odometry stamp) time advances by dt."""
         self._sim_steps += 1
-        self._clock.clock.sec, self._clock.clock.nanosec = divmod(self._sim_steps * self._dt_ns, 1_000_000_000)
+        self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(self._sim_steps * self._dt_ns,
+                                                                          1_000_000_000)
+
+    def _header(self) -> list:
+        controller, gains = self._driver or (0.0, 0.0)
+        return [self.episode, self.instance_id, controller, gains]
 
     def _episode(self, executor, waiter) -> None:
         episode, steps = self.episode, self.scenario.steps
@@ -168,50 +230,91 @@ class SimulatorNode(Node):
         self.realtime_factor = self.get_parameter('realtime_factor').value
         self.sim.reset()
         self.stale_commands = 0
+        self._driver = None
         start = time.monotonic()
+        self._last_outcome = 'running'
+        self._publish_status()
         for step in range(steps):
             if self.realtime_factor > 0:
-                time.sleep(max(0.0, start + step * self.scenario.dt / self.realtime_factor - time.monotonic()))
+                self._pace(executor, start + step * self.scenario.dt / self.realtime_factor)
             self._command = None
             self._publish_state()
             if not self._await_command(executor, waiter):
-                self.get_logger().error(f'episode {episode} aborted at step {step}: no command within '
-                                        f'command_timeout {self.command_timeout} s')
-                self._result_pub.publish(pack(RESULT, [episode], np.empty((0, RESULT.width))))
-                self.running = False
+                reason = self._abort_reason or f'no command within command_timeout {self.command_timeout} s'
+                self._finish_aborted(episode, step, reason)
                 return
             self.sim.step(self._command)
             self._tick()
+        self._serve_at = 0.0
+        self._serve(executor)  # a second publisher that appeared late still spoils the episode
+        if self._abort_reason:
+            self._finish_aborted(episode, steps, self._abort_reason)
+            return
         result = self.sim.result()
-        self._result_pub.publish(pack(RESULT, [episode], np.column_stack([result.objectives, result.diverged])))
+        self._result_pub.publish(pack(RESULT, self._header(), np.column_stack([result.objectives, result.diverged])))
         seconds = time.monotonic() - start
-        self.get_logger().info(f'episode {episode}: {steps} steps in {seconds:.3f} s '
+        self._step_rate = steps / seconds if seconds > 0 else 0.0
+        self.running = False
+        self.completed += 1
+        self._last_outcome = f'episode {episode:.0f} done'
+        self._publish_status()
+        self.get_logger().info(f'episode {episode:.0f}: {steps} steps in {seconds:.3f} s '
                                f'({seconds / steps * 1e3:.3f} ms/step), {int(result.diverged.sum())} diverged, '
                                f'{self.stale_commands} stale commands ignored')
+
+    def _finish_aborted(self, episode: float, step: int, reason: str) -> None:
+        self.get_logger().error(f'episode {episode:.0f} aborted at step {step}: {reason}')
         self.running = False
+        self._last_outcome = f'episode {episode:.0f} aborted at step {step}: {reason}'
+        self._publish_status()  # before the result, so that the optimiser can read why
+        self._result_pub.publish(pack(RESULT, self._header(), np.empty((0, RESULT.width))))
+
+    def _pace(self, executor, until: float) -> None:
+        """Sleep to the wall time of the next step (realtime_factor > 0), serving the executor."""
+        while (left := until - time.monotonic()) > 0:
+            time.sleep(min(left, SERVICE_PERIOD))
+            self._serve(executor)
 
     def _await_command(self, executor, waiter) -> bool:
-        """Wait for the command of the current step; serve the executor meanwhile; False on timeout."""
+        """Wait for the command of the current step, serving the executor; False on timeout or abort."""
         now = time.monotonic()
         deadline = now + self.command_timeout
-        serve_at, resend_at = now + SERVICE_PERIOD, now + RESEND_PERIOD
+        resend_at = now + RESEND_PERIOD
         while True:
-            msg = waiter.take(min(deadline, serve_at, resend_at) - now)
-            if msg is not None:
-                self._on_command(msg)
+            self._serve(executor)  # may deliver the command through _on_command
+            if self._abort_reason is not None:
+                return False
             if self._command is not None:
                 return True
             now = time.monotonic()
-            if now >= serve_at:
-                executor.spin_once(timeout_sec=0.0)  # may deliver the command through _on_command
-                serve_at = now + SERVICE_PERIOD
-                if self._command is not None:
-                    return True
             if now >= deadline:
                 return False
             if now >= resend_at:
                 self._state_pub.publish(self._state.msg)
                 resend_at = now + RESEND_PERIOD
+            msg = waiter.take(min(deadline, self._serve_at, resend_at) - now)
+            if msg is not None:
+                self._on_command(msg)
+
+    # -- status -------------------------------------------------------------------------------------
+    def _publish_status(self) -> None:
+        if self.running:
+            level, message = DiagnosticStatus.OK, f'episode {self.episode:.0f} running'
+        elif 'aborted' in self._last_outcome:
+            level, message = DiagnosticStatus.WARN, self._last_outcome
+        else:
+            level, message = DiagnosticStatus.OK, f'idle ({self._last_outcome})'
+        values = {'episode': f'{self.episode:.0f}', 'running': str(self.running).lower(),
+                  'step': str(self.sim.step_index), 'steps': str(self.scenario.steps),
+                  'batch_size': str(self.batch_size), 'stale_commands': str(self.stale_commands),
+                  'episodes_completed': str(self.completed), 'steps_per_s': f'{self._step_rate:.1f}',
+                  'simulator_id': f'{self.instance_id:.0f}'}
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(level=level, name=self.get_fully_qualified_name(), message=message,
+                                       hardware_id='dronetune_simulator',
+                                       values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self._status_pub.publish(msg)
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,215 @@
+"""What each node accepts as parameters, without ROS: the nodes declare from these tables, and
+``dronetune tune`` checks an experiment against them before it starts any node.
+
+A value must have the ROS type of its default, as ``declare_parameter`` demands (``1`` is an
+integer, not a double), and pass the node's own check; the messages are the nodes' own.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, fields
+
+from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
+from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS, split_config
+from ..results import ros_value
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: default (its ROS type), description, writability and a rule in words."""
+
+    default: object
+    description: str
+    read_only: bool = True
+    constraints: str = ''
+
+
+_ORDER = 'GAIN_NAMES order: ' + ' '.join(GAIN_NAMES)
+_GAIN_RULE = '1 value (all drones) or batch_size values (one per drone), each finite and >= 0'
+
+MODEL_DESCRIPTIONS = {
+    'mass': 'drone mass m, kg',
+    'gravity': 'gravitational acceleration g, m/s^2',
+    'arm_length': 'rotor to centre of mass l, m',
+    'inertia': 'Ixx Iyy Izz, kg m^2',
+    'drag': 'drag coefficients Ax Ay Az, kg/s',
+    'rotor_model': 'map thrust and torques through rotor speeds with limits',
+    'thrust_coefficient': 'rotor thrust coefficient k, N s^2',
+    'torque_coefficient': 'rotor drag torque coefficient b, N m s^2',
+    'rotor_speed_min': 'rotor speed lower limit, rad/s',
+    'rotor_speed_max': 'rotor speed upper limit, rad/s',
+    'dt': 'control period, s (the command is held over each step)',
+    'duration': 'episode length, s (a whole number of steps)',
+    'substeps': 'RK4 steps per control step',
+    'initial_position': 'start position x y z, m',
+    'initial_attitude': 'start attitude phi theta psi, rad',
+    'reference': 'reference phi_d theta_d psi_d z_d',
+    'weights': 'aggregated cost weights (phi theta psi z)',
+    'max_tilt': 'divergence: |phi| or |theta| reaching this, rad',
+    'max_yaw_error': 'divergence: yaw error beyond this, rad',
+    'max_distance': 'divergence: distance from the reference beyond this, m',
+}
+#: The shared ``/**`` block every node declares (read-only).
+MODEL = {f.name: Spec(getattr(QuadrotorParams(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(QuadrotorParams)}
+MODEL.update({f.name: Spec(getattr(Scenario(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(Scenario)})
+
+SIMULATOR = {
+    'batch_size': Spec(50, 'drones simulated at once (one per candidate)', constraints='integer >= 1'),
+    'command_timeout': Spec(1.0, 'seconds to wait for the command of a step before aborting the episode',
+                            read_only=False, constraints='> 0'),
+    'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible',
+                            read_only=False, constraints='>= 0'),
+    'publish_clock': Spec(True, 'publish /clock (turn off when several simulators share a domain)'),
+    'inspect_drone': Spec(0, 'drone published on simulator/odom', constraints='0 <= inspect_drone < batch_size'),
+}
+
+CONTROLLER = {
+    'batch_size': Spec(50, "drones per state batch (the simulator's batch_size)", constraints='integer >= 1'),
+    **{name: Spec([float(g)], f'PD gain {name}', read_only=False, constraints=_GAIN_RULE)
+       for name, g in zip(GAIN_NAMES, CONVENTIONAL_GAINS)},
+    **{name: Spec([0.0], f'integral gain {name} (0: PD)', read_only=False, constraints=_GAIN_RULE) for name in KI_NAMES},
+    'gains_id': Spec(0.0, 'id of the gain set, echoed in every command (0: set by hand)', read_only=False,
+                     constraints='a whole number >= 0'),
+}
+
+#: The optimiser's own parameters besides the algorithm's and the model's.
+OPTIMISER = {
+    'algorithm': Spec('aggregate_bbo', 'optimiser (see docs/algorithms.md)'),
+    'seed': Spec(1, "seed of the algorithm's random generator"),
+    'lower_bounds': Spec(list(GAIN_LOWER), f'search box, lower ({_ORDER})'),
+    'upper_bounds': Spec(list(GAIN_UPPER), f'search box, upper ({_ORDER})'),
+    'initial_gains': Spec(list(CONVENTIONAL_GAINS), f'gain sets seeding the first population, 8 values each ({_ORDER})'),
+    'selection': Spec('knee', 'how the chosen gain set is picked from the front: knee, weighted'),
+    'output_dir': Spec('results', 'results go to <output_dir>/<run_id>/'),
+    'run_id': Spec('', 'run directory name (empty: <algorithm>_seed<seed>)'),
+    'resume': Spec(False, "continue from the run directory's checkpoint (an error if there is none)"),
+    'overwrite': Spec(False, 'replace a run already in the run directory (else starting there is an error)'),
+    'backend': Spec('ros', 'ros: episodes on the simulator and controller nodes; inprocess: the model here',
+                    constraints='one of ros, inprocess'),
+    'episode_timeout': Spec(10.0, 'seconds without word from the simulator (its status on /diagnostics) before a '
+                                  'running episode counts as failed', constraints='> 0'),
+    'max_retries': Spec(3, 'retries of a failed episode (after 1, 2, 4, ... s) before the run stops',
+                        constraints='integer >= 0'),
+    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start', constraints='> 0'),
+}
+BACKENDS = ('ros', 'inprocess')
+
+
+def _rule(param) -> str:
+    """An algorithm parameter's range in words."""
+    parts = []
+    if param.choices:
+        parts.append('one of ' + ', '.join(param.choices))
+    if param.low is not None:
+        parts.append(f'{">" if param.low_open else ">="} {param.low}')
+    if param.high is not None:
+        parts.append(f'<= {param.high}')
+    return '; '.join(parts)
+
+
+def optimiser_table(algorithm: str) -> dict:
+    """The optimiser's parameters when it runs ``algorithm``: the algorithm's own (its aggregation
+    weights are the model's ``weights``), then the node's. ValueError for an unknown algorithm."""
+    from ..optim import ALGORITHMS
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"parameter 'algorithm' must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
+    table = {'algorithm': Spec(OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description,
+                               constraints='one of ' + ', '.join(ALGORITHMS))}
+    table.update({name: Spec(param.default, param.help, constraints=_rule(param))
+                  for name, param in ALGORITHMS[algorithm].parameter_specs().items() if name != 'weights'})
+    table.update({name: spec for name, spec in OPTIMISER.items() if name != 'algorithm'})
+    return table
+
+
+def check_optimiser(values: dict) -> None:
+    """The optimiser's own checks beyond types (the run's settings are checked by TuningSettings)."""
+    if values.get('backend', 'ros') not in BACKENDS:
+        raise ValueError(f"parameter 'backend' must be one of {', '.join(BACKENDS)}, got {values['backend']!r}")
+
+#: Parameters every node may be given without declaring them itself.
+STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+TYPE_NAMES = {float: 'a double (write 1.0, not 1)', int: 'an integer', bool: 'true or false',
+              str: 'a string', list: 'a list of doubles (write 1.0, not 1)'}
+
+
+def _kind(value) -> type:
+    value = ros_value(value)
+    return list if isinstance(value, list) else type(value)
+
+
+def type_error(name: str, default, value) -> str | None:
+    """Why ``value`` cannot be given to a parameter declared with ``default`` (as rcl types it), or None."""
+    want = _kind(default)
+    ok = (isinstance(value, list) and all(isinstance(v, float) for v in value) if want is list
+          else type(value) is want)
+    return None if ok else f'parameter {name!r} must be {TYPE_NAMES[want]}, got {value!r}'
+
+
+def gain_error(name: str, values, n: int) -> str | None:
+    """Why ``values`` cannot be the gain ``name`` of a batch of ``n`` drones, or None if they can."""
+    values = list(values)
+    if len(values) not in (1, n):
+        return f'{name} has {len(values)} values; expected 1 (all drones) or {n} (one per drone)'
+    for i, v in enumerate(values):
+        if not math.isfinite(v) or v < 0:
+            return f'{name}[{i}] = {v!r}: gains must be finite and >= 0'
+    return None
+
+
+def check_batch_size(values: dict) -> None:
+    n = values.get('batch_size', 50)
+    if n < 1:
+        raise ValueError(f"parameter 'batch_size' must be >= 1, got {n}")
+
+
+def check_simulator(values: dict) -> None:
+    """The simulator's own checks of its parameters (ValueError naming the first bad one)."""
+    check_batch_size(values)
+    timeout, factor = values.get('command_timeout', 1.0), values.get('realtime_factor', 0.0)
+    if not timeout > 0:
+        raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
+    if not factor >= 0:
+        raise ValueError(f"parameter 'realtime_factor' must be >= 0, got {factor}")
+    n, drone = values.get('batch_size', 50), values.get('inspect_drone', 0)
+    if not 0 <= drone < n:
+        raise ValueError(f"parameter 'inspect_drone' must be in [0, {n}), got {drone}")
+
+
+def check_controller(values: dict) -> None:
+    """The controller's own checks of its parameters (ValueError naming the first bad one)."""
+    check_batch_size(values)
+    n = values.get('batch_size', 50)
+    for name in (*GAIN_NAMES, *KI_NAMES):
+        reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)
+        if reason:
+            raise ValueError(f'parameter {name!r}: {reason}')
+
+
+def check_block(node: str, values: dict, own: dict, check=None) -> None:
+    """Refuse what the node would refuse at start: unknown keys, wrong types, bad model or own values."""
+    known = {**MODEL, **own}
+    for key, value in values.items():
+        if key in STANDARD_KEYS or key.startswith('qos_overrides.'):
+            continue
+        if key not in known:
+            raise ValueError(f'unknown parameter {key!r} for node {node} (known: {", ".join(sorted(known))})')
+        reason = type_error(key, known[key].default, value)
+        if reason:
+            raise ValueError(f'{node}: {reason}')
+    split_config({k: v for k, v in values.items() if k in PHYSICAL_KEYS or k in SCENARIO_KEYS},
+                 source=f'{node} parameters')
+    if check is not None:
+        check(values)
+
+
+def matches(pattern: str, fqn: str) -> bool:
+    """Whether a parameter file's node key matches a fully qualified node name, as rcl matches it:
+    ``/**`` any number of namespace levels, ``*`` one, a key without a leading ``/`` is absolute."""
+    if not pattern.startswith('/'):
+        pattern = '/' + pattern
+    regex = ''
+    for part in re.split(r'(/\*\*|\*)', pattern):
+        regex += {'/**': r'(/[^/]+)*', '*': r'[^/]+'}.get(part, re.escape(part))
+    return re.fullmatch(regex, fqn) is not None

@@ -1,0 +1,46 @@
+"""A stranger on the domain: publishes well-formed but random lockstep messages into a namespace.
+
+``python rogue.py NAMESPACE BATCH`` publishes, until it is stopped, for every small guessable
+episode id (1-20) in turn, a ``controller/command`` and a ``simulator/state`` batch with a random
+step (0-200) and a ``simulator/episode_result`` batch: what another tuning, a replayed bag or a
+careless script in the same namespace would send.
+"""
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+
+from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack
+from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
+
+
+def main() -> None:
+    namespace, batch = sys.argv[1], int(sys.argv[2])
+    rclpy.init()
+    node = Node('stranger', namespace=namespace)
+    commands = node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
+    states = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
+    results = node.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
+    rng = np.random.default_rng(0)
+    try:
+        while True:
+            for episode in range(1, 21):
+                step = int(rng.integers(0, 201))
+                extra = rng.random(COMMAND.header - 2) * 1e6
+                commands.publish(pack(COMMAND, [episode, step, *extra], rng.normal(0, 5, (batch, 4))))
+                states.publish(pack(STATE, [episode, step], rng.normal(0, 1, (batch, 12))))
+                header = [episode, *(rng.random(RESULT.header - 1) * 1e6)]
+                results.publish(pack(RESULT, header, np.column_stack([rng.random((batch, 4)), np.zeros(batch)])))
+            time.sleep(0.001)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
