@@ -11,8 +11,8 @@ import csv
 import io
 import json
 import os
-import pickle
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +26,16 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
-def atomic_write(path: str | Path, data: str | bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same directory and a rename."""
+def atomic_write(path: str | Path, data: str | bytes, mode: int = 0o666) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same directory and a rename.
+
+    The file gets ``mode`` less the umask (mkstemp alone would make it 0600).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.tmp')
     try:
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; results are ordinary files
+        os.chmod(tmp, mode & ~_UMASK)
         with os.fdopen(fd, 'wb') as stream:
             stream.write(data.encode() if isinstance(data, str) else data)
             stream.flush()
@@ -130,6 +133,12 @@ def gains_block(gains) -> dict:
     return {name: [float(v)] for name, v in zip(GAIN_NAMES, np.asarray(gains, dtype=float).ravel())}
 
 
+#: Version of the checkpoint layout (``checkpoint.npz``), refused when it differs.
+CHECKPOINT_FORMAT = 1
+#: The files whose presence makes a directory hold a run worth keeping.
+_RUN_MARKERS = ('checkpoint.npz', 'summary.json', 'evaluations.csv', 'checkpoint.pkl')
+
+
 class RunFiles:
     """The paths of a run directory ``<output_dir>/<run_id>/`` and their writers."""
 
@@ -140,21 +149,67 @@ class RunFiles:
         self.evaluations = self.dir / 'evaluations.csv'
         self.front = self.dir / 'front.csv'
         self.best_gains = self.dir / 'best_gains.yaml'
-        self.checkpoint = self.dir / 'checkpoint.pkl'
+        self.checkpoint = self.dir / 'checkpoint.npz'
         self.summary = self.dir / 'summary.json'
         self.report = self.dir / 'report.md'
         self.history_plot = self.dir / 'history.png'
         self.front_plot = self.dir / 'front.png'
 
-    def write_checkpoint(self, state: dict) -> None:
-        atomic_write(self.checkpoint, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+    @property
+    def results(self) -> tuple:
+        """Every file a run writes (parameters.yaml aside)."""
+        return (self.checkpoint, self.history, self.evaluations, self.front, self.best_gains, self.summary,
+                self.report, self.history_plot, self.front_plot, self.dir / 'checkpoint.pkl')
 
-    def read_checkpoint(self) -> dict:
+    def holds_run(self) -> bool:
+        """True if the directory holds a checkpoint or results of a run."""
+        return any((self.dir / name).exists() for name in _RUN_MARKERS)
+
+    def remove_temporaries(self) -> None:
+        """Delete what an interrupted atomic write left behind (a SIGKILL between write and rename)."""
+        for path in self.dir.glob('.*.tmp'):
+            path.unlink(missing_ok=True)
+
+    def write_checkpoint(self, meta: dict, X: np.ndarray, F: np.ndarray, sizes) -> None:
+        """The evaluated points of every finished generation and a JSON description: data only.
+
+        Never group- or world-writable, whatever the umask.
+        """
+        buffer = io.BytesIO()
+        np.savez(buffer, X=np.asarray(X, dtype=float), F=np.asarray(F, dtype=float),
+                 sizes=np.asarray(sizes, dtype=np.int64),
+                 meta=np.frombuffer(json.dumps({'format': CHECKPOINT_FORMAT, **meta}, default=ros_value).encode(),
+                                        dtype=np.uint8))
+        atomic_write(self.checkpoint, buffer.getvalue(), mode=0o644)
+
+    def read_checkpoint(self) -> tuple:
+        """(meta, X, F, sizes) of the checkpoint, validated; ValueError saying what is wrong.
+
+        Loaded without pickle, so the file cannot run code whatever it holds.
+        """
+        where = f'cannot resume from {self.checkpoint}'
+        if not self.checkpoint.exists():
+            old = self.dir / 'checkpoint.pkl'
+            extra = (f' ({old.name} of an older version is not loaded: a pickle can run code)' if old.exists()
+                     else '')
+            raise ValueError(f'no checkpoint yet in {self.dir}{extra}; start the run without --resume')
         try:
-            with open(self.checkpoint, 'rb') as stream:
-                return pickle.load(stream)
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as err:
-            raise ValueError(f'cannot read checkpoint {self.checkpoint}: {err}') from None
+            with np.load(self.checkpoint, allow_pickle=False) as data:
+                if set(data.files) != {'X', 'F', 'sizes', 'meta'}:
+                    raise ValueError(f'unexpected arrays {sorted(data.files)}')
+                X, F, sizes, raw = data['X'], data['F'], data['sizes'], data['meta']
+            meta = json.loads(raw.tobytes().decode())
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, UnicodeDecodeError) as err:
+            raise ValueError(f'{where}: not a dronetune checkpoint ({" ".join(str(err).split())})') from None
+        if not isinstance(meta, dict) or meta.get('format') != CHECKPOINT_FORMAT:
+            raise ValueError(f'{where}: checkpoint format {meta.get("format") if isinstance(meta, dict) else meta!r}, '
+                             f'this version reads format {CHECKPOINT_FORMAT}')
+        if (X.dtype != np.float64 or F.dtype != np.float64 or sizes.dtype != np.int64 or X.ndim != 2
+                or F.ndim != 2 or sizes.ndim != 1 or len(X) != len(F) or int(sizes.sum()) != len(X)
+                or np.any(sizes <= 0) or not np.all(np.isfinite(F)) or not np.all(np.isfinite(X))):
+            raise ValueError(f'{where}: inconsistent arrays (X {X.shape} {X.dtype}, F {F.shape} {F.dtype}, '
+                             f'sizes {sizes.tolist()})')
+        return meta, X, F, sizes
 
     def write_json(self, path: Path, data: dict) -> None:
         atomic_write(path, json.dumps(data, indent=2, default=ros_value) + '\n')

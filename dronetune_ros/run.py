@@ -2,8 +2,10 @@
 
 The optimiser node and the in-process backend both drive :class:`Tuning`; only the evaluator
 differs (``RosEvaluator`` through the simulator and controller nodes, or the model in process).
-A checkpoint (the pickled algorithm mid-run) is written after every generation; resuming from it
-continues to exactly the result of an uninterrupted run.
+After every generation a checkpoint records the evaluated points (data only: arrays and JSON).
+Resuming replays them: a fresh algorithm with the run's seed asks again, each ask must equal the
+recorded one bit for bit, and is told the recorded objectives, so the run continues to exactly the
+result of an uninterrupted run without evaluating anything twice and without loading code.
 """
 from __future__ import annotations
 
@@ -140,35 +142,62 @@ class Outcome:
 class Tuning:
     """One run of ``settings`` with ``evaluator`` (gains[N, 8] -> objectives[N, 4]; default: in process).
 
-    ``resume`` continues from the run directory's checkpoint when there is one (settings must match);
-    ``record`` is what ``parameters.yaml`` records for the optimiser (default: the settings).
+    ``resume`` continues from the run directory's checkpoint (an error if there is none, or if the
+    settings differ); otherwise a directory that already holds a run is an error unless
+    ``overwrite``. ``record`` is what ``parameters.yaml`` records for the optimiser (default: the settings).
     """
 
-    def __init__(self, settings: TuningSettings, evaluator=None, resume: bool = False, record: dict | None = None):
+    def __init__(self, settings: TuningSettings, evaluator=None, resume: bool = False, overwrite: bool = False,
+                 record: dict | None = None):
         self.settings = s = settings
         self.files = RunFiles(s.run_dir)
         self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds)
         self.evaluator = self.problem.evaluator
         self.weights = np.array(s.scenario.weights)
         self.seconds = {'run': 0.0, 'evaluation': 0.0}
-        self.resumed = resume and self.files.checkpoint.exists()
-        if self.resumed:
-            state = self.files.read_checkpoint()
-            _same_settings(state.get('fingerprint', {}), s.fingerprint(), self.files.checkpoint)
-            self.algorithm, self.seconds = state['algorithm'], state['seconds']
+        self.resumed = resume
+        if resume:
+            meta, X, F, sizes = self.files.read_checkpoint()
+            _same_settings(meta.get('fingerprint', {}), s.fingerprint(), self.files.checkpoint)
+            self.algorithm = self._new_algorithm()
+            self._replay(X, F, sizes, meta)
         else:
-            self.algorithm = make_algorithm(s.algorithm, **s.algorithm_options())
-            initial = np.reshape(s.initial_gains, (-1, len(GAIN_NAMES))) if s.initial_gains else None
-            self.algorithm.setup(self.problem, seed=s.seed, initial=initial)
-            for path in (self.files.checkpoint, self.files.history, self.files.evaluations, self.files.front,
-                         self.files.best_gains, self.files.summary, self.files.report, self.files.history_plot,
-                         self.files.front_plot):
+            if self.files.holds_run() and not overwrite:
+                raise ValueError(f'{self.files.dir} already holds a run; continue it with --resume (resume: true) '
+                                 'or replace it with --overwrite (overwrite: true)')
+            self.algorithm = self._new_algorithm()
+            for path in self.files.results:
                 path.unlink(missing_ok=True)
+        self.files.remove_temporaries()
         record = s.parameters() if record is None else {k: ros_value(v) for k, v in record.items()}
-        self.files.dir.mkdir(parents=True, exist_ok=True)
         atomic_write(self.files.parameters, parameter_file(
             {'/**': model_block(s.params, s.scenario), '/**/optimiser': record},
             f'Effective parameters of run {s.run_id}.'))
+
+    def _new_algorithm(self):
+        s = self.settings
+        algorithm = make_algorithm(s.algorithm, **s.algorithm_options())
+        initial = np.reshape(s.initial_gains, (-1, len(GAIN_NAMES))) if s.initial_gains else None
+        return algorithm.setup(self.problem, seed=s.seed, initial=initial)
+
+    def _replay(self, X, F, sizes, meta) -> None:
+        """Bring the fresh algorithm to the checkpoint's generation by telling it the recorded objectives."""
+        history = meta.get('history', [])
+        if len(history) != len(sizes):
+            raise ValueError(f'cannot resume from {self.files.checkpoint}: {len(sizes)} generations of points '
+                             f'but {len(history)} of history')
+        start = 0
+        for generation, size in enumerate(sizes):
+            asked = self.algorithm.ask()
+            recorded = X[start:start + size]
+            if asked.shape != recorded.shape or not np.array_equal(asked, recorded):
+                raise ValueError(f'cannot resume from {self.files.checkpoint}: generation {generation} does not '
+                                 'replay (the file was changed, or written by another version)')
+            self.algorithm.tell(F[start:start + size])
+            start += size
+        self.algorithm.history[:] = history  # the wall-clock figures of the original run
+        self.algorithm._elapsed = history[-1]['elapsed'] if history else 0.0
+        self.seconds = {key: float(meta.get('seconds', {}).get(key, 0.0)) for key in self.seconds}
 
     @property
     def generation(self) -> int:
@@ -188,8 +217,10 @@ class Tuning:
         info = self.algorithm.tell(F)
         self.seconds['evaluation'] += evaluated - start
         self.seconds['run'] += time.perf_counter() - start
-        self.files.write_checkpoint({'fingerprint': self.settings.fingerprint(), 'algorithm': self.algorithm,
-                                     'seconds': self.seconds})
+        result = self.algorithm.result()
+        sizes = np.diff([0] + [h['evaluations'] for h in result.history])
+        self.files.write_checkpoint({'fingerprint': self.settings.fingerprint(), 'history': result.history,
+                                     'seconds': self.seconds}, result.X_evaluated, result.F_evaluated, sizes)
         atomic_write(self.files.history, history_csv(self.algorithm.history))
         return info
 
@@ -245,9 +276,9 @@ class Tuning:
                           'gains': dict(zip(GAIN_NAMES, map(float, gains))),
                           'objectives': dict(zip(OBJECTIVE_NAMES, map(float, objectives))), 'cost': cost},
         }
-        files.write_json(files.summary, summary)
         atomic_write(files.report, _report(s, summary))
         self._plots(X, F, chosen.index, ref)
+        files.write_json(files.summary, summary)  # last: "complete" only once every other file is there
         return Outcome(files.dir, X, F, chosen.index, chosen.method, gains, objectives, cost, summary)
 
     def _plots(self, X, F, index, ref) -> None:
@@ -301,7 +332,7 @@ def _report(s: TuningSettings, summary: dict) -> str:
         f'gains\' objectives. Chosen by {sel["rule"]}:', '',
         '| | chosen | conventional |', '|---|---|---|', *rows, '',
         'Files: `best_gains.yaml` (controller parameter file), `front.csv`, `evaluations.csv`, `history.csv`, '
-        '`parameters.yaml`, `summary.json`, `checkpoint.pkl`, `history.png`, `front.png`.', '']
+        '`parameters.yaml`, `summary.json`, `checkpoint.npz`, `history.png`, `front.png`.', '']
     return '\n'.join(lines)
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from dronetune_ros.model import GAIN_NAMES, load_config, read_param_file
 from dronetune_ros.model.params import PHYSICAL_KEYS, SCENARIO_KEYS
-from dronetune_ros.nodes.optimiser import NODE_PARAMETERS
+from dronetune_ros.nodes.specs import OPTIMISER
 from dronetune_ros.results import OBJECTIVE_COLUMNS, atomic_write, gains_block, parameter_file, points_csv, read_csv
 from dronetune_ros.run import Tuning, TuningSettings
 
@@ -54,7 +54,7 @@ def test_run_writes_every_result_and_an_interrupted_run_resumes_to_the_same_fron
     full = Tuning(settings(tmp_path)).run()
     files = {p.name for p in full.run_dir.iterdir()}
     assert files == {'parameters.yaml', 'history.csv', 'evaluations.csv', 'front.csv', 'best_gains.yaml',
-                     'checkpoint.pkl', 'summary.json', 'report.md', 'history.png', 'front.png'}
+                     'checkpoint.npz', 'summary.json', 'report.md', 'history.png', 'front.png'}
     assert full.summary['evaluations'] == 32 and len(read_csv(full.run_dir / 'history.csv')['generation']) == 4
     assert full.summary['selection']['method'] == 'knee'
 
@@ -70,11 +70,14 @@ def test_run_writes_every_result_and_an_interrupted_run_resumes_to_the_same_fron
     assert (outcome.run_dir / 'evaluations.csv').read_text() == (full.run_dir / 'evaluations.csv').read_text()
 
 
-def test_resume_refuses_other_settings_and_a_fresh_run_clears_old_results(tmp_path):
+def test_resume_refuses_other_settings_and_a_fresh_run_replaces_old_results_only_if_asked(tmp_path):
     first = Tuning(settings(tmp_path, run_id='r')).run()
     with pytest.raises(ValueError, match='seed = 7'):
         Tuning(settings(tmp_path, run_id='r', seed=8), resume=True)
-    fresh = Tuning(settings(tmp_path, run_id='r'))
+    with pytest.raises(ValueError, match='already holds a run'):
+        Tuning(settings(tmp_path, run_id='r'))
+    assert (first.run_dir / 'front.csv').exists()
+    fresh = Tuning(settings(tmp_path, run_id='r'), overwrite=True)
     assert not fresh.resumed and not (first.run_dir / 'front.csv').exists()
 
 
@@ -107,6 +110,6 @@ def test_every_experiment_file_holds_valid_settings(name):
     assert set(blocks) <= {'/**', '/**/simulator', '/**/controller', '/**/optimiser'}
     assert set(blocks.get('/**', {})) <= set(PHYSICAL_KEYS + SCENARIO_KEYS)
     s = TuningSettings.from_parameters(blocks['/**/optimiser'], params, scenario)
-    node_keys = {name for name, _, _ in NODE_PARAMETERS}
+    node_keys = set(OPTIMISER)
     assert set(blocks['/**/optimiser']) <= set(s.parameters()) | node_keys
     assert s.budget == (30, 1500)
