@@ -2,8 +2,10 @@
 SHELL := /bin/bash
 VENV := .venv
 BIN := $(VENV)/bin
-# DDS stays on this machine unless the user chose otherwise.
-export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+# DDS stays on this machine unless the user chose otherwise (an empty value is no choice).
+ifeq ($(strip $(ROS_AUTOMATIC_DISCOVERY_RANGE)),)
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+endif
 
 .PHONY: bootstrap tune test bench simulate
 
@@ -11,7 +13,7 @@ bootstrap:
 	@scripts/bootstrap.sh
 
 tune: bootstrap
-	$(BIN)/dronetune tune --params-file config/paper.yaml --out results
+	$(BIN)/dronetune tune --params-file config/paper.yaml --out results --overwrite
 
 simulate: bootstrap
 	$(BIN)/dronetune simulate

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import threading
 
 from .model import CONVENTIONAL_GAINS, GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
 
@@ -21,6 +22,25 @@ def parse_gains(text: str):
     return values
 
 
+def run_interruptibly(function, *args, **kwargs):
+    """``function(*args, **kwargs)`` in a worker thread, so that Ctrl-C stops the command at once even
+    while a numba kernel (which holds no GIL and checks no signal) runs for a long time."""
+    out = {}
+
+    def work():
+        try:
+            out['value'] = function(*args, **kwargs)
+        except BaseException as err:  # noqa: BLE001 - handed to the caller's thread
+            out['error'] = err
+    worker = threading.Thread(target=work, name='rollout', daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.1)
+    if 'error' in out:
+        raise out['error']
+    return out['value']
+
+
 def add_arguments(parser) -> None:
     parser.add_argument('--params-file', help='ROS parameter file with the /** quadrotor block '
                         '(default: config/quadrotor.yaml, the paper)')
@@ -32,7 +52,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     params, scenario = load_config(args.params_file)
     gains = CONVENTIONAL_GAINS if args.gains is None else parse_gains(args.gains)
-    result = rollout(gains, params, scenario)
+    result = run_interruptibly(rollout, gains, params, scenario)
     objectives = {name: float(v) for name, v in zip(OBJECTIVE_NAMES, result.objectives[0])}
     cost, diverged = float(result.cost[0]), bool(result.diverged[0])
     if args.json:

@@ -1,13 +1,17 @@
 """``dronetune tune``: a tuning through the simulator, controller and optimiser node processes.
 
 The nodes get ``config/quadrotor.yaml`` and then the experiment file (default ``config/paper.yaml``),
-run in processes of their own, and are stopped by pid at the end or on Ctrl-C/SIGTERM (the
-checkpoint stays, ``--resume`` continues). A progress bar on stderr follows ``optimiser/progress``.
-With ``--backend inprocess`` only the optimiser runs, evaluating in its own process.
+run in processes of their own, and are stopped by pid at the end or on Ctrl-C, SIGTERM or SIGHUP
+(the checkpoint stays, ``--resume`` continues); they also end if this process is killed. Before any
+node starts, the experiment is checked as the nodes would check it, and the run directory as the
+optimiser would (an existing run needs ``--overwrite`` or ``--resume``). A progress bar on stderr
+follows ``optimiser/progress``. With ``--backend inprocess`` only the optimiser runs, evaluating in
+its own process.
 """
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -32,6 +36,7 @@ def add_arguments(parser) -> None:
                         help='ros: three node processes (default); inprocess: the optimiser evaluates itself')
     parser.add_argument('--out', default='results', help='output directory (default: results)')
     parser.add_argument('--resume', action='store_true', help='continue a stopped run from its checkpoint')
+    parser.add_argument('--overwrite', action='store_true', help='replace a run already in the run directory')
     parser.add_argument('--namespace', help='ROS namespace of the nodes (e.g. /w0), for runs side by side')
     parser.add_argument('--lockstep-cpu', type=int, default=None,
                         help='CPU shared by the simulator and controller (default: the last one; -1: any)')
@@ -115,59 +120,123 @@ class ProgressWatcher:
 
 
 @contextmanager
-def _sigterm_as_interrupt():
+def _signals_as_interrupt():
+    """SIGTERM and SIGHUP (the terminal closed) stop the run like Ctrl-C."""
     def interrupt(signum, frame):
         raise KeyboardInterrupt
-    previous = signal.signal(signal.SIGTERM, interrupt)
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
-def planned_run(files, out: Path):
-    """The settings the optimiser will run with, from its blocks in ``files`` (later files win)."""
-    from .model import split_config
-    from .run import TuningSettings
-    model, optimiser = {}, {}
+def _node_blocks(files, namespace: str) -> dict:
+    """The parameters each node will get from ``files`` (later files and blocks win), matched as rcl
+    matches node names in ``namespace``."""
+    from .nodes.specs import matches
+    out = {node: {} for node in ('simulator', 'controller', 'optimiser')}
     for path in files:
-        for node, values in read_param_file(path).items():
-            if node == '/**':
-                model.update(values)
-            elif node.rsplit('/', 1)[-1] == 'optimiser':
-                optimiser.update(values)
+        for pattern, values in read_param_file(path, strict=True).items():
+            for node in out:
+                if matches(pattern, f'{namespace.rstrip("/")}/{node}'):
+                    out[node].update(values)
+    return out
+
+
+def planned_run(files, out: Path, namespace: str = '/', backend: str = 'ros'):
+    """The settings the optimiser will run with, after checking every node's block in ``files`` as the
+    node would at start (ValueError naming the first problem)."""
+    from .model import split_config
+    from .nodes import specs
+    from .run import TuningSettings
+    blocks = _node_blocks(files, namespace)
+    if backend == 'ros':
+        specs.check_block('simulator', blocks['simulator'], specs.SIMULATOR, specs.check_simulator)
+        specs.check_block('controller', blocks['controller'], specs.CONTROLLER, specs.check_controller)
+    optimiser = blocks['optimiser']
+    algorithm = optimiser.get('algorithm', specs.OPTIMISER['algorithm'].default)
+    if not isinstance(algorithm, str):
+        raise ValueError(f"optimiser: parameter 'algorithm' must be a string, got {algorithm!r}")
+    specs.check_block('optimiser', optimiser, specs.optimiser_table(algorithm), specs.check_optimiser)
+    model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
     return TuningSettings.from_parameters({**optimiser, 'output_dir': str(out)}, params, scenario)
 
 
+def check_namespace(namespace: str | None) -> str:
+    """The absolute namespace for ``--namespace`` (``w0`` is ``/w0``), or ValueError saying why not."""
+    if not namespace:
+        return '/'
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+    absolute = namespace if namespace.startswith('/') else '/' + namespace
+    try:
+        validate_namespace(absolute)
+    except InvalidNamespaceException as err:
+        why = ' '.join(str(err).split()).split(': ', 1)[-1]
+        raise ValueError(f'--namespace {namespace!r} is not a ROS namespace: {why}') from None
+    return absolute
+
+
+def check_output(out: Path) -> None:
+    """``--out`` must be a directory this process can write in (created if missing)."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f'--out {out} is not a directory')
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f'.dronetune-write-check-{os.getpid()}'
+        probe.write_bytes(b'')
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f'--out {out}: cannot write there ({err.strerror})') from None
+
+
+def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
+    """What the optimiser would refuse about the run directory, said before the nodes start."""
+    from .results import RunFiles
+    files = RunFiles(run_dir)
+    if resume and not files.checkpoint.exists():
+        files.read_checkpoint()  # raises the message: no checkpoint yet
+    if not resume and not overwrite and files.holds_run():
+        raise ValueError(f'{run_dir} already holds a run; continue it with --resume or replace it with --overwrite')
+
+
 def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'results', resume: bool = False,
-         namespace: str | None = None, cpu: int | None = None, progress=None) -> TuneResult:
+         namespace: str | None = None, cpu: int | None = None, progress=None, overwrite: bool = False) -> TuneResult:
     """Run one tuning with the node processes; ``progress(values)`` gets each progress message.
 
-    ``cpu`` is where the simulator and controller run (None: anywhere). A Ctrl-C or SIGTERM stops
-    the nodes (the checkpoint stays) and gives an interrupted result instead of an exception.
+    ``cpu`` is where the simulator and controller run (None: anywhere). A Ctrl-C, SIGTERM or SIGHUP
+    stops the nodes (the checkpoint stays) and gives an interrupted result instead of an exception.
+    Bad input raises ValueError before any node starts.
     """
     from .nodes.processes import start_node, stop_all
 
     experiment, out = Path(experiment), Path(out)
+    namespace = check_namespace(namespace)
     files = list(dict.fromkeys([config_file('quadrotor.yaml').resolve(), experiment.resolve()]))
-    run_dir = planned_run(files, out).run_dir  # a malformed experiment stops here, before any node starts
-    logs = out / 'logs' / ((namespace or '').strip('/').replace('/', '_') or 'root')
+    run_dir = planned_run(files, out, namespace, backend).run_dir
+    check_output(out)
+    check_run_dir(run_dir, resume, overwrite)
+    ns = None if namespace == '/' else namespace
+    logs = out / 'logs' / (namespace.strip('/').replace('/', '_') or 'root')
     procs, watcher, failure, interrupted = [], None, '', False
     start = time.monotonic()
-    with _sigterm_as_interrupt():
+    with _signals_as_interrupt():
         try:
             if backend == 'ros':
-                procs += [start_node(name, logs, files, namespace, cpu=cpu) for name in ('simulator', 'controller')]
-            optimiser = start_node('optimiser', logs, files, namespace,
-                                   {'output_dir': str(out), 'backend': backend, 'resume': resume})
+                procs += [start_node(name, logs, files, ns, cpu=cpu) for name in ('simulator', 'controller')]
+            optimiser = start_node('optimiser', logs, files, ns,
+                                   {'output_dir': str(out), 'backend': backend, 'resume': resume,
+                                    'overwrite': overwrite})
             procs.append(optimiser)
-            watcher = ProgressWatcher(namespace, progress or (lambda values: None))
+            watcher = ProgressWatcher(ns, progress or (lambda values: None))
             while optimiser.running:
                 watcher.spin(0.2)
                 dead = [p for p in procs[:-1] if not p.running]
                 if dead:
-                    failure = f'the {dead[0].node} node exited ({dead[0].returncode}): {dead[0].last_error()}'
+                    failure = dead[0].ending()
                     break
         except KeyboardInterrupt:
             interrupted = True
@@ -181,7 +250,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
                 signal.signal(signal.SIGINT, previous)
     code = 130 if interrupted else (1 if failure else procs[-1].returncode)
     if code and not interrupted and not failure:
-        failure = f'the optimiser stopped ({code}): {procs[-1].last_error()}'
+        failure = procs[-1].ending()
     return TuneResult(code, interrupted, run_dir, logs, time.monotonic() - start, failure)
 
 
@@ -192,13 +261,18 @@ def run(args) -> int:
     cpu = lockstep_cpu(args.lockstep_cpu)
     bar = ProgressBar()
     try:
-        result = tune(experiment, args.backend, args.out, args.resume, args.namespace, cpu, bar.update)
+        result = tune(experiment, args.backend, args.out, args.resume, args.namespace, cpu, bar.update,
+                      args.overwrite)
     finally:
         bar.close()
     where = result.run_dir
     if result.interrupted:
-        print(f'dronetune: interrupted; the checkpoint in {where} keeps the generations done '
-              '(continue with the same command and --resume)', file=sys.stderr)
+        if (where / 'checkpoint.npz').exists():
+            print(f'dronetune: interrupted; the checkpoint in {where} keeps the generations done '
+                  '(continue with the same command and --resume)', file=sys.stderr)
+        else:
+            print(f'dronetune: interrupted before the first generation was done; no checkpoint in {where}',
+                  file=sys.stderr)
         return 130
     if result.returncode:
         print(f'dronetune: error: {result.failure} (logs in {result.log_dir})', file=sys.stderr)

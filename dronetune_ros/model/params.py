@@ -7,6 +7,7 @@ shared by the simulator and controller nodes (or a plain mapping of those keys).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
@@ -27,6 +28,19 @@ GAIN_UPPER = np.array([20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0])
 
 #: ROS parameters that may stand in a ``/**`` block without being ours.
 _ROS_STANDARD_KEYS = frozenset({'use_sim_time'})
+#: Longest episode a scenario may ask for, and most control steps (a sane bound on a run's work).
+MAX_DURATION = 3600.0
+MAX_STEPS = 100_000_000
+
+
+class _RclLoader(yaml.SafeLoader):
+    """YAML as rcl reads a parameter file: a plain scalar that C's strtod reads (``1e3``, ``1.0e3``)
+    is a double, where YAML 1.1 would make it a string."""
+
+
+_RclLoader.add_implicit_resolver('tag:yaml.org,2002:float',
+                                 re.compile(r'^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$'),
+                                 list('-+0123456789.'))
 
 
 def _number(name: str, value, condition: str) -> float:
@@ -125,7 +139,11 @@ class Scenario:
         set_ = object.__setattr__
         set_(self, 'dt', _positive('dt', self.dt))
         set_(self, 'duration', _positive('duration', self.duration))
+        if self.duration > MAX_DURATION:
+            raise ValueError(f'duration must be at most {MAX_DURATION:g} s, got {self.duration!r}')
         steps = self.duration / self.dt
+        if steps > MAX_STEPS:
+            raise ValueError(f'duration {self.duration} with dt {self.dt} is {steps:.3g} steps; at most {MAX_STEPS:,}')
         if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
             raise ValueError(f'duration {self.duration} is not a whole number of steps of dt {self.dt}')
         if not isinstance(self.substeps, (int, np.integer)) or isinstance(self.substeps, bool) or self.substeps < 1:
@@ -187,14 +205,15 @@ def split_config(mapping: dict, source: str = 'parameters') -> tuple[QuadrotorPa
         raise ValueError(f'{source}: {err}') from None
 
 
-def read_param_file(path: str | Path) -> dict:
-    """Parse a ROS 2 parameter file into ``{node_name: {param: value}}``.
+def read_param_file(path: str | Path, strict: bool = False) -> dict:
+    """Parse a ROS 2 parameter file into ``{node_name: {param: value}}``, typed as rcl types it.
 
-    A plain mapping without ``ros__parameters`` is read as the ``/**`` block.
+    A plain mapping without ``ros__parameters`` is read as the ``/**`` block, unless ``strict``
+    (a file for the nodes, which rcl would refuse).
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.load(path.read_text(), Loader=_RclLoader)
     except OSError as err:
         raise ValueError(f'cannot read parameter file {str(path)!r}: {err.strerror}') from None
     except yaml.YAMLError as err:
@@ -207,6 +226,9 @@ def read_param_file(path: str | Path) -> dict:
     if not isinstance(data, dict):
         raise ValueError(f'{path}: expected a mapping at the top level, got {type(data).__name__}')
     if not any(isinstance(v, dict) and 'ros__parameters' in v for v in data.values()):
+        if strict:
+            raise ValueError(f'{path}: not a ROS 2 parameter file: no block holds ros__parameters '
+                             '(write "/**:\\n  ros__parameters:\\n    key: value")')
         return {'/**': data}
     blocks = {}
     for node, body in data.items():
