@@ -4,12 +4,16 @@ Both runs are ``dronetune tune`` runs of ``config/paper.yaml`` (aggregation BBO,
 30 iterations, 10 s at 100 Hz: 1,500 episodes, 30,000 lockstep steps for batches of 50) into a
 temporary directory. ``*_seconds_paper_run`` is the optimiser's run loop (generation 0 to the last
 tell, checkpoints included), without process start-up; the wall times with start-up are beside.
-The two runs' objectives are compared candidate by candidate.
+The two runs' objectives are compared candidate by candidate. While the ROS run goes, a probe in
+another thread asks each node for a parameter every 0.1 s and records how long the answers take
+(services must be answered within 100 ms at any time, episodes included).
 """
 from __future__ import annotations
 
 import json
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -30,13 +34,80 @@ def _objectives(run_dir: Path) -> np.ndarray:
     return np.column_stack([table[c] for c in OBJECTIVE_COLUMNS])
 
 
+class LatencyProbe:
+    """Asks the three nodes of the root namespace for a parameter every ``period`` s, in a thread of its
+    own with a ROS context of its own, and records the answer times in ms per node while the
+    optimiser reports its tuning running (not while the nodes start)."""
+
+    NODES = ('simulator', 'controller', 'optimiser')
+
+    def __init__(self, period: float = 0.1):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticStatus
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.signals import SignalHandlerOptions
+
+        from ..nodes.processes import localhost_dds
+        from ..nodes.simulator import RESULT_QOS
+        localhost_dds()
+        self.period, self.request = period, GetParameters.Request(names=['use_sim_time'])
+        self.context = rclpy.Context()
+        rclpy.init(args=[], context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node('dronetune_bench_probe', context=self.context)
+        self.clients = {n: self.node.create_client(GetParameters, f'{n}/get_parameters') for n in self.NODES}
+        self.running = False
+        self.node.create_subscription(DiagnosticStatus, 'optimiser/progress', self._on_progress, RESULT_QOS)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.ms = {n: [] for n in self.NODES}
+        self.stopped = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _on_progress(self, msg) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        self.running = values.get('state') == 'running' and int(values.get('generation', 0)) >= 1
+
+    def _run(self) -> None:
+        while not self.stopped.is_set():
+            for name, client in self.clients.items():
+                if not self.running or not client.service_is_ready():
+                    self.executor.spin_once(timeout_sec=0.01)
+                    continue
+                start = time.perf_counter()
+                future = client.call_async(self.request)
+                self.executor.spin_until_future_complete(future, timeout_sec=5.0)
+                if future.done() and self.running:
+                    self.ms[name].append((time.perf_counter() - start) * 1e3)
+                else:
+                    client.remove_pending_request(future)
+            self.stopped.wait(self.period)
+
+    def close(self) -> dict:
+        """Stop; per node: answers counted, median and worst answer time in ms."""
+        self.stopped.set()
+        self.thread.join(10.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+        return {n: {'answers': len(v), 'p50_ms': float(np.median(v)) if v else None,
+                    'max_ms': float(np.max(v)) if v else None} for n, v in self.ms.items()}
+
+
 def measure(experiment: Path, cpu: int | None) -> dict:
     """Run the experiment on both backends and return the figures."""
     from ..tune import tune
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-ros-') as tmp:
-        runs = {}
+        runs, latency = {}, {}
         for backend in ('ros', 'inprocess'):
-            result = tune(experiment, backend, Path(tmp) / backend, cpu=cpu)
+            probe = LatencyProbe() if backend == 'ros' else None
+            try:
+                result = tune(experiment, backend, Path(tmp) / backend, cpu=cpu)
+            finally:
+                if probe is not None:
+                    latency = probe.close()
             if result.returncode:
                 raise ValueError(f'the {backend} run failed: {result.failure or result.returncode}')
             runs[backend] = (result, result.summary())
@@ -59,6 +130,8 @@ def measure(experiment: Path, cpu: int | None) -> dict:
         'lockstep_cpu': cpu,
         'max_abs_objective_diff': float(np.max(np.abs(F_ros - F_in))) if F_ros.shape == F_in.shape else None,
         'same_front': same_front,
+        'service_latency_ms': latency,
+        'service_latency_max_ms': max((v['max_ms'] or 0.0) for v in latency.values()),
         'goal_seconds': GOAL_SECONDS,
         'meets_goal': s_ros['seconds']['run'] <= GOAL_SECONDS,
     }
@@ -82,4 +155,7 @@ def run(args) -> int:
     print(f'  ratio ROS / in process {f["ratio_ros_to_inprocess"]:6.1f}')
     print(f'  lockstep              {f["lockstep_steps_per_s"]:7.0f} steps/s  ({f["lockstep_ms_per_step"]:.3f} ms per step)')
     print(f'  same objectives: max |diff| {f["max_abs_objective_diff"]}; same front: {f["same_front"]}')
+    answers = ', '.join(f'{n} {v["answers"]} answers, median {v["p50_ms"] or 0:.1f} ms, worst {v["max_ms"] or 0:.1f} ms'
+                        for n, v in f['service_latency_ms'].items())
+    print(f'  get_parameters during the run: {answers} (goal: within 100 ms)')
     return 0

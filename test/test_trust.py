@@ -1,0 +1,441 @@
+"""Trust (issue 8): no silent wrong numbers, no code from a checkpoint, no lost results, nodes that stay up.
+
+Every test drives real processes as a user meets them: ``dronetune`` commands and node processes in
+namespaces of their own, parameter and service clients, a stranger publishing on the same domain,
+signals to the real process tree, hostile files. Each failed on the code before the fix.
+"""
+import json
+import math
+import os
+import pickle
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, model_of, objectives, start, wait_for,
+                     write_params)
+
+from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, BatchController
+from dronetune_ros.nodes.messages import COMMAND, STATE, pack, unpack
+from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
+
+HERE = Path(__file__).resolve().parent
+
+
+def tune_command(exp: Path, out: Path, *extra) -> list:
+    return ['-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out', str(out), *extra]
+
+
+def same_rows_as_inprocess(exp: Path, run_dir: Path, tmp_path: Path) -> None:
+    """The run's evaluations equal, row for row, the uninterrupted in-process run of the experiment."""
+    want = expected_run(exp, tmp_path / f'expected_{run_dir.parent.name}')
+    got, ref = objectives(run_dir), objectives(want.run_dir)
+    assert got.shape == ref.shape and np.array_equal(got, ref)
+    assert (run_dir / 'front.csv').read_text() == (want.run_dir / 'front.csv').read_text()
+
+
+# -- 1. orphaned nodes -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize('sig', [signal.SIGKILL, signal.SIGHUP])
+def test_nodes_die_with_a_killed_tune_and_the_next_run_is_exact(tmp_path, processes, sig):
+    exp = experiment(tmp_path, 'orphan', 5, simulator={'realtime_factor': 2.0})
+    first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/orphan'))
+    wait_for(lambda: (tmp_path / 'first' / 'nsbbo_seed5' / 'history.csv').exists(), 90, 'the first generation')
+    first.send_signal(sig)  # the terminal closed (SIGHUP) or the process was killed (SIGKILL)
+    first.wait(30)
+    wait_for(lambda: not leftovers(tmp_path), 10, 'every node of the killed run to end')
+    second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/orphan'))
+    _, err = second.communicate(timeout=120)
+    assert second.returncode == 0, err
+    same_rows_as_inprocess(exp, tmp_path / 'second' / 'nsbbo_seed5', tmp_path)
+
+
+# -- 2. two runs in one namespace -----------------------------------------------------------------------
+
+def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_exact(tmp_path, processes):
+    exp = experiment(tmp_path, 'twice', 6, simulator={'realtime_factor': 2.0})
+    first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/twice'))
+    wait_for(lambda: (tmp_path / 'first' / 'nsbbo_seed6' / 'history.csv').exists(), 90, 'the first generation')
+    second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/twice'))
+    _, err2 = second.communicate(timeout=120)
+    assert second.returncode != 0
+    assert "namespace '/twice'" in err2 and 'already' in err2, err2
+    assert not (tmp_path / 'second' / 'nsbbo_seed6' / 'evaluations.csv').exists()
+    _, err1 = first.communicate(timeout=120)
+    assert first.returncode == 0, err1
+    same_rows_as_inprocess(exp, tmp_path / 'first' / 'nsbbo_seed6', tmp_path)
+
+
+# -- 3. foreign messages ------------------------------------------------------------------------------------
+
+def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_path, processes):
+    exp = experiment(tmp_path, 'stranger', 7, optimiser={'max_retries': 1})
+    out = tmp_path / 'out'
+    stranger = processes.python(str(HERE / 'rogue.py'), '/stranger', '4')
+    tune = processes.python(*tune_command(exp, out, '--namespace', '/stranger'))
+    _, err = tune.communicate(timeout=180)
+    stranger.send_signal(signal.SIGINT)
+    run_dir = out / 'nsbbo_seed7'
+    if tune.returncode == 0:
+        same_rows_as_inprocess(exp, run_dir, tmp_path)
+    else:
+        assert 'publisher' in err and "'/stranger/" in err, err
+        assert not (run_dir / 'evaluations.csv').exists()
+
+
+# -- 4. a NaN in a state ------------------------------------------------------------------------------------
+
+def test_a_non_finite_state_never_enters_the_controller(tmp_path, processes, probe):
+    files = [QUADROTOR, write_params(tmp_path / 'c.yaml', {'/**/controller': {'batch_size': 2}})]
+    params, scenario = model_of(*files)
+    start(processes, tmp_path, 'controller', files, '/nan')
+    p = probe('/nan')
+    got = []
+    p.node.create_subscription(Float64MultiArray, 'controller/command', got.append, LOCKSTEP_QOS)
+    states = p.node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
+    p.spin_until(lambda: states.get_subscription_count() > 0, 30, 'the controller to subscribe')
+    x = np.repeat(scenario.initial_state()[None, :], 2, axis=0)
+    poisoned = x.copy()
+    poisoned[1, 7] = math.nan
+    law = BatchController(params, scenario, np.repeat(CONVENTIONAL_GAINS[None, :], 2, axis=0))  # never given the NaN
+    for step, batch in enumerate((x, poisoned, x)):
+        count = len(got)
+        # Sent again until answered: the controller may ignore states while it checks its namespace.
+        p.spin_until(lambda: len(got) > count or states.publish(pack(STATE, [11, step], batch)), 30, f'command {step}')
+        header, command = unpack(got[-1], COMMAND, 2)
+        assert header[:2].tolist() == [11.0, float(step)]
+        expected = law.compute(x)
+        if step == 1:
+            assert np.array_equal(command[0], expected[0])  # the finite drone is answered as usual
+        else:
+            assert np.all(np.isfinite(command)) and np.array_equal(command, expected)
+
+
+# -- 5. a checkpoint that runs code ------------------------------------------------------------------------
+
+class _Payload:
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.touch, (Path(self.marker),))
+
+
+def _inprocess_experiment(tmp_path: Path, seed: int = 2) -> Path:
+    return write_params(tmp_path / 'inproc.yaml', {
+        '/**': {'duration': 0.5},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 6, 'iterations': 4, 'seed': seed}})
+
+
+@pytest.mark.parametrize('name', ['checkpoint.pkl', 'checkpoint.npz'])
+def test_a_crafted_checkpoint_cannot_run_code_on_resume(tmp_path, name):
+    from dronetune_ros.cli import main
+    exp, out = _inprocess_experiment(tmp_path), tmp_path / 'out'
+    run_dir = out / 'nsbbo_seed2'
+    run_dir.mkdir(parents=True)
+    marker = tmp_path / 'code_ran'
+    payload = pickle.dumps({'fingerprint': {}, 'algorithm': _Payload(marker), 'seconds': {}})
+    if name.endswith('.npz'):
+        with open(run_dir / name, 'wb') as stream:
+            np.savez(stream, meta=np.array([_Payload(marker)], dtype=object), X=np.zeros((1, 8)))
+    else:
+        (run_dir / name).write_bytes(payload)
+    code = main(['tune', '--backend', 'inprocess', '--params-file', str(exp), '--out', str(out), '--resume'])
+    assert not marker.exists()
+    assert code == 2
+
+
+def _stopped_inprocess_run(tmp_path, processes, seed: int, sig) -> tuple:
+    """(experiment, out, run_dir) of an in-process tune stopped by ``sig`` after its first checkpoint."""
+    exp, out = _inprocess_experiment(tmp_path, seed=seed), tmp_path / 'out'
+    run_dir = out / f'nsbbo_seed{seed}'
+    tune = processes.python(*tune_command(exp, out, '--backend', 'inprocess'))
+    wait_for(lambda: (run_dir / 'history.csv').exists(), 60, 'a checkpoint')
+    tune.send_signal(sig)
+    tune.communicate(timeout=60)
+    return exp, out, run_dir
+
+
+def test_resume_from_the_data_only_checkpoint_is_bit_identical(tmp_path, processes):
+    exp, out, run_dir = _stopped_inprocess_run(tmp_path, processes, 3, signal.SIGINT)
+    resumed = processes.python(*tune_command(exp, out, '--backend', 'inprocess', '--resume'))
+    _, err = resumed.communicate(timeout=60)
+    assert resumed.returncode == 0, err
+    assert not list(run_dir.glob('*.pkl'))
+    same_rows_as_inprocess(exp, run_dir, tmp_path)
+    mode = (run_dir / 'checkpoint.npz').stat().st_mode & 0o777
+    assert not mode & 0o022  # neither group- nor world-writable, whatever the umask
+
+
+# -- 6. parameters set while the nodes run ------------------------------------------------------------------
+
+#: A valid new value for every writable parameter of every node (the test fails if a node has more).
+WRITABLE = {
+    'simulator': {'command_timeout': 2.0, 'realtime_factor': 1.0, 'use_sim_time': False},
+    'controller': {**{name: [7.0] for name in GAIN_NAMES + KI_NAMES}, 'gains_id': 5.0, 'use_sim_time': False},
+    'optimiser': {'use_sim_time': False},
+}
+
+
+def _value(msg):
+    return {ParameterType.PARAMETER_DOUBLE: lambda: msg.double_value, ParameterType.PARAMETER_BOOL: lambda: msg.bool_value,
+            ParameterType.PARAMETER_DOUBLE_ARRAY: lambda: list(msg.double_array_value)}[msg.type]()
+
+
+def test_every_writable_parameter_of_every_node_can_be_set_while_it_runs(tmp_path, processes, probe):
+    # In /params the test drives the simulator and controller itself (1 s episodes in real time), so
+    # nothing else sets the gains; in /params_opt an optimiser tunes through its own pair, slowly.
+    exp = experiment(tmp_path, 'params', 8, simulator={'realtime_factor': 1.0},
+                     optimiser={'output_dir': str(tmp_path / 'out')})
+    procs = {node: start(processes, tmp_path, node, [QUADROTOR, exp], '/params')[0]
+             for node in ('simulator', 'controller')}
+    (tmp_path / 'opt').mkdir()
+    tuning = {node: start(processes, tmp_path / 'opt', node, [QUADROTOR, exp], '/params_opt')[0]
+              for node in ('simulator', 'controller', 'optimiser')}
+    procs['optimiser'] = tuning['optimiser']
+    p = probe('/params')
+    wait_for(log_has(tmp_path / 'opt' / 'optimiser.log', 'starting nsbbo'), 60, 'the tuning to start')
+    reset = p.node.create_client(Trigger, 'simulator/reset')
+    for node, values in WRITABLE.items():
+        name_of = f'/params_opt/{node}' if node == 'optimiser' else node
+        setter = p.node.create_client(SetParameters, f'{name_of}/set_parameters')
+        getter = p.node.create_client(GetParameters, f'{name_of}/get_parameters')
+        names = p.call(p.node.create_client(ListParameters, f'{name_of}/list_parameters'),
+                       ListParameters.Request()).result.names
+        described = p.call(p.node.create_client(DescribeParameters, f'{name_of}/describe_parameters'),
+                           DescribeParameters.Request(names=names)).descriptors
+        assert {d.name for d in described if not d.read_only} == set(values), node
+        for name, value in values.items():
+            p.call(reset, Trigger.Request())  # an episode under way (or refused: one already is)
+            reply = p.call(setter, SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()]))
+            assert reply.results[0].successful, (node, name, reply.results[0].reason)
+            assert _value(p.call(getter, GetParameters.Request(names=[name])).values[0]) == value, (node, name)
+        time.sleep(0.5)
+        assert procs[node].poll() is None, node
+
+
+# -- 7. services during an episode -------------------------------------------------------------------------
+
+def test_services_are_answered_during_an_episode_and_a_reset_then_is_refused(tmp_path, processes, probe):
+    # A 600 s episode at full speed lasts tens of seconds of wall time.
+    files = [QUADROTOR, write_params(tmp_path / 'long.yaml', {
+        '/**': {'duration': 600.0}, '/**/simulator': {'batch_size': 2, 'publish_clock': False},
+        '/**/controller': {'batch_size': 2}})]
+    for node in ('simulator', 'controller'):
+        start(processes, tmp_path, node, files, '/busy')
+    p = probe('/busy')
+    results = []
+    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
+    reset = p.node.create_client(Trigger, 'simulator/reset')
+    get = {node: p.node.create_client(GetParameters, f'{node}/get_parameters') for node in ('simulator', 'controller')}
+    deadline = time.monotonic() + 60
+    while not (answer := p.call(reset, Trigger.Request())).success:  # refused until the controller is there
+        assert time.monotonic() < deadline, answer.message
+        time.sleep(0.2)
+    time.sleep(1.0)
+    for node, client in get.items():
+        assert p.call(client, GetParameters.Request(names=['dt']), timeout=90).values[0].double_value == 0.01
+        assert not results, f'the {node} answered only after the episode'
+    busy = p.call(reset, Trigger.Request(), timeout=90)
+    assert not busy.success and 'running' in busy.message
+    assert not results
+
+
+# -- 8. an empty discovery range --------------------------------------------------------------------------
+
+def _rtps_packets_on(interface: str, seconds_until, packets: list) -> None:
+    sock = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.ntohs(0x0003))
+    sock.bind((interface, 0))
+    sock.settimeout(0.2)
+    while not seconds_until():
+        try:
+            data = sock.recv(65535)
+        except socket.timeout:
+            continue
+        if b'RTPS' in data:
+            packets.append(len(data))
+    sock.close()
+
+
+def _external_interface() -> str | None:
+    for name in sorted(os.listdir('/sys/class/net')):
+        if name != 'lo' and (Path('/sys/class/net') / name / 'operstate').read_text().strip() == 'up':
+            return name
+    return None
+
+
+def test_an_empty_discovery_range_keeps_dds_on_loopback(tmp_path, processes):
+    interface = _external_interface()
+    if interface is None:
+        pytest.skip('no network interface besides loopback is up')
+    try:
+        socket.socket(socket.AF_PACKET, socket.SOCK_RAW).close()
+    except PermissionError:
+        pytest.skip('capturing packets needs CAP_NET_RAW')
+    exp = experiment(tmp_path, 'range', 9)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='')
+    packets, done = [], threading.Event()
+    capture = threading.Thread(target=_rtps_packets_on, args=(interface, done.is_set, packets))
+    capture.start()
+    try:
+        tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/range'), env=env)
+        _, err = tune.communicate(timeout=120)
+    finally:
+        done.set()
+        capture.join()
+    assert tune.returncode == 0, err
+    assert packets == [], f'{len(packets)} RTPS packets left on {interface}'
+
+
+# -- 9. results and checkpoints that are easy to lose -------------------------------------------------------
+
+def test_a_finished_run_is_not_overwritten_unless_asked_and_resume_needs_a_checkpoint(tmp_path, capsys):
+    from dronetune_ros.cli import main
+    exp, out = _inprocess_experiment(tmp_path), tmp_path / 'out'
+    args = ['tune', '--backend', 'inprocess', '--params-file', str(exp), '--out', str(out)]
+    assert main(args) == 0
+    summary = (out / 'nsbbo_seed2' / 'summary.json').read_text()
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert '--overwrite' in err and '--resume' in err and 'nsbbo_seed2' in err
+    assert (out / 'nsbbo_seed2' / 'summary.json').read_text() == summary
+    assert main([*args, '--overwrite']) == 0
+    assert main(['tune', '--backend', 'inprocess', '--params-file', str(exp), '--out', str(tmp_path / 'typo'),
+                 '--resume']) == 2
+    assert 'no checkpoint' in capsys.readouterr().err
+    assert not (tmp_path / 'typo' / 'nsbbo_seed2').exists()
+
+
+# -- 10. long episodes -------------------------------------------------------------------------------------
+
+def test_episodes_longer_than_the_episode_timeout_finish(tmp_path, processes):
+    # 1 s episodes at 0.4 x real time take 2.5 s each, far beyond a 1 s episode_timeout: the simulator
+    # reports progress, so nothing times out.
+    exp = experiment(tmp_path, 'slow', 10, simulator={'realtime_factor': 0.4},
+                     optimiser={'population_size': 4, 'iterations': 2, 'episode_timeout': 1.0, 'max_retries': 1})
+    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/slow'))
+    _, err = tune.communicate(timeout=120)
+    assert tune.returncode == 0, err
+    same_rows_as_inprocess(exp, tmp_path / 'out' / 'nsbbo_seed10', tmp_path)
+
+
+# -- 11. bad input, before any node starts ------------------------------------------------------------------
+
+def _bad(tmp_path, case):
+    good = {'/**/simulator': {'batch_size': 4}, '/**/controller': {'batch_size': 4},
+            '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 4, 'iterations': 1}}
+    out, extra, text = tmp_path / 'out', [], None
+    if case == 'out is a file':
+        out.write_text('not a directory')
+    elif case == 'out unwritable':
+        out = Path('/proc/dronetune-cannot-write-here')
+    elif case in ('namespace /w0/', 'namespace bad ns'):
+        extra = ['--namespace', case.split(' ', 1)[1]]
+    elif case == 'unknown simulator key':
+        good['/**/simulator']['realtime_factr'] = 1.0
+    elif case == 'dt: 1':
+        good['/**'] = {'dt': 1}
+    elif case == 'batch_size: 0':
+        good['/**/simulator']['batch_size'] = 0
+    elif case == 'no ros__parameters':
+        text = 'optimiser:\n  algorithm: nsbbo\n'
+    exp = tmp_path / 'exp.yaml'
+    if text is None:
+        write_params(exp, good)
+    else:
+        exp.write_text(text)
+    return exp, out, extra
+
+
+BAD_CASES = {
+    'out is a file': 'is not a directory', 'out unwritable': 'cannot write', 'namespace /w0/': "'/w0/'",
+    'namespace bad ns': "'bad ns'", 'unknown simulator key': "'realtime_factr'", 'dt: 1': "'dt' must be a double",
+    'batch_size: 0': "'batch_size' must be >= 1", 'no ros__parameters': 'ros__parameters',
+}
+
+
+@pytest.mark.parametrize('case', sorted(BAD_CASES))
+def test_bad_input_is_one_line_and_exit_2_before_any_node_starts(tmp_path, case):
+    exp, out, extra = _bad(tmp_path, case)
+    run = subprocess.run([sys.executable, *tune_command(exp, out, *extra)], capture_output=True, text=True,
+                         timeout=60, env=dict(os.environ))
+    assert run.returncode == 2, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('dronetune: error:') and BAD_CASES[case] in lines[0], run.stderr
+    assert not (tmp_path / 'out' / 'logs').exists()
+
+
+def test_values_rcl_reads_as_doubles_are_doubles(tmp_path):
+    from dronetune_ros.model import read_param_file
+    path = tmp_path / 'floats.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    duration: 1.0e1\n    dt: 1e-2\n    mass: .468\n    substeps: 1\n')
+    block = read_param_file(path)['/**']
+    assert block == {'duration': 10.0, 'dt': 0.01, 'mass': 0.468, 'substeps': 1}
+    assert [type(v) for v in block.values()] == [float, float, float, int]
+
+
+def test_a_killed_node_is_reported_as_killed(tmp_path, processes):
+    exp = experiment(tmp_path, 'killed', 12, simulator={'realtime_factor': 2.0}, optimiser={'max_retries': 0})
+    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/killed'))
+    wait_for(lambda: (tmp_path / 'out' / 'nsbbo_seed12' / 'history.csv').exists(), 90, 'the first generation')
+    controller = [pid for pid in leftovers(tmp_path) if b'nodes.controller' in Path(f'/proc/{pid}/cmdline').read_bytes()]
+    os.kill(controller[0], signal.SIGKILL)
+    _, err = tune.communicate(timeout=60)
+    assert tune.returncode == 1
+    assert 'the controller node was killed by SIGKILL' in err, err
+
+
+# -- 12. interrupts ----------------------------------------------------------------------------------------
+
+def test_simulate_refuses_an_absurd_duration_and_stops_on_ctrl_c(tmp_path, processes):
+    huge = write_params(tmp_path / 'huge.yaml', {'/**': {'duration': 1.0e7}})
+    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'simulate', '--params-file', str(huge)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and 'duration' in run.stderr
+    long = write_params(tmp_path / 'long.yaml', {'/**': {'duration': 3600.0, 'dt': 1.0e-4}})
+    sim = processes.python('-m', 'dronetune_ros.cli', 'simulate', '--params-file', str(long))
+    time.sleep(3.0)
+    sim.send_signal(signal.SIGINT)
+    start_wait = time.monotonic()
+    out, err = sim.communicate(timeout=60)
+    assert sim.returncode == 130 and 'interrupted' in err and 'cost' not in out
+    assert time.monotonic() - start_wait < 5.0
+
+
+def test_an_interrupt_during_the_final_writes_never_leaves_a_complete_summary(tmp_path, monkeypatch):
+    from dronetune_ros.results import RunFiles
+    from dronetune_ros.run import Tuning, TuningSettings
+    settings = TuningSettings(algorithm='nsbbo', options={'population_size': 4, 'iterations': 2},
+                              output_dir=str(tmp_path))
+    tuning = Tuning(settings)
+    while not tuning.done:
+        tuning.step()
+
+    def interrupted(self, path, figure):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(RunFiles, 'write_figure', interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        tuning.finish()
+    summary = tuning.files.summary
+    assert not summary.exists() or json.loads(summary.read_text())['complete'] is False
+    assert not list(tuning.files.dir.glob('.*.tmp'))
+
+
+def test_stale_temporary_files_of_a_killed_run_are_cleaned_up(tmp_path, processes):
+    exp, out, run_dir = _stopped_inprocess_run(tmp_path, processes, 4, signal.SIGKILL)
+    (run_dir / '.history.csv.x1y2.tmp').write_text('half a file')  # what a SIGKILL mid-write leaves
+    resumed = processes.python(*tune_command(exp, out, '--backend', 'inprocess', '--resume'))
+    _, err = resumed.communicate(timeout=60)
+    assert resumed.returncode == 0, err
+    assert not list(run_dir.glob('.*.tmp'))
