@@ -23,6 +23,10 @@ from .optim.drone import DroneTuningProblem
 from .optim.selection import METHODS, select
 from .results import RunFiles, atomic_write, gains_block, history_csv, model_block, parameter_file, points_csv, ros_value
 
+class RunDirectoryError(ValueError):
+    """The run directory holds a run nobody asked to resume or overwrite, or has nothing to resume."""
+
+
 #: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
 RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id')
 
@@ -41,7 +45,9 @@ class TuningSettings:
     ``options`` are the algorithm's parameters (``population_size`` and ``iterations`` among them);
     aggregation algorithms take their ``weights`` from the scenario. ``initial_gains`` holds one or
     more gain sets (8 values each) seeding the first population. ``run_id`` defaults to
-    ``<algorithm>_seed<seed>``, so that a stopped run resumes under the same name.
+    ``<algorithm>_seed<seed>``, so that a stopped run resumes under the same name, behind the ROS
+    ``namespace`` of the optimiser (``/w0`` gives ``w0_<algorithm>_seed<seed>``), so that tunings
+    side by side never share a directory.
     """
 
     algorithm: str = 'aggregate_bbo'
@@ -55,6 +61,7 @@ class TuningSettings:
     run_id: str = ''
     params: QuadrotorParams = QuadrotorParams()
     scenario: Scenario = Scenario()
+    namespace: str = '/'
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -78,19 +85,21 @@ class TuningSettings:
             raise ValueError(f'selection must be one of {", ".join(METHODS)}, got {self.selection!r}')
         if not isinstance(self.output_dir, str) or not self.output_dir:
             raise ValueError(f'output_dir must be a directory name, got {self.output_dir!r}')
-        run_id = self.run_id or f'{self.algorithm}_seed{self.seed}'
+        prefix = self.namespace.strip('/').replace('/', '_')
+        run_id = self.run_id or f'{prefix + "_" if prefix else ""}{self.algorithm}_seed{self.seed}'
         if Path(run_id).name != run_id or run_id in ('.', '..'):
             raise ValueError(f'run_id must be a plain directory name, got {run_id!r}')
         set_(self, 'run_id', run_id)
 
     @classmethod
-    def from_parameters(cls, values: dict, params: QuadrotorParams, scenario: Scenario) -> 'TuningSettings':
+    def from_parameters(cls, values: dict, params: QuadrotorParams, scenario: Scenario,
+                        namespace: str = '/') -> 'TuningSettings':
         """Settings from the optimiser's flat parameters (run keys plus the algorithm's; others ignored)."""
         algorithm = values.get('algorithm', cls.algorithm)
         names = algorithm_parameters(algorithm)  # raises for an unknown algorithm
         options = {k: values[k] for k in names if k in values and k != 'weights'}
         run = {k: (tuple(values[k]) if isinstance(values[k], list) else values[k]) for k in RUN_KEYS if k in values}
-        return cls(**run, options=options, params=params, scenario=scenario)
+        return cls(**run, options=options, params=params, scenario=scenario, namespace=namespace)
 
     def algorithm_options(self) -> dict:
         options = dict(self.options)
@@ -157,14 +166,18 @@ class Tuning:
         self.seconds = {'run': 0.0, 'evaluation': 0.0}
         self.resumed = resume
         if resume:
+            if not self.files.checkpoint.exists():
+                try:
+                    self.files.read_checkpoint()
+                except ValueError as err:
+                    raise RunDirectoryError(str(err)) from None
             meta, X, F, sizes = self.files.read_checkpoint()
             _same_settings(meta.get('fingerprint', {}), s.fingerprint(), self.files.checkpoint)
             self.algorithm = self._new_algorithm()
             self._replay(X, F, sizes, meta)
         else:
             if self.files.holds_run() and not overwrite:
-                raise ValueError(f'{self.files.dir} already holds a run; continue it with --resume (resume: true) '
-                                 'or replace it with --overwrite (overwrite: true)')
+                raise RunDirectoryError(f'{self.files.dir} already holds a run; resume it or overwrite it')
             self.algorithm = self._new_algorithm()
             for path in self.files.results:
                 path.unlink(missing_ok=True)
@@ -341,4 +354,4 @@ def eta_seconds(elapsed: float, done: int, total: int) -> float:
     return elapsed / done * (total - done) if done else math.nan
 
 
-__all__ = ['TuningSettings', 'Tuning', 'Outcome', 'RUN_KEYS', 'eta_seconds']
+__all__ = ['TuningSettings', 'Tuning', 'Outcome', 'RunDirectoryError', 'RUN_KEYS', 'eta_seconds']

@@ -37,6 +37,8 @@ def add_arguments(parser) -> None:
     parser.add_argument('--out', default='results', help='output directory (default: results)')
     parser.add_argument('--resume', action='store_true', help='continue a stopped run from its checkpoint')
     parser.add_argument('--overwrite', action='store_true', help='replace a run already in the run directory')
+    parser.add_argument('--record', action='store_true',
+                        help="write each generation's best episode as a rosbag2 bag (MCAP) in the run directory")
     parser.add_argument('--namespace', help='ROS namespace of the nodes (e.g. /w0), for runs side by side')
     parser.add_argument('--lockstep-cpu', type=int, default=None,
                         help='CPU shared by the simulator and controller (default: the last one; -1: any)')
@@ -162,7 +164,7 @@ def planned_run(files, out: Path, namespace: str = '/', backend: str = 'ros'):
     specs.check_block('optimiser', optimiser, specs.optimiser_table(algorithm), specs.check_optimiser)
     model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
-    return TuningSettings.from_parameters({**optimiser, 'output_dir': str(out)}, params, scenario)
+    return TuningSettings.from_parameters({**optimiser, 'output_dir': str(out)}, params, scenario, namespace)
 
 
 def check_namespace(namespace: str | None) -> str:
@@ -204,7 +206,8 @@ def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
 
 
 def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'results', resume: bool = False,
-         namespace: str | None = None, cpu: int | None = None, progress=None, overwrite: bool = False) -> TuneResult:
+         namespace: str | None = None, cpu: int | None = None, progress=None, overwrite: bool = False,
+         record: bool = False) -> TuneResult:
     """Run one tuning with the node processes; ``progress(values)`` gets each progress message.
 
     ``cpu`` is where the simulator and controller run (None: anywhere). A Ctrl-C, SIGTERM or SIGHUP
@@ -229,7 +232,8 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
                 procs += [start_node(name, logs, files, ns, cpu=cpu) for name in ('simulator', 'controller')]
             optimiser = start_node('optimiser', logs, files, ns,
                                    {'output_dir': str(out), 'backend': backend, 'resume': resume,
-                                    'overwrite': overwrite})
+                                    'overwrite': overwrite, 'launcher': 'dronetune tune',
+                                    **({'record': True} if record else {})})
             procs.append(optimiser)
             watcher = ProgressWatcher(ns, progress or (lambda values: None))
             while optimiser.running:
@@ -262,7 +266,7 @@ def run(args) -> int:
     bar = ProgressBar()
     try:
         result = tune(experiment, args.backend, args.out, args.resume, args.namespace, cpu, bar.update,
-                      args.overwrite)
+                      args.overwrite, args.record)
     finally:
         bar.close()
     where = result.run_dir

@@ -1,8 +1,8 @@
 """A colcon build of the package in a temporary workspace, run the way ``ros2 run`` finds it.
 
-PyPI colcon writes no prefix hook for the venv, so the environment points ``AMENT_PREFIX_PATH`` at
-the install prefix and ``PYTHONPATH`` at its site-packages (design §7). The executables are then
-resolved as ``ros2 run dronetune_ros NAME`` resolves them: package prefix + ``lib/dronetune_ros/NAME``.
+The environment is what ``source install/setup.bash`` gives (colcon-ros writes the
+``ament_prefix_path`` and ``pythonpath`` hooks), and the executables are resolved as
+``ros2 run dronetune_ros NAME`` resolves them: package prefix + ``lib/dronetune_ros/NAME``.
 """
 import os
 import shutil
@@ -30,8 +30,11 @@ def test_colcon_build_installs_executables_that_run_a_tuning(tmp_path, processes
     assert build.returncode == 0, build.stdout + build.stderr
 
     prefix = tmp_path / 'ws' / 'install' / 'dronetune_ros'
-    env = dict(os.environ, AMENT_PREFIX_PATH=str(prefix),
-               PYTHONPATH=str(prefix / 'lib' / f'python{sys.version_info.major}.{sys.version_info.minor}' / 'site-packages'))
+    sourced = subprocess.run(['bash', '-c', 'source install/setup.bash && env -0'], cwd=tmp_path / 'ws',
+                             capture_output=True, check=True, env={k: v for k, v in os.environ.items()
+                                                                   if k not in ('AMENT_PREFIX_PATH', 'PYTHONPATH')})
+    env = dict(line.split('=', 1) for line in sourced.stdout.decode().split('\0') if '=' in line)
+    assert env['AMENT_PREFIX_PATH'] == str(prefix)
     probe = subprocess.run([sys.executable, '-c', 'import dronetune_ros\n'
                             'from ament_index_python.packages import get_package_prefix, get_package_share_directory\n'
                             "print(get_package_prefix('dronetune_ros'))\n"
@@ -57,4 +60,4 @@ def test_colcon_build_installs_executables_that_run_a_tuning(tmp_path, processes
     _, err = procs['optimiser'].communicate(timeout=120)
     assert procs['optimiser'].returncode == 0, err
     assert 'done: 8 evaluations' in err
-    assert (tmp_path / 'out' / 'vepso_seed1' / 'best_gains.yaml').exists()
+    assert (tmp_path / 'out' / 'colcon_vepso_seed1' / 'best_gains.yaml').exists()  # the namespace leads the run id

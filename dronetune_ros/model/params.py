@@ -33,12 +33,12 @@ MAX_DURATION = 3600.0
 MAX_STEPS = 100_000_000
 
 
-class _RclLoader(yaml.SafeLoader):
+class RclLoader(yaml.SafeLoader):
     """YAML as rcl reads a parameter file: a plain scalar that C's strtod reads (``1e3``, ``1.0e3``)
     is a double, where YAML 1.1 would make it a string."""
 
 
-_RclLoader.add_implicit_resolver('tag:yaml.org,2002:float',
+RclLoader.add_implicit_resolver('tag:yaml.org,2002:float',
                                  re.compile(r'^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$'),
                                  list('-+0123456789.'))
 
@@ -213,7 +213,7 @@ def read_param_file(path: str | Path, strict: bool = False) -> dict:
     """
     path = Path(path)
     try:
-        data = yaml.load(path.read_text(), Loader=_RclLoader)
+        data = yaml.load(path.read_text(), Loader=RclLoader)
     except OSError as err:
         raise ValueError(f'cannot read parameter file {str(path)!r}: {err.strerror}') from None
     except yaml.YAMLError as err:

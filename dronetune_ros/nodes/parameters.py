@@ -7,12 +7,46 @@ file stops the node at start instead of being ignored.
 """
 from __future__ import annotations
 
+import yaml
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException
+from rclpy.parameter import Parameter
 
 from ..model import QuadrotorParams, Scenario, split_config
+from ..model.params import RclLoader
 from ..results import ros_value
 from .specs import MODEL, STANDARD_KEYS, TYPE_NAMES, Spec
+
+#: ``--ros-args`` options that take a value (the value is not an argument of its own).
+_WITH_VALUE = {'-r', '--remap', '--params-file', '-e', '--enclave', '--log-level', '--log-config-file',
+               '--log-file-name'}
+
+
+def command_line_parameters(argv) -> dict:
+    """The ``-p name:=value`` parameters of the ``--ros-args`` sections of ``argv``, typed as rcl types
+    them (the value is YAML), later ones winning."""
+    out, ros, tokens = {}, False, iter(argv)
+    for token in tokens:
+        if token == '--ros-args':
+            ros = True
+        elif token == '--':
+            ros = False
+        elif ros and token in ('-p', '--param'):
+            name, sep, text = next(tokens, '').partition(':=')
+            if sep and name:
+                out[name] = yaml.load(text, Loader=RclLoader)
+        elif ros and token in _WITH_VALUE:
+            next(tokens, None)
+    return out
+
+
+def prefer_command_line(node, argv) -> None:
+    """Make ``-p`` values win over every parameter file. rcl applies a node's blocks in the order their
+    names first appear, so a ``/**/optimiser`` block read after a ``/**`` block (where ``-p`` values
+    go) would silently beat ``-p name:=value``; this puts the command line back on top."""
+    for name, value in command_line_parameters(argv).items():
+        if value is not None:
+            node._parameter_overrides[name] = Parameter(name, value=value)
 
 
 def declare(node, name: str, default, description: str, *, read_only: bool = True, constraints: str = ''):
@@ -61,4 +95,5 @@ def reject_unknown(node) -> None:
                          f'(known: {", ".join(sorted(node._parameters))})')
 
 
-__all__ = ['Spec', 'declare', 'declare_table', 'declare_identity', 'declare_model', 'reject_unknown']
+__all__ = ['Spec', 'command_line_parameters', 'prefer_command_line', 'declare', 'declare_table', 'declare_identity',
+           'declare_model', 'reject_unknown']

@@ -33,7 +33,8 @@ def node_command(node: str, params_files=(), namespace: str | None = None) -> li
     for path in params_files:
         command += ['--params-file', str(path)]
     if namespace:
-        command += ['-r', f'__ns:={namespace}']
+        # each tuning keeps its own simulated time: the simulator publishes <namespace>/clock
+        command += ['-r', f'__ns:={namespace}', '-r', '/clock:=clock']
     return command
 
 

@@ -132,15 +132,21 @@ def run_node(name: str, make_node, argv=None) -> int:
     A configuration error (ValueError, e.g. a bad parameter file) stops the node at start with
     one line naming the key, exit status 2; ``node.run`` returns the exit status otherwise.
     """
+    args = sys.argv if argv is None else argv
+    plain = args[1:args.index('--ros-args')] if '--ros-args' in args else args[1:]
+    if '--help' in plain or '-h' in plain:
+        from .specs import help_text
+        print(help_text(name))
+        return 0
     try:
-        rclpy.init(args=sys.argv if argv is None else argv)
+        rclpy.init(args=args)
     except _rclpy.RCLError as err:
         print(f'{name}: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
     node = None
     status = 0
     try:
-        node = make_node()
+        node = make_node(args)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         status = node.run(executor)
