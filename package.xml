@@ -19,6 +19,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <!-- numba, moocore and rosbags have no rosdep keys: pip install them (setup.py install_requires) -->
 
   <test_depend>python3-pytest</test_depend>
 

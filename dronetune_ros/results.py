@@ -192,7 +192,7 @@ class RunFiles:
             old = self.dir / 'checkpoint.pkl'
             extra = (f' ({old.name} of an older version is not loaded: a pickle can run code)' if old.exists()
                      else '')
-            raise ValueError(f'no checkpoint yet in {self.dir}{extra}; start the run without --resume')
+            raise ValueError(f'no checkpoint yet in {self.dir}{extra}: nothing to resume; start the run afresh')
         try:
             with np.load(self.checkpoint, allow_pickle=False) as data:
                 if set(data.files) != {'X', 'F', 'sizes', 'meta'}:

@@ -48,7 +48,7 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
     p = probe('/by_hand')
     states, clocks, odoms, results = [], [], [], []
     p.node.create_subscription(Float64MultiArray, 'simulator/state', states.append, LOCKSTEP_QOS)
-    p.node.create_subscription(Clock, '/clock', clocks.append, 10)
+    p.node.create_subscription(Clock, 'clock', clocks.append, 10)  # the tuning's own clock, /by_hand/clock
     p.node.create_subscription(Odometry, 'simulator/odom', odoms.append, 10)
     p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
     reset = p.node.create_client(Trigger, 'simulator/reset')
@@ -182,13 +182,13 @@ def test_two_tunings_in_two_namespaces_match_the_inprocess_path(tmp_path, proces
     for ns, seed in (('w0', 1), ('w1', 2)):
         exp, out = runs[ns]
         want = expected_run(exp, tmp_path / f'expected_{ns}')
-        got = out / f'nsbbo_seed{seed}'
+        got = out / f'{ns}_nsbbo_seed{seed}'
         assert np.max(np.abs(objectives(got) - objectives(want.run_dir))) <= 1e-12
         assert (got / 'front.csv').read_text() == (want.run_dir / 'front.csv').read_text()
         summary = (got / 'summary.json').read_text()
         assert '"backend": "ros"' in summary and '"episodes": 9' in summary  # 3 batches of <= 4, 3 generations
     assert (tmp_path / 'inprocess' / 'nsbbo_seed1' / 'front.csv').read_text() == \
-        (runs['w0'][1] / 'nsbbo_seed1' / 'front.csv').read_text()
+        (runs['w0'][1] / 'w0_nsbbo_seed1' / 'front.csv').read_text()
     assert not leftovers(tmp_path)
 
 
@@ -216,7 +216,7 @@ def test_controller_killed_mid_episode_is_retried_once_it_is_back(tmp_path, proc
     wait_for(log_has(log, 'retry 1 of 4'), 30, 'the optimiser to report the failed episode')
     start(processes, tmp_path, 'controller', files, '/fault')
     assert optimiser.wait(60) == 0, log.read_text()
-    got = tmp_path / 'out' / 'nsbbo_seed3'
+    got = tmp_path / 'out' / 'fault_nsbbo_seed3'
     want = expected_run(exp, tmp_path / 'expected')
     assert np.array_equal(objectives(got), objectives(want.run_dir))
     assert (got / 'front.csv').read_text() == (want.run_dir / 'front.csv').read_text()
@@ -225,12 +225,12 @@ def test_controller_killed_mid_episode_is_retried_once_it_is_back(tmp_path, proc
 
 def test_controller_that_stays_away_stops_the_run_with_a_message_and_no_partial_results(tmp_path, processes, probe):
     _, _, optimiser, log = _killed_mid_episode(tmp_path, processes, probe, 'gone',
-                                               {'episode_timeout': 1.5, 'max_retries': 1})
+                                               {'episode_timeout': 1.5, 'max_retries': 1, 'startup_timeout': 3.0})
     assert optimiser.wait(60) == 1
     text = log.read_text()
     assert 'retry 1 of 1' in text and 'giving up after 2 attempts (max_retries 1)' in text
     assert 'Traceback' not in text
-    run_dir = tmp_path / 'out' / 'nsbbo_seed3'
+    run_dir = tmp_path / 'out' / 'gone_nsbbo_seed3'
     assert {p.name for p in run_dir.iterdir()} <= {'parameters.yaml', 'checkpoint.npz', 'history.csv'}
 
 
@@ -242,7 +242,7 @@ def test_every_node_exits_cleanly_on_sigint_and_sigterm_mid_episode(tmp_path, pr
     exp = experiment(tmp_path, 'sig', 4, simulator={'realtime_factor': 4.0},
                      optimiser={'output_dir': str(tmp_path / 'out')})
     procs = {node: start(processes, tmp_path, node, [QUADROTOR, exp], '/sig') for node in signals}
-    run_dir = tmp_path / 'out' / 'nsbbo_seed4'
+    run_dir = tmp_path / 'out' / 'sig_nsbbo_seed4'
     wait_for(lambda: (run_dir / 'history.csv').exists(), 60, 'the first generation')
     for node, sig in signals.items():  # the next episode is under way
         procs[node][0].send_signal(sig)
@@ -258,7 +258,7 @@ def test_tune_interrupted_then_resumed_ends_with_the_uninterrupted_front(tmp_pat
     exp = experiment(tmp_path, 'resume', 6, simulator={'realtime_factor': 2.5},
                      optimiser={'population_size': 4, 'iterations': 6})
     out = tmp_path / 'out'
-    run_dir = out / 'nsbbo_seed6'
+    run_dir = out / 'resume_nsbbo_seed6'
     tune = processes.python('-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out', str(out),
                             '--namespace', '/resume')
     wait_for(lambda: (run_dir / 'history.csv').exists(), 60, 'the first checkpoint')

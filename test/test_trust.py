@@ -51,14 +51,14 @@ def same_rows_as_inprocess(exp: Path, run_dir: Path, tmp_path: Path) -> None:
 def test_nodes_die_with_a_killed_tune_and_the_next_run_is_exact(tmp_path, processes, sig):
     exp = experiment(tmp_path, 'orphan', 5, simulator={'realtime_factor': 2.0})
     first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/orphan'))
-    wait_for(lambda: (tmp_path / 'first' / 'nsbbo_seed5' / 'history.csv').exists(), 90, 'the first generation')
+    wait_for(lambda: (tmp_path / 'first' / 'orphan_nsbbo_seed5' / 'history.csv').exists(), 90, 'the first generation')
     first.send_signal(sig)  # the terminal closed (SIGHUP) or the process was killed (SIGKILL)
     first.wait(30)
     wait_for(lambda: not leftovers(tmp_path), 10, 'every node of the killed run to end')
     second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/orphan'))
     _, err = second.communicate(timeout=120)
     assert second.returncode == 0, err
-    same_rows_as_inprocess(exp, tmp_path / 'second' / 'nsbbo_seed5', tmp_path)
+    same_rows_as_inprocess(exp, tmp_path / 'second' / 'orphan_nsbbo_seed5', tmp_path)
 
 
 # -- 2. two runs in one namespace -----------------------------------------------------------------------
@@ -66,15 +66,15 @@ def test_nodes_die_with_a_killed_tune_and_the_next_run_is_exact(tmp_path, proces
 def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_exact(tmp_path, processes):
     exp = experiment(tmp_path, 'twice', 6, simulator={'realtime_factor': 2.0})
     first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/twice'))
-    wait_for(lambda: (tmp_path / 'first' / 'nsbbo_seed6' / 'history.csv').exists(), 90, 'the first generation')
+    wait_for(lambda: (tmp_path / 'first' / 'twice_nsbbo_seed6' / 'history.csv').exists(), 90, 'the first generation')
     second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/twice'))
     _, err2 = second.communicate(timeout=120)
     assert second.returncode != 0
     assert "namespace '/twice'" in err2 and 'already' in err2, err2
-    assert not (tmp_path / 'second' / 'nsbbo_seed6' / 'evaluations.csv').exists()
+    assert not (tmp_path / 'second' / 'twice_nsbbo_seed6' / 'evaluations.csv').exists()
     _, err1 = first.communicate(timeout=120)
     assert first.returncode == 0, err1
-    same_rows_as_inprocess(exp, tmp_path / 'first' / 'nsbbo_seed6', tmp_path)
+    same_rows_as_inprocess(exp, tmp_path / 'first' / 'twice_nsbbo_seed6', tmp_path)
 
 
 # -- 3. foreign messages ------------------------------------------------------------------------------------
@@ -86,7 +86,7 @@ def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_p
     tune = processes.python(*tune_command(exp, out, '--namespace', '/stranger'))
     _, err = tune.communicate(timeout=180)
     stranger.send_signal(signal.SIGINT)
-    run_dir = out / 'nsbbo_seed7'
+    run_dir = out / 'stranger_nsbbo_seed7'
     if tune.returncode == 0:
         same_rows_as_inprocess(exp, run_dir, tmp_path)
     else:
@@ -182,7 +182,7 @@ def test_resume_from_the_data_only_checkpoint_is_bit_identical(tmp_path, process
 
 #: A valid new value for every writable parameter of every node (the test fails if a node has more).
 WRITABLE = {
-    'simulator': {'command_timeout': 2.0, 'realtime_factor': 1.0, 'use_sim_time': False},
+    'simulator': {'command_timeout': 2.0, 'realtime_factor': 1.0, 'visualization_rate': 5.0, 'use_sim_time': False},
     'controller': {**{name: [7.0] for name in GAIN_NAMES + KI_NAMES}, 'gains_id': 5.0, 'use_sim_time': False},
     'optimiser': {'use_sim_time': False},
 }
@@ -327,7 +327,7 @@ def test_episodes_longer_than_the_episode_timeout_finish(tmp_path, processes):
     tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/slow'))
     _, err = tune.communicate(timeout=120)
     assert tune.returncode == 0, err
-    same_rows_as_inprocess(exp, tmp_path / 'out' / 'nsbbo_seed10', tmp_path)
+    same_rows_as_inprocess(exp, tmp_path / 'out' / 'slow_nsbbo_seed10', tmp_path)
 
 
 # -- 11. bad input, before any node starts ------------------------------------------------------------------
@@ -388,7 +388,7 @@ def test_values_rcl_reads_as_doubles_are_doubles(tmp_path):
 def test_a_killed_node_is_reported_as_killed(tmp_path, processes):
     exp = experiment(tmp_path, 'killed', 12, simulator={'realtime_factor': 2.0}, optimiser={'max_retries': 0})
     tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/killed'))
-    wait_for(lambda: (tmp_path / 'out' / 'nsbbo_seed12' / 'history.csv').exists(), 90, 'the first generation')
+    wait_for(lambda: (tmp_path / 'out' / 'killed_nsbbo_seed12' / 'history.csv').exists(), 90, 'the first generation')
     controller = [pid for pid in leftovers(tmp_path) if b'nodes.controller' in Path(f'/proc/{pid}/cmdline').read_bytes()]
     os.kill(controller[0], signal.SIGKILL)
     _, err = tune.communicate(timeout=60)

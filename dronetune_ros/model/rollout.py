@@ -137,6 +137,18 @@ class BatchSimulator:
     def time(self) -> float:
         return self.step_index * self.scenario.dt
 
+    @property
+    def diverged(self) -> np.ndarray:
+        """Drones that have diverged so far [N]."""
+        return self._status[:, 0] == 0.0
+
+    def running_cost(self) -> np.ndarray:
+        """Each drone's weighted cost of the episode so far [N] (its time-averaged errors up to now;
+        the divergence penalty once it has diverged), for displays: the final value is ``result().cost``."""
+        objectives = np.empty((self.n, 4))
+        kernel.batch_finish(self._acc, self._status, self._lim, self.scenario.dt, max(self.step_index, 1), objectives)
+        return objectives @ np.array(self.scenario.weights)
+
     def step(self, commands: np.ndarray) -> np.ndarray:
         """Hold commands [N, 4] for one control step; returns the new states [N, 12]."""
         if self.done:

@@ -22,7 +22,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ..model import GAIN_NAMES, KI_NAMES, BatchController
 from .messages import COMMAND, STATE, Outbox, unpack
-from .parameters import declare_identity, declare_model, declare_table, reject_unknown
+from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
 from .simulator import LOCKSTEP_QOS
 from .specs import CONTROLLER, check_controller, gain_error
@@ -35,8 +35,9 @@ GAIN_PARAMETERS = GAIN_NAMES + KI_NAMES
 class ControllerNode(Node):
     """Thin ROS shell around :class:`dronetune_ros.model.BatchController`."""
 
-    def __init__(self):
+    def __init__(self, argv=()):
         super().__init__('controller')
+        prefer_command_line(self, argv)
         self.params, self.scenario = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, CONTROLLER)

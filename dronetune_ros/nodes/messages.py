@@ -93,6 +93,21 @@ def unpack(msg: Float64MultiArray, layout: Layout, rows: int | None = None) -> t
     return data[:offset], data[offset:].reshape(n, layout.width)
 
 
+def quaternions(attitude: np.ndarray) -> np.ndarray:
+    """(w, x, y, z) [N, 4] of Z-Y-X Euler angles (phi, theta, psi) [N, 3]: R = Rz(psi) Ry(theta) Rx(phi)."""
+    half = np.asarray(attitude, dtype=float) / 2
+    cr, cp, cy = np.cos(half).T
+    sr, sp, sy = np.sin(half).T
+    return np.column_stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+
+
+def _set_pose(pose, position, q) -> None:
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
+    o = pose.orientation
+    o.w, o.x, o.y, o.z = (float(v) for v in q)
+
+
 def fill_odometry(msg, state) -> None:
     """Pose and body-frame twist of one drone's state (x y z vx vy vz phi theta psi dphi dtheta dpsi).
 
@@ -100,16 +115,8 @@ def fill_odometry(msg, state) -> None:
     is expressed in the body frame (the child frame), as nav_msgs/Odometry asks.
     """
     x, y, z, vx, vy, vz, phi, theta, psi, dphi, dtheta, dpsi = (float(v) for v in state)
-    pose, twist = msg.pose.pose, msg.twist.twist
-    pose.position.x, pose.position.y, pose.position.z = x, y, z
-    cr, sr = math.cos(phi / 2), math.sin(phi / 2)
-    cp, sp = math.cos(theta / 2), math.sin(theta / 2)
-    cy, sy = math.cos(psi / 2), math.sin(psi / 2)
-    q = pose.orientation
-    q.w = cr * cp * cy + sr * sp * sy
-    q.x = sr * cp * cy - cr * sp * sy
-    q.y = cr * sp * cy + sr * cp * sy
-    q.z = cr * cp * sy - sr * sp * cy
+    _set_pose(msg.pose.pose, (x, y, z), quaternions(np.array([[phi, theta, psi]]))[0])
+    twist = msg.twist.twist
     c_phi, s_phi = math.cos(phi), math.sin(phi)
     c_th, s_th = math.cos(theta), math.sin(theta)
     c_psi, s_psi = math.cos(psi), math.sin(psi)
@@ -126,3 +133,21 @@ def fill_odometry(msg, state) -> None:
     ang.x = dphi - s_th * dpsi
     ang.y = c_phi * dtheta + s_phi * c_th * dpsi
     ang.z = -s_phi * dtheta + c_phi * c_th * dpsi
+
+
+def fill_poses(poses: list, states: np.ndarray) -> None:
+    """Set the geometry_msgs/Pose objects ``poses`` (one per drone) from states [N, 12]."""
+    for pose, position, q in zip(poses, states[:, 0:3], quaternions(states[:, 6:9])):
+        _set_pose(pose, position, q)
+
+
+#: Marker colour scale: a running cost of 0 is green, COST_SCALE or more red; a diverged drone is grey.
+COST_SCALE = 1.0
+
+
+def cost_colours(costs: np.ndarray, diverged: np.ndarray) -> np.ndarray:
+    """RGBA [N, 4] for the drones' markers."""
+    t = np.clip(np.nan_to_num(np.asarray(costs, dtype=float) / COST_SCALE, nan=1.0), 0.0, 1.0)
+    rgba = np.column_stack([t, 1.0 - t, np.full_like(t, 0.2), np.ones_like(t)])
+    rgba[np.asarray(diverged, dtype=bool)] = (0.5, 0.5, 0.5, 0.8)
+    return rgba

@@ -13,24 +13,26 @@ import math
 import sys
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from ..run import Tuning, TuningSettings, eta_seconds
+from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds
 from .messages import FRONT, pack
-from .parameters import declare, declare_model, declare_table, reject_unknown
+from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
 from .runtime import NamespaceGuard, Spinner, run_node
 from .simulator import RESULT_QOS
-from .specs import OPTIMISER, check_optimiser, optimiser_table
+from .specs import OPTIMISER, check_optimiser, hint, optimiser_table
 
 class OptimiserNode(Node):
     """Thin ROS shell around a :class:`Tuning` with a ROS or in-process evaluator."""
 
-    def __init__(self):
+    def __init__(self, argv=()):
         super().__init__('optimiser')
+        prefer_command_line(self, argv)
         self.params, self.scenario = declare_model(self)
         algorithm = declare(self, 'algorithm', OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description)
         table = optimiser_table(algorithm)
@@ -38,9 +40,12 @@ class OptimiserNode(Node):
         reject_unknown(self)
         check_optimiser(record)
         self.record = record
-        self.settings = TuningSettings.from_parameters(record, self.params, self.scenario)
+        self.settings = TuningSettings.from_parameters(record, self.params, self.scenario, self.get_namespace())
         self.generations, self.budget = self.settings.budget
         self._progress_pub = self.create_publisher(DiagnosticStatus, 'optimiser/progress', RESULT_QOS)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._status = None  # the last progress status, sent again on /diagnostics every second
+        self.create_timer(1.0, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._front_pub = self.create_publisher(Float64MultiArray, 'optimiser/pareto_front', RESULT_QOS)
         self.guard = NamespaceGuard(self, 'optimiser', 'optimiser/progress')
 
@@ -56,8 +61,13 @@ class OptimiserNode(Node):
         log, rec = self.get_logger(), self.record
         evaluator = None
         if rec['backend'] == 'ros':
-            evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'])
-        tuning = Tuning(self.settings, evaluator, rec['resume'], rec['overwrite'], record=rec)  # refuses early
+            evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'],
+                                     rec['simulator_node'], rec['controller_node'])
+        try:
+            tuning = Tuning(self.settings, evaluator, rec['resume'], rec['overwrite'], record=rec)
+        except RunDirectoryError as err:
+            keys = ('resume', 'overwrite') if 'already holds' in str(err) else ()
+            raise ValueError(f'{err}' + (f': run {hint(rec["launcher"], *keys)}' if keys else '')) from None
         if evaluator is not None:
             try:
                 evaluator.connect(self.params, self.scenario)
@@ -72,7 +82,7 @@ class OptimiserNode(Node):
                                  should_stop=lambda: not self.context.ok())
         except EpisodeError as err:
             log.error(f'stopping at generation {tuning.generation}: {err}. The checkpoint {tuning.files.checkpoint} '
-                      'holds the generations done; continue with resume: true (dronetune tune --resume)')
+                      f'holds the generations done; continue with {hint(rec["launcher"], "resume")}')
             self._publish_progress(tuning, 'failed', {}, level=DiagnosticStatus.ERROR, message=str(err))
             return 1
         except KeyboardInterrupt:
@@ -84,14 +94,30 @@ class OptimiserNode(Node):
             outcome = None
         if outcome is None:
             log.info(f'interrupted at generation {tuning.generation}: checkpoint {tuning.files.checkpoint}; '
-                     'continue with resume: true (dronetune tune --resume)')
+                     f'continue with {hint(rec["launcher"], "resume")}')
             return 0
         sel = outcome.summary['selection']
+        if rec['record']:
+            self._record(tuning)
+        if evaluator is not None:
+            try:
+                evaluator.hand_over(outcome.gains)  # `ros2 param get controller kp_phi` shows the result
+            except (EpisodeError, ValueError) as err:
+                log.warning(f'the controller could not be left with the chosen gains: {err}')
         log.info(f'done: {outcome.summary["evaluations"]} evaluations; chosen by {outcome.method}: cost '
                  f'{outcome.cost:.6g} (conventional {outcome.summary["reference_cost"]:.6g}); results in {outcome.run_dir}')
         self._publish_progress(tuning, 'done', {'chosen_cost': sel['cost'], 'front_size': len(outcome.F)})
         self._progress_pub.wait_for_all_acked(Duration(seconds=2))
         return 0
+
+    def _record(self, tuning: Tuning) -> None:
+        """The bag of each generation's best episode, ``<run_dir>/episodes`` (``record: true``)."""
+        from .recording import best_of_generations, write_bag
+        result, s = tuning.algorithm.result(), tuning.settings
+        sizes = np.diff([0] + [h['evaluations'] for h in result.history])
+        gains = best_of_generations(result.X_evaluated, result.F_evaluated, sizes, s.scenario.weights)
+        path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace())
+        self.get_logger().info(f'recorded the best episode of each of {len(gains)} generations in {path}')
 
     def _on_generation(self, tuning: Tuning, info: dict) -> None:
         figures = {k: v for k, v in info.items() if k in ('best_cost', 'mean_cost', 'front_size', 'hypervolume')}
@@ -110,10 +136,19 @@ class OptimiserNode(Node):
                   'evaluations': tuning.algorithm.n_evals, 'budget': self.budget, **figures,
                   'elapsed': elapsed, 'eta': eta_seconds(elapsed, tuning.generation, self.generations),
                   'run_dir': str(tuning.files.dir)}
-        self._progress_pub.publish(DiagnosticStatus(
-            level=level, name=self.get_fully_qualified_name(), hardware_id='',
+        self._status = DiagnosticStatus(
+            level=level, name=self.get_fully_qualified_name(), hardware_id='dronetune_optimiser',
             message=message or f'{state}: generation {tuning.generation} of {self.generations}',
-            values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()]))
+            values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()])
+        self._progress_pub.publish(self._status)
+        self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        """The tuning's status on /diagnostics, for rqt_robot_monitor and the diagnostic aggregator."""
+        if self._status is not None and self.context.ok():
+            msg = DiagnosticArray(status=[self._status])
+            msg.header.stamp = self.get_clock().now().to_msg()
+            self._diagnostics_pub.publish(msg)
 
 
 def _text(value) -> str:

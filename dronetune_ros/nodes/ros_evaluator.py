@@ -63,7 +63,7 @@ class RosEvaluator:
     """
 
     def __init__(self, node: Node, episode_timeout: float = 10.0, max_retries: int = 3,
-                 startup_timeout: float = 30.0):
+                 startup_timeout: float = 30.0, simulator_node: str = 'simulator', controller_node: str = 'controller'):
         if not episode_timeout > 0 or not startup_timeout > 0:
             raise ValueError(f'episode_timeout and startup_timeout must be > 0, got {episode_timeout}, {startup_timeout}')
         if isinstance(max_retries, bool) or not isinstance(max_retries, int) or max_retries < 0:
@@ -72,10 +72,10 @@ class RosEvaluator:
         self.episode_timeout, self.max_retries, self.startup_timeout = episode_timeout, max_retries, startup_timeout
         self._reset = node.create_client(Trigger, 'simulator/reset')
         self._abort = node.create_client(Trigger, 'simulator/abort')
-        self._set_gains = node.create_client(SetParametersAtomically, 'controller/set_parameters_atomically')
-        self._get = {name: node.create_client(GetParameters, f'{name}/get_parameters')
-                     for name in ('simulator', 'controller')}
-        self._simulator_name = node.get_namespace().rstrip('/') + '/simulator'
+        self._set_gains = node.create_client(SetParametersAtomically, f'{controller_node}/set_parameters_atomically')
+        self._get = {'simulator': node.create_client(GetParameters, f'{simulator_node}/get_parameters'),
+                     'controller': node.create_client(GetParameters, f'{controller_node}/get_parameters')}
+        self._simulator_name = node.resolve_service_name(simulator_node)  # its status on /diagnostics
         self._lock = threading.Condition()
         self._results = {}
         self._status = (0.0, '', {})  # (monotonic time, message, values) of the simulator's last status
@@ -252,6 +252,11 @@ class RosEvaluator:
         if self._wait(lambda: tag in self._status[1], REASON_WAIT):
             return self._status[1].split(': ', 1)[-1]
         return 'no reason given (see the simulator log)'
+
+    def hand_over(self, gains) -> None:
+        """Leave the controller holding one gain set (the run's chosen one) for every drone."""
+        self._send_gains(np.asarray(gains, dtype=float).reshape(1, -1), random_id(),
+                         time.monotonic() + self.startup_timeout)
 
     def _send_gains(self, gains: np.ndarray, gains_id: float, deadline: float) -> None:
         """All gains of the batch (the integral ones zero) and their id, in one atomic set."""

@@ -9,6 +9,15 @@ and idles. The first command of an episode fixes its controller and gain set: a 
 episode from another controller or with other gains aborts it, as does a second publisher on a
 lockstep topic. ``simulator/abort`` ends a running episode. The node's status (idle, running,
 aborted and why, step, step rate, stale commands) goes to ``/diagnostics`` twice a second.
+
+For people and tools (only while someone subscribes): ``simulator/odom`` (one drone, every step),
+and at most ``visualization_rate`` times a wall second ``simulator/poses`` (every drone,
+geometry_msgs/PoseArray), ``simulator/markers`` (visualization_msgs/MarkerArray, coloured by each
+drone's cost so far, grey once diverged) and ``simulator/state_sample`` (the state batch,
+best effort, keep-last 1: an inspection copy tools can read at their own pace). Frames follow
+REP 105 (``odom`` -> ``drone<i>/base_link``) and stamps are simulated time, also published on
+``clock`` (``/clock`` in the root namespace; in a namespace the tuning's own clock, which its nodes
+get as ``/clock`` through a remap).
 """
 from __future__ import annotations
 
@@ -17,6 +26,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Pose, PoseArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -25,10 +35,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model import BatchSimulator
-from .messages import COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, random_id, unpack
-from .parameters import declare_identity, declare_model, declare_table, reject_unknown
+from .messages import (COMMAND, RESULT, STATE, Outbox, cost_colours, fill_odometry, fill_poses, pack, random_id,
+                       unpack)
+from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
 from .specs import SIMULATOR, check_simulator
 
@@ -43,13 +55,16 @@ RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Re
 RESEND_PERIOD = 0.1
 #: Seconds between two status messages on /diagnostics (the optimiser's sign that an episode progresses).
 STATUS_PERIOD = 0.5
+#: For tools reading at their own pace: the newest message only, never holding the publisher back.
+SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 class SimulatorNode(Node):
     """Thin ROS shell around :class:`dronetune_ros.model.BatchSimulator`."""
 
-    def __init__(self):
+    def __init__(self, argv=()):
         super().__init__('simulator')
+        prefer_command_line(self, argv)
         self.params, self.scenario = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, SIMULATOR)
@@ -58,6 +73,7 @@ class SimulatorNode(Node):
         self.batch_size, self.publish_clock = values['batch_size'], values['publish_clock']
         self.inspect_drone = values['inspect_drone']
         self.command_timeout, self.realtime_factor = values['command_timeout'], values['realtime_factor']
+        self.visualization_rate = values['visualization_rate']
         self.add_on_set_parameters_callback(self._check_set)
 
         self.sim = BatchSimulator(self.params, self.scenario, self.batch_size)
@@ -66,7 +82,10 @@ class SimulatorNode(Node):
         self._state_pub = self.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         self._result_pub = self.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'simulator/odom', 10)
-        self._clock_pub = self.create_publisher(ClockMsg, '/clock', 10) if self.publish_clock else None
+        self._poses_pub = self.create_publisher(PoseArray, 'simulator/poses', SAMPLE_QOS)
+        self._markers_pub = self.create_publisher(MarkerArray, 'simulator/markers', SAMPLE_QOS)
+        self._sample_pub = self.create_publisher(Float64MultiArray, 'simulator/state_sample', SAMPLE_QOS)
+        self._clock_pub = self.create_publisher(ClockMsg, 'clock', 10) if self.publish_clock else None
         self._status_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._command_sub = self.create_subscription(Float64MultiArray, 'controller/command', self._on_command,
                                                      LOCKSTEP_QOS)
@@ -76,7 +95,11 @@ class SimulatorNode(Node):
         self.create_service(Trigger, 'simulator/abort', self._on_abort)
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._odom = Odometry()
-        self._odom.header.frame_id, self._odom.child_frame_id = 'odom', f'drone{self.inspect_drone}'
+        self._odom.header.frame_id, self._odom.child_frame_id = 'odom', f'drone{self.inspect_drone}/base_link'
+        self._poses = PoseArray(poses=[Pose() for _ in range(self.batch_size)])
+        self._poses.header.frame_id = 'odom'
+        self._markers = MarkerArray(markers=[self._marker(i) for i in range(self.batch_size)])
+        self._show_at = 0.0
         self._clock_msg = ClockMsg()
         self._dt_ns = round(self.scenario.dt * 1e9)
         self._sim_steps = 0          # steps simulated since start: the /clock time
@@ -213,6 +236,35 @@ class SimulatorNode(Node):
             self._odom.header.stamp = self._clock_msg.clock
             fill_odometry(self._odom, self.sim.states[self.inspect_drone])
             self._odom_pub.publish(self._odom)
+        if self.visualization_rate > 0 and time.monotonic() >= self._show_at:
+            self._show_at = time.monotonic() + 1.0 / self.visualization_rate
+            self._show()
+
+    def _marker(self, i: int) -> Marker:
+        """Drone i as a disc of the rotor span, in the odom frame."""
+        marker = Marker(ns='drones', id=i, type=Marker.CYLINDER, action=Marker.ADD)
+        marker.header.frame_id = 'odom'
+        span = 2.0 * self.params.arm_length
+        marker.scale.x, marker.scale.y, marker.scale.z = span, span, 0.04
+        marker.frame_locked = False
+        return marker
+
+    def _show(self) -> None:
+        """Every drone's pose, marker and state, for RViz/Foxglove and ``ros2 topic echo``."""
+        states, stamp = self.sim.states, self._clock_msg.clock
+        if self._sample_pub.get_subscription_count():
+            self._sample_pub.publish(self._state.msg)
+        if self._poses_pub.get_subscription_count():
+            self._poses.header.stamp = stamp
+            fill_poses(self._poses.poses, states)
+            self._poses_pub.publish(self._poses)
+        if self._markers_pub.get_subscription_count():
+            poses = [m.pose for m in self._markers.markers]
+            fill_poses(poses, states)
+            for marker, rgba in zip(self._markers.markers, cost_colours(self.sim.running_cost(), self.sim.diverged)):
+                marker.header.stamp = stamp
+                marker.color.r, marker.color.g, marker.color.b, marker.color.a = (float(v) for v in rgba)
+            self._markers_pub.publish(self._markers)
 
     def _tick(self) -> None:
         """One step of simulated time: the /clock (and odometry stamp) time advances by dt."""
@@ -228,6 +280,7 @@ class SimulatorNode(Node):
         episode, steps = self.episode, self.scenario.steps
         self.command_timeout = self.get_parameter('command_timeout').value
         self.realtime_factor = self.get_parameter('realtime_factor').value
+        self.visualization_rate = self.get_parameter('visualization_rate').value
         self.sim.reset()
         self.stale_commands = 0
         self._driver = None

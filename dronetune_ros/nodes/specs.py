@@ -60,8 +60,10 @@ SIMULATOR = {
                             read_only=False, constraints='> 0'),
     'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible',
                             read_only=False, constraints='>= 0'),
-    'publish_clock': Spec(True, 'publish /clock (turn off when several simulators share a domain)'),
+    'publish_clock': Spec(True, 'publish the simulated time on clock (/clock in the root namespace, <ns>/clock in one)'),
     'inspect_drone': Spec(0, 'drone published on simulator/odom', constraints='0 <= inspect_drone < batch_size'),
+    'visualization_rate': Spec(20.0, 'most poses/markers/state samples per wall second (published only while '
+                                     'someone subscribes); 0 turns them off', read_only=False, constraints='>= 0'),
 }
 
 CONTROLLER = {
@@ -91,8 +93,24 @@ OPTIMISER = {
                                   'running episode counts as failed', constraints='> 0'),
     'max_retries': Spec(3, 'retries of a failed episode (after 1, 2, 4, ... s) before the run stops',
                         constraints='integer >= 0'),
-    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start', constraints='> 0'),
+    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start, and for their '
+                                  'answers before each episode', constraints='> 0'),
+    'simulator_node': Spec('simulator', 'name of the simulator node (relative to the namespace, or absolute)'),
+    'controller_node': Spec('controller', 'name of the controller node (relative to the namespace, or absolute)'),
+    'record': Spec(False, "write each generation's best episode as a rosbag2 bag (MCAP) in the run directory"),
+    'launcher': Spec('ros2 run', 'how the run was started, for the hints the node prints',
+                     constraints='one of ros2 run, ros2 launch, dronetune tune'),
 }
+LAUNCHERS = ('ros2 run', 'ros2 launch', 'dronetune tune')
+#: How to ask for ``resume`` or ``overwrite``, by how the run was started.
+_ASK = {'ros2 run': 'the same ros2 run dronetune_ros optimiser command with -p {key}:=true',
+        'ros2 launch': 'the same ros2 launch dronetune_ros tune.launch.py command with {key}:=true',
+        'dronetune tune': 'the same dronetune tune command with --{key}'}
+
+
+def hint(launcher: str, *keys: str) -> str:
+    """Commands that ask for ``keys`` (resume, overwrite) the way the run was started."""
+    return ', or '.join(_ASK.get(launcher, _ASK['ros2 run']).format(key=key) for key in keys)
 BACKENDS = ('ros', 'inprocess')
 
 
@@ -126,6 +144,8 @@ def check_optimiser(values: dict) -> None:
     """The optimiser's own checks beyond types (the run's settings are checked by TuningSettings)."""
     if values.get('backend', 'ros') not in BACKENDS:
         raise ValueError(f"parameter 'backend' must be one of {', '.join(BACKENDS)}, got {values['backend']!r}")
+    if values.get('launcher', 'ros2 run') not in LAUNCHERS:
+        raise ValueError(f"parameter 'launcher' must be one of {', '.join(LAUNCHERS)}, got {values['launcher']!r}")
 
 #: Parameters every node may be given without declaring them itself.
 STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -172,6 +192,8 @@ def check_simulator(values: dict) -> None:
         raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
     if not factor >= 0:
         raise ValueError(f"parameter 'realtime_factor' must be >= 0, got {factor}")
+    if not values.get('visualization_rate', 20.0) >= 0:
+        raise ValueError(f"parameter 'visualization_rate' must be >= 0, got {values['visualization_rate']}")
     n, drone = values.get('batch_size', 50), values.get('inspect_drone', 0)
     if not 0 <= drone < n:
         raise ValueError(f"parameter 'inspect_drone' must be in [0, {n}), got {drone}")
@@ -213,3 +235,31 @@ def matches(pattern: str, fqn: str) -> bool:
     for part in re.split(r'(/\*\*|\*)', pattern):
         regex += {'/**': r'(/[^/]+)*', '*': r'[^/]+'}.get(part, re.escape(part))
     return re.fullmatch(regex, fqn) is not None
+
+
+_SUMMARIES = {
+    'simulator': 'the batch of quadrotors, stepped in lockstep with the controller',
+    'controller': "the batched PD/PID law between the simulator's states and its commands",
+    'optimiser': 'a tuning: the algorithm, episodes through the simulator and controller, the results',
+}
+
+
+def help_text(node: str) -> str:
+    """What ``<node> --help`` prints: how to run it and every parameter it takes."""
+    from ..optim import ALGORITHMS
+    own = {'simulator': SIMULATOR, 'controller': CONTROLLER, 'optimiser': OPTIMISER}[node]
+
+    def rows(table):
+        return [f'  {name:<20} {ros_value(spec.default)!r:<26} {spec.description}'
+                + (f' [{spec.constraints}]' if spec.constraints else '') + ('' if spec.read_only else ' (writable)')
+                for name, spec in table.items()]
+    lines = [f'{node}: {_SUMMARIES[node]} (dronetune_ros).', '',
+             f'usage: ros2 run dronetune_ros {node} --ros-args --params-file '
+             '$(ros2 pkg prefix --share dronetune_ros)/config/quadrotor.yaml [--params-file FILE] [-p NAME:=VALUE] '
+             '[-r __ns:=/NS]', '', f'parameters of the {node}:', *rows(own)]
+    if node == 'optimiser':
+        lines += ['', 'plus the parameters of the chosen algorithm (one of ' + ', '.join(ALGORITHMS)
+                  + '; see docs/algorithms.md)']
+    lines += ['', 'the model, shared by every node (read-only, usually under /** in quadrotor.yaml):', *rows(MODEL),
+              '', '-p NAME:=VALUE wins over every parameter file.']
+    return '\n'.join(lines)
