@@ -179,13 +179,17 @@ class Tuning:
             if self.files.holds_run() and not overwrite:
                 raise RunDirectoryError(f'{self.files.dir} already holds a run; resume it or overwrite it')
             self.algorithm = self._new_algorithm()
-            for path in self.files.results:
-                path.unlink(missing_ok=True)
+        # A run being replaced stays whole until this one has a generation to show (see step).
+        self._replacing = not resume and self.files.holds_run()
+        self._record = s.parameters() if record is None else {k: ros_value(v) for k, v in record.items()}
+        if not self._replacing:
+            self._write_parameters()
+
+    def _write_parameters(self) -> None:
         self.files.remove_temporaries()
-        record = s.parameters() if record is None else {k: ros_value(v) for k, v in record.items()}
         atomic_write(self.files.parameters, parameter_file(
-            {'/**': model_block(s.params, s.scenario), '/**/optimiser': record},
-            f'Effective parameters of run {s.run_id}.'))
+            {'/**': model_block(self.settings.params, self.settings.scenario), '/**/optimiser': self._record},
+            f'Effective parameters of run {self.settings.run_id}.'))
 
     def _new_algorithm(self):
         s = self.settings
@@ -230,6 +234,11 @@ class Tuning:
         info = self.algorithm.tell(F)
         self.seconds['evaluation'] += evaluated - start
         self.seconds['run'] += time.perf_counter() - start
+        if self._replacing:  # the first generation of an overwriting run: now the old run goes
+            for path in self.files.results:
+                path.unlink(missing_ok=True)
+            self._write_parameters()
+            self._replacing = False
         result = self.algorithm.result()
         sizes = np.diff([0] + [h['evaluations'] for h in result.history])
         self.files.write_checkpoint({'fingerprint': self.settings.fingerprint(), 'history': result.history,

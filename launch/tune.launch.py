@@ -11,11 +11,14 @@ Arguments (``name:=value``; an empty value keeps what the experiment file says):
 - ``lockstep_prefix`` (e.g. ``'taskset -c 1'``): command prefix of the simulator and controller, so
   that they share one CPU (see docs/ros.md).
 
-Overrides reach the nodes as ``-p name:=value``, which the nodes apply over every parameter file.
-The launch ends when the optimiser does, with the optimiser's exit status in the shutdown reason.
+Overrides reach the nodes as ``-p name:=value``, which the nodes apply over every parameter file;
+an argument this file does not declare is an error (launch would ignore it). The launch ends when
+the optimiser does; if the optimiser fails, or the simulator or controller ends before it, the
+launch stops with that reason and exit status 1 (an error raised in an event handler is the one way
+launch lets a process's failure become its own exit status).
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.actions import DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
@@ -34,11 +37,28 @@ RUN_ARGUMENTS = {
 }
 
 
-def _on_exit(event, context):
-    return [EmitEvent(event=Shutdown(reason=f'the optimiser exited with status {event.returncode}'))]
+#: The arguments declared below; anything else given on the command line is refused.
+OWN_ARGUMENTS = ('experiment', 'namespace', 'use_sim_time', 'lockstep_prefix', *RUN_ARGUMENTS)
+
+
+def _optimiser_ended(event, context):
+    if event.returncode:
+        raise RuntimeError(f'the optimiser exited with status {event.returncode} (its reason is in its output above)')
+    if context.is_shutdown:
+        return [LogInfo(msg='the tuning was interrupted; its checkpoint stays (resume:=true continues it)')]
+    return [LogInfo(msg='the tuning finished'), EmitEvent(event=Shutdown(reason='the tuning finished'))]
+
+
+def _helper_ended(event, context):
+    if not context.is_shutdown:
+        raise RuntimeError(f'the {event.action.node_name.lstrip("/")} exited with status {event.returncode} before the '
+                           'tuning ended (its reason is in its output above)')
 
 
 def _nodes(context):
+    unknown = sorted(set(context.launch_configurations) - set(OWN_ARGUMENTS))
+    if unknown:
+        raise RuntimeError(f'unknown launch argument {unknown[0]!r}; the arguments are {", ".join(OWN_ARGUMENTS)}')
     config = PathJoinSubstitution([FindPackageShare('dronetune_ros'), 'config']).perform(context)
     experiment = LaunchConfiguration('experiment').perform(context) or f'{config}/paper.yaml'
     namespace = LaunchConfiguration('namespace').perform(context)
@@ -53,13 +73,16 @@ def _nodes(context):
         overrides[node] += ['-p', f'use_sim_time:={sim_time}']
 
     def node(name, **options):
-        return Node(package='dronetune_ros', executable=name, name=name, namespace=namespace,
+        return Node(package='dronetune_ros', executable=name, name=name, namespace=namespace, exec_name=name,
                     parameters=[f'{config}/quadrotor.yaml', experiment], ros_arguments=overrides[name],
                     remappings=[('/clock', 'clock')] if namespace.strip('/') else [], output='screen', **options)
 
+    simulator, controller = (node(name, prefix=prefix or None) for name in ('simulator', 'controller'))
     optimiser = node('optimiser')
-    return [node('simulator', prefix=prefix or None), node('controller', prefix=prefix or None), optimiser,
-            RegisterEventHandler(OnProcessExit(target_action=optimiser, on_exit=_on_exit))]
+    return [simulator, controller, optimiser,
+            RegisterEventHandler(OnProcessExit(target_action=optimiser, on_exit=_optimiser_ended)),
+            *(RegisterEventHandler(OnProcessExit(target_action=helper, on_exit=_helper_ended))
+              for helper in (simulator, controller))]
 
 
 def generate_launch_description():

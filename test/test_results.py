@@ -78,7 +78,9 @@ def test_resume_refuses_other_settings_and_a_fresh_run_replaces_old_results_only
         Tuning(settings(tmp_path, run_id='r'))
     assert (first.run_dir / 'front.csv').exists()
     fresh = Tuning(settings(tmp_path, run_id='r'), overwrite=True)
-    assert not fresh.resumed and not (first.run_dir / 'front.csv').exists()
+    assert not fresh.resumed and (first.run_dir / 'front.csv').exists()  # kept until a generation replaces it
+    fresh.step()
+    assert not (first.run_dir / 'front.csv').exists() and fresh.files.checkpoint.exists()
 
 
 def test_aggregation_run_picks_its_lowest_cost_with_weighted_selection(tmp_path):

@@ -439,3 +439,18 @@ def test_stale_temporary_files_of_a_killed_run_are_cleaned_up(tmp_path, processe
     _, err = resumed.communicate(timeout=60)
     assert resumed.returncode == 0, err
     assert not list(run_dir.glob('.*.tmp'))
+
+
+def test_overwrite_keeps_the_old_run_until_the_new_one_has_a_generation(tmp_path, capsys):
+    # With no simulator to talk to, the new run fails before its first generation: the old run stays whole.
+    from dronetune_ros.cli import main
+    exp, out = _inprocess_experiment(tmp_path), tmp_path / 'out'
+    assert main(['tune', '--backend', 'inprocess', '--params-file', str(exp), '--out', str(out)]) == 0
+    run_dir = out / 'nsbbo_seed2'
+    before = {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()}
+    node = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.optimiser', '--ros-args', '--params-file',
+                           str(QUADROTOR), '--params-file', str(exp), '-p', f'output_dir:={out}', '-p', 'overwrite:=true',
+                           '-p', 'startup_timeout:=1.0', '-p', 'run_id:=nsbbo_seed2', '-r', '__ns:=/nobody_here'],
+                          capture_output=True, text=True, timeout=60)
+    assert node.returncode == 1 and 'no /nobody_here/simulator/reset' in node.stderr, node.stderr
+    assert {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()} == before

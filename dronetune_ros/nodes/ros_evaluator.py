@@ -109,8 +109,8 @@ class RosEvaluator:
             if check is not None:
                 check()
             if time.monotonic() > deadline:
-                raise EpisodeError(f'{what}: no {client.srv_name} in time: are the simulator and controller nodes '
-                                   f'running in namespace {self.node.get_namespace()!r}?')
+                raise EpisodeError(f'{what}: no {self.node.resolve_service_name(client.srv_name)} in time: are the '
+                                   f'simulator and controller nodes running in namespace {self.node.get_namespace()!r}?')
             time.sleep(0.05)
 
     def _call(self, client, request, deadline: float, what: str, resend: bool = True):

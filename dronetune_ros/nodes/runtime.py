@@ -9,6 +9,7 @@ every :data:`SERVICE_PERIOD` of wall time whatever the steps do.
 """
 from __future__ import annotations
 
+import signal
 import sys
 import threading
 import time
@@ -160,6 +161,10 @@ def run_node(name: str, make_node, argv=None) -> int:
             raise
         # A take or publish raced the shutdown of a SIGINT/SIGTERM: that is a clean exit too.
     finally:
+        # A terminal's Ctrl-C reaches a launched node twice (from the terminal and from launch): once
+        # stopping, a second SIGINT or SIGTERM must not cut the clean-up (or the interpreter's exit) short.
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -101,17 +101,18 @@ OPTIMISER = {
     'launcher': Spec('ros2 run', 'how the run was started, for the hints the node prints',
                      constraints='one of ros2 run, ros2 launch, dronetune tune'),
 }
+BACKENDS = ('ros', 'inprocess')
 LAUNCHERS = ('ros2 run', 'ros2 launch', 'dronetune tune')
 #: How to ask for ``resume`` or ``overwrite``, by how the run was started.
-_ASK = {'ros2 run': 'the same ros2 run dronetune_ros optimiser command with -p {key}:=true',
-        'ros2 launch': 'the same ros2 launch dronetune_ros tune.launch.py command with {key}:=true',
-        'dronetune tune': 'the same dronetune tune command with --{key}'}
+_ASK = {'ros2 run': ('the same ros2 run dronetune_ros optimiser command with ', '-p {key}:=true'),
+        'ros2 launch': ('the same ros2 launch dronetune_ros tune.launch.py command with ', '{key}:=true'),
+        'dronetune tune': ('the same dronetune tune command with ', '--{key}')}
 
 
 def hint(launcher: str, *keys: str) -> str:
-    """Commands that ask for ``keys`` (resume, overwrite) the way the run was started."""
-    return ', or '.join(_ASK.get(launcher, _ASK['ros2 run']).format(key=key) for key in keys)
-BACKENDS = ('ros', 'inprocess')
+    """A command that asks for one of ``keys`` (resume, overwrite) the way the run was started."""
+    command, option = _ASK.get(launcher, _ASK['ros2 run'])
+    return command + ' or '.join(option.format(key=key) for key in keys)
 
 
 def _rule(param) -> str:
