@@ -227,13 +227,22 @@ class Tuning:
 
     def step(self) -> dict:
         """Evaluate one generation, tell the algorithm, write the checkpoint; returns the history entry."""
+        X = self.ask()
         start = time.perf_counter()
-        X = self.algorithm.ask()
         F = self.problem.evaluate(X)
-        evaluated = time.perf_counter()
+        return self.tell(F, time.perf_counter() - start)
+
+    def ask(self) -> np.ndarray:
+        """The next generation's candidates (a campaign evaluates them with other runs')."""
+        return self.algorithm.ask()
+
+    def tell(self, F, evaluation_seconds: float) -> dict:
+        """The objectives of the candidates asked, and the time their evaluation took: tell the
+        algorithm, write the checkpoint and history; returns the history entry."""
+        start = time.perf_counter()
         info = self.algorithm.tell(F)
-        self.seconds['evaluation'] += evaluated - start
-        self.seconds['run'] += time.perf_counter() - start
+        self.seconds['evaluation'] += evaluation_seconds
+        self.seconds['run'] += evaluation_seconds + time.perf_counter() - start
         if self._replacing:  # the first generation of an overwriting run: now the old run goes
             for path in self.files.results:
                 path.unlink(missing_ok=True)

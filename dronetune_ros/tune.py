@@ -16,7 +16,7 @@ import signal
 import sys
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .model.params import default_params_file, read_param_file
@@ -40,6 +40,11 @@ def add_arguments(parser) -> None:
     parser.add_argument('--record', action='store_true',
                         help="write each generation's best episode as a rosbag2 bag (MCAP) in the run directory")
     parser.add_argument('--namespace', help='ROS namespace of the nodes (e.g. /w0), for runs side by side')
+    parser.add_argument('--runs', type=int, default=None,
+                        help='independent runs with seeds seed, seed+1, ... tuned together (one lockstep for all)')
+    parser.add_argument('--workers', type=int, default=1,
+                        help='simulator/controller pairs running episodes side by side, each on a CPU of its own '
+                             '(default 1)')
     parser.add_argument('--lockstep-cpu', type=int, default=None,
                         help='CPU shared by the simulator and controller (default: the last one; -1: any)')
 
@@ -54,9 +59,10 @@ class TuneResult:
     log_dir: Path
     wall_seconds: float
     failure: str = ''
+    run_dirs: list = field(default_factory=list)  # every run's directory (the first is run_dir)
 
-    def summary(self) -> dict | None:
-        path = self.run_dir / 'summary.json'
+    def summary(self, run_dir: Path | None = None) -> dict | None:
+        path = (run_dir or self.run_dir) / 'summary.json'
         return json.loads(path.read_text()) if path.exists() else None
 
 
@@ -147,24 +153,34 @@ def _node_blocks(files, namespace: str) -> dict:
     return out
 
 
-def planned_run(files, out: Path, namespace: str = '/', backend: str = 'ros'):
-    """The settings the optimiser will run with, after checking every node's block in ``files`` as the
-    node would at start (ValueError naming the first problem)."""
+def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', pair: str | None = None,
+                 runs: int | None = None) -> list:
+    """The settings of every run the optimiser will tune (``runs`` seeds from its ``seed``; default:
+    its ``runs``), after checking every node's block in ``files`` as the node would at start
+    (ValueError naming the first problem); the simulator and controller are checked as they would
+    run in the namespace ``pair`` (default: the optimiser's)."""
     from .model import split_config
     from .nodes import specs
     from .run import TuningSettings
     blocks = _node_blocks(files, namespace)
     if backend == 'ros':
-        specs.check_block('simulator', blocks['simulator'], specs.SIMULATOR, specs.check_simulator)
-        specs.check_block('controller', blocks['controller'], specs.CONTROLLER, specs.check_controller)
+        helpers = _node_blocks(files, pair or namespace)
+        specs.check_block('simulator', helpers['simulator'], specs.SIMULATOR, specs.check_simulator)
+        specs.check_block('controller', helpers['controller'], specs.CONTROLLER, specs.check_controller)
     optimiser = blocks['optimiser']
     algorithm = optimiser.get('algorithm', specs.OPTIMISER['algorithm'].default)
     if not isinstance(algorithm, str):
         raise ValueError(f"optimiser: parameter 'algorithm' must be a string, got {algorithm!r}")
+    if runs is not None:
+        optimiser = {**optimiser, 'runs': runs}
     specs.check_block('optimiser', optimiser, specs.optimiser_table(algorithm), specs.check_optimiser)
     model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
-    return TuningSettings.from_parameters({**optimiser, 'output_dir': str(out)}, params, scenario, namespace)
+    seed, count = optimiser.get('seed', specs.OPTIMISER['seed'].default), optimiser.get('runs', 1)
+    if count > 1 and optimiser.get('run_id'):
+        raise ValueError(f"optimiser: 'run_id' names one run; with {count} runs leave it empty")
+    return [TuningSettings.from_parameters({**optimiser, 'output_dir': str(out), 'seed': seed + i}, params, scenario,
+                                           namespace) for i in range(count)]
 
 
 def check_namespace(namespace: str | None) -> str:
@@ -207,21 +223,28 @@ def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
 
 def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'results', resume: bool = False,
          namespace: str | None = None, cpu: int | None = None, progress=None, overwrite: bool = False,
-         record: bool = False) -> TuneResult:
+         record: bool = False, workers: int = 1, runs: int | None = None) -> TuneResult:
     """Run one tuning with the node processes; ``progress(values)`` gets each progress message.
 
-    ``cpu`` is where the simulator and controller run (None: anywhere). A Ctrl-C, SIGTERM or SIGHUP
-    stops the nodes (the checkpoint stays) and gives an interrupted result instead of an exception.
-    Bad input raises ValueError before any node starts.
+    ``cpu`` is where the simulator and controller run (None: anywhere); ``workers`` > 1 starts that
+    many pairs, in ``<namespace>/w0`` ..., each on a CPU of its own. A Ctrl-C, SIGTERM or SIGHUP stops
+    the nodes (the checkpoint stays) and gives an interrupted result instead of an exception. Bad
+    input raises ValueError before any node starts.
     """
-    from .nodes.processes import start_node, stop_all
+    from .nodes.processes import start_node, stop_all, worker_cpus
+    from .nodes.specs import worker_namespaces
+
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f'--workers must be an integer >= 1, got {workers!r}')
 
     experiment, out = Path(experiment), Path(out)
     namespace = check_namespace(namespace)
     files = list(dict.fromkeys([config_file('quadrotor.yaml').resolve(), experiment.resolve()]))
-    run_dir = planned_run(files, out, namespace, backend).run_dir
+    pairs = [f'{namespace.rstrip("/")}/{w}' if w else namespace for w in worker_namespaces(workers)]
+    run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs)]
     check_output(out)
-    check_run_dir(run_dir, resume, overwrite)
+    for run_dir in run_dirs:
+        check_run_dir(run_dir, resume, overwrite)
     ns = None if namespace == '/' else namespace
     logs = out / 'logs' / (namespace.strip('/').replace('/', '_') or 'root')
     procs, watcher, failure, interrupted = [], None, '', False
@@ -229,11 +252,15 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     with _signals_as_interrupt():
         try:
             if backend == 'ros':
-                procs += [start_node(name, logs, files, ns, cpu=cpu) for name in ('simulator', 'controller')]
+                cpus = [cpu] if workers == 1 else worker_cpus(workers)
+                for pair, where in zip(pairs, cpus):
+                    pair_logs = logs / pair[len(namespace):].strip('/') if pair != namespace else logs
+                    procs += [start_node(name, pair_logs, files, None if pair == '/' else pair, cpu=where)
+                              for name in ('simulator', 'controller')]
             optimiser = start_node('optimiser', logs, files, ns,
                                    {'output_dir': str(out), 'backend': backend, 'resume': resume,
-                                    'overwrite': overwrite, 'launcher': 'dronetune tune',
-                                    **({'record': True} if record else {})})
+                                    'overwrite': overwrite, 'launcher': 'dronetune tune', 'workers': workers,
+                                    **({'record': True} if record else {}), **({'runs': runs} if runs else {})})
             procs.append(optimiser)
             watcher = ProgressWatcher(ns, progress or (lambda values: None))
             while optimiser.running:
@@ -255,7 +282,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     code = 130 if interrupted else (1 if failure else procs[-1].returncode)
     if code and not interrupted and not failure:
         failure = procs[-1].ending()
-    return TuneResult(code, interrupted, run_dir, logs, time.monotonic() - start, failure)
+    return TuneResult(code, interrupted, run_dirs[0], logs, time.monotonic() - start, failure, run_dirs)
 
 
 def run(args) -> int:
@@ -266,25 +293,26 @@ def run(args) -> int:
     bar = ProgressBar()
     try:
         result = tune(experiment, args.backend, args.out, args.resume, args.namespace, cpu, bar.update,
-                      args.overwrite, args.record)
+                      args.overwrite, args.record, args.workers, args.runs)
     finally:
         bar.close()
-    where = result.run_dir
     if result.interrupted:
-        if (where / 'checkpoint.npz').exists():
-            print(f'dronetune: interrupted; the checkpoint in {where} keeps the generations done '
+        kept = [d for d in result.run_dirs if (d / 'checkpoint.npz').exists()]
+        if kept:
+            print(f'dronetune: interrupted; the checkpoint in {", ".join(map(str, kept))} keeps the generations done '
                   '(continue with the same command and --resume)', file=sys.stderr)
         else:
-            print(f'dronetune: interrupted before the first generation was done; no checkpoint in {where}',
+            print(f'dronetune: interrupted before the first generation was done; no checkpoint in {result.run_dir}',
                   file=sys.stderr)
         return 130
     if result.returncode:
         print(f'dronetune: error: {result.failure} (logs in {result.log_dir})', file=sys.stderr)
         return result.returncode
-    summary = result.summary() or {}
-    chosen = summary.get('selection', {})
-    print(f'results: {where}')
-    if chosen:
-        print(f'chosen by {chosen["rule"]}: cost {chosen["cost"]:.6g} '
-              f'(conventional {summary["reference_cost"]:.6g}); gains in {where}/best_gains.yaml')
+    for where in result.run_dirs:
+        summary = result.summary(where) or {}
+        chosen = summary.get('selection', {})
+        print(f'results: {where}')
+        if chosen:
+            print(f'chosen by {chosen["rule"]}: cost {chosen["cost"]:.6g} '
+                  f'(conventional {summary["reference_cost"]:.6g}); gains in {where}/best_gains.yaml')
     return 0

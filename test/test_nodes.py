@@ -92,14 +92,13 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
     assert (position.x, position.y, position.z) == tuple(last[1, :3])
 
     # A second controller answering the same episode aborts it: no result row may mix two controllers.
+    states.clear()
     second = _start_episode(p, reset)
     results.clear()
-    for answered in range(2):
-        p.spin_until(lambda: states, what=f'state {answered}')
-        (episode, step), x = unpack(states.pop(-1), STATE, 3)
-        states.clear()
-        commands.publish(pack(COMMAND, [episode, step, me, gain_set], law.compute(x)))
-        commands.publish(pack(COMMAND, [episode, step, me + 1, gain_set], law.compute(x)))
+    p.spin_until(lambda: states, what='the first state of the second episode')
+    (episode, step), x = unpack(states[0], STATE, 3)
+    commands.publish(pack(COMMAND, [episode, step, me, gain_set], law.compute(x)))
+    commands.publish(pack(COMMAND, [episode, step, me + 1, gain_set], law.compute(x)))
     p.spin_until(lambda: results, what='the aborted episode')
     header, values = unpack(results[-1], RESULT)
     assert header[0] == second and values.shape == (0, 5)

@@ -19,13 +19,14 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
+from ..campaign import Campaign
 from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds
 from .messages import FRONT, pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
 from .runtime import NamespaceGuard, Spinner, run_node
 from .simulator import RESULT_QOS
-from .specs import OPTIMISER, check_optimiser, hint, optimiser_table
+from .specs import OPTIMISER, check_optimiser, hint, optimiser_table, worker_namespaces
 
 class OptimiserNode(Node):
     """Thin ROS shell around a :class:`Tuning` with a ROS or in-process evaluator."""
@@ -40,8 +41,15 @@ class OptimiserNode(Node):
         reject_unknown(self)
         check_optimiser(record)
         self.record = record
-        self.settings = TuningSettings.from_parameters(record, self.params, self.scenario, self.get_namespace())
-        self.generations, self.budget = self.settings.budget
+        first = TuningSettings.from_parameters(record, self.params, self.scenario, self.get_namespace())
+        if record['runs'] > 1 and record['run_id']:
+            raise ValueError(f"parameter 'run_id' ({record['run_id']!r}) names one run; with runs = {record['runs']} "
+                             'leave it empty (each run is named after its seed)')
+        self.settings = [first] + [TuningSettings.from_parameters({**record, 'seed': first.seed + i}, self.params,
+                                                                  self.scenario, self.get_namespace())
+                                   for i in range(1, record['runs'])]
+        self.generations = max(s.budget[0] for s in self.settings)
+        self.budget = sum(s.budget[1] for s in self.settings)
         self._progress_pub = self.create_publisher(DiagnosticStatus, 'optimiser/progress', RESULT_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._status = None  # the last progress status, sent again on /diagnostics every second
@@ -62,53 +70,64 @@ class OptimiserNode(Node):
         evaluator = None
         if rec['backend'] == 'ros':
             evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'],
-                                     rec['simulator_node'], rec['controller_node'])
+                                     rec['simulator_node'], rec['controller_node'], worker_namespaces(rec['workers']))
         try:
-            tuning = Tuning(self.settings, evaluator, rec['resume'], rec['overwrite'], record=rec)
+            tunings = [Tuning(s, evaluator, rec['resume'], rec['overwrite'], record={**rec, 'seed': s.seed})
+                       for s in self.settings]
         except RunDirectoryError as err:
             keys = ('resume', 'overwrite') if 'already holds' in str(err) else ()
             raise ValueError(f'{err}' + (f': run {hint(rec["launcher"], *keys)}' if keys else '')) from None
+        campaign = Campaign(tunings)
         if evaluator is not None:
             try:
                 evaluator.connect(self.params, self.scenario)
             except EpisodeError as err:
                 log.error(str(err))
                 return 1
-        log.info(f'{"resuming" if tuning.resumed else "starting"} {self.settings.algorithm} at generation '
-                 f'{tuning.generation} of {self.generations} ({rec["backend"]} backend); results in {tuning.files.dir}')
-        self._publish_progress(tuning, 'running', {})
+        for t in tunings:
+            log.info(f'{"resuming" if t.resumed else "starting"} {t.settings.algorithm} at generation {t.generation} '
+                     f'of {t.settings.budget[0]} ({rec["backend"]} backend); results in {t.files.dir}')
+        self._publish_progress(campaign, 'running', {})
+        checkpoints = ', '.join(str(t.files.checkpoint) for t in tunings)
         try:
-            outcome = tuning.run(on_generation=lambda info: self._on_generation(tuning, info),
-                                 should_stop=lambda: not self.context.ok())
+            outcomes = campaign.run(on_generation=lambda infos: self._on_generation(campaign, infos),
+                                    should_stop=lambda: not self.context.ok())
         except EpisodeError as err:
-            log.error(f'stopping at generation {tuning.generation}: {err}. The checkpoint {tuning.files.checkpoint} '
+            log.error(f'stopping at generation {self._generation(campaign)}: {err}. The checkpoint {checkpoints} '
                       f'holds the generations done; continue with {hint(rec["launcher"], "resume")}')
-            self._publish_progress(tuning, 'failed', {}, level=DiagnosticStatus.ERROR, message=str(err))
+            self._publish_progress(campaign, 'failed', {}, level=DiagnosticStatus.ERROR, message=str(err))
             return 1
         except KeyboardInterrupt:
-            outcome = None
+            outcomes = None
         except Exception:
             # SIGINT/SIGTERM shut the context down under a wait (ExternalShutdownException) or a publish.
             if self.context.ok():
                 raise
-            outcome = None
-        if outcome is None:
-            log.info(f'interrupted at generation {tuning.generation}: checkpoint {tuning.files.checkpoint}; '
+            outcomes = None
+        if outcomes is None:
+            log.info(f'interrupted at generation {self._generation(campaign)}: checkpoint {checkpoints}; '
                      f'continue with {hint(rec["launcher"], "resume")}')
             return 0
-        sel = outcome.summary['selection']
         if rec['record']:
-            self._record(tuning)
+            for tuning in tunings:
+                self._record(tuning)
+        best = min(outcomes, key=lambda o: o.cost)  # of several runs, the lowest cost of their chosen sets
         if evaluator is not None:
             try:
-                evaluator.hand_over(outcome.gains)  # `ros2 param get controller kp_phi` shows the result
+                evaluator.hand_over(best.gains)  # `ros2 param get controller kp_phi` shows the result
             except (EpisodeError, ValueError) as err:
                 log.warning(f'the controller could not be left with the chosen gains: {err}')
-        log.info(f'done: {outcome.summary["evaluations"]} evaluations; chosen by {outcome.method}: cost '
-                 f'{outcome.cost:.6g} (conventional {outcome.summary["reference_cost"]:.6g}); results in {outcome.run_dir}')
-        self._publish_progress(tuning, 'done', {'chosen_cost': sel['cost'], 'front_size': len(outcome.F)})
+        for outcome in outcomes:
+            log.info(f'done: {outcome.summary["evaluations"]} evaluations; chosen by {outcome.method}: cost '
+                     f'{outcome.cost:.6g} (conventional {outcome.summary["reference_cost"]:.6g}); results in '
+                     f'{outcome.run_dir}')
+        self._publish_progress(campaign, 'done', {'chosen_cost': best.cost, 'front_size': len(best.F)})
         self._progress_pub.wait_for_all_acked(Duration(seconds=2))
         return 0
+
+    @staticmethod
+    def _generation(campaign: Campaign) -> int:
+        return min(t.generation for t in campaign.tunings)
 
     def _record(self, tuning: Tuning) -> None:
         """The bag of each generation's best episode, ``<run_dir>/episodes`` (``record: true``)."""
@@ -119,26 +138,31 @@ class OptimiserNode(Node):
         path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace())
         self.get_logger().info(f'recorded the best episode of each of {len(gains)} generations in {path}')
 
-    def _on_generation(self, tuning: Tuning, info: dict) -> None:
-        figures = {k: v for k, v in info.items() if k in ('best_cost', 'mean_cost', 'front_size', 'hypervolume')}
-        self._publish_progress(tuning, 'running', figures)
-        X, F = tuning.front()
+    def _on_generation(self, campaign: Campaign, entries: list) -> None:
+        keys = ('best_cost', 'mean_cost', 'front_size', 'hypervolume')
+        first, info = entries[0]
+        self._publish_progress(campaign, 'running', {k: v for k, v in info.items() if k in keys})
+        X, F = first.front()
         self._front_pub.publish(pack(FRONT, [info['generation']], np.hstack([X, F])))
-        self.get_logger().info(f'generation {info["generation"] + 1}/{self.generations}: '
-                               + ', '.join(f'{k} {v:.6g}' for k, v in figures.items()))
+        for tuning, info in entries:
+            shown = ', '.join(f'{k} {v:.6g}' for k, v in info.items() if k in keys)
+            prefix = f'{tuning.settings.run_id}: ' if len(campaign.tunings) > 1 else ''
+            self.get_logger().info(f'{prefix}generation {info["generation"] + 1}/{tuning.settings.budget[0]}: {shown}')
 
-    def _publish_progress(self, tuning: Tuning, state: str, figures: dict, level=DiagnosticStatus.OK,
+    def _publish_progress(self, campaign: Campaign, state: str, figures: dict, level=DiagnosticStatus.OK,
                           message: str | None = None) -> None:
         if not self.context.ok():
             return
-        elapsed = tuning.seconds['run']
-        values = {'state': state, 'generation': tuning.generation, 'generations': self.generations,
-                  'evaluations': tuning.algorithm.n_evals, 'budget': self.budget, **figures,
-                  'elapsed': elapsed, 'eta': eta_seconds(elapsed, tuning.generation, self.generations),
-                  'run_dir': str(tuning.files.dir)}
+        tunings = campaign.tunings
+        elapsed = max(t.seconds['run'] for t in tunings)
+        generation = self._generation(campaign)
+        values = {'state': state, 'generation': generation, 'generations': self.generations,
+                  'evaluations': sum(t.algorithm.n_evals for t in tunings), 'budget': self.budget, **figures,
+                  'elapsed': elapsed, 'eta': eta_seconds(elapsed, generation, self.generations),
+                  'run_dir': ', '.join(str(t.files.dir) for t in tunings), 'runs': len(tunings)}
         self._status = DiagnosticStatus(
             level=level, name=self.get_fully_qualified_name(), hardware_id='dronetune_optimiser',
-            message=message or f'{state}: generation {tuning.generation} of {self.generations}',
+            message=message or f'{state}: generation {generation} of {self.generations}',
             values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()])
         self._progress_pub.publish(self._status)
         self._publish_diagnostics()
@@ -152,8 +176,8 @@ class OptimiserNode(Node):
 
 
 def _text(value) -> str:
-    if isinstance(value, float):
-        return 'nan' if math.isnan(value) else repr(value)
+    if isinstance(value, float):  # numpy floats too: repr(float(x)) reads back exactly
+        return 'nan' if math.isnan(value) else repr(float(value))
     return str(value)
 
 

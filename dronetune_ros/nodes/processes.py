@@ -81,6 +81,14 @@ def _die_with(parent: int):
     return arm
 
 
+def worker_cpus(workers: int) -> list:
+    """Distinct CPUs for ``workers`` simulator/controller pairs, the last CPUs first (None: no affinity)."""
+    if not hasattr(os, 'sched_getaffinity'):
+        return [None] * workers
+    cpus = sorted(os.sched_getaffinity(0))
+    return [cpus[-1 - i % len(cpus)] for i in range(workers)]
+
+
 class NodeProcess:
     """One node process writing to ``log_path``, optionally bound to one CPU, ended with its parent."""
 

@@ -1,23 +1,29 @@
-"""The ROS evaluator: gains[N, 8] -> objectives[N, 4] through the simulator and controller nodes.
+"""The ROS evaluator: gains[N, 8] -> objectives[N, 4] through simulator and controller nodes.
 
-Per batch of ``batch_size`` candidates (the last batch padded with copies of its last row): set all
-the controller's gains (PD and integral) with a fresh ``gains_id`` through
-``controller/set_parameters_atomically``, call ``simulator/reset``, and wait for
+A generation is cut into batches of ``batch_size`` candidates (the last padded with copies of its
+last row) and the batches are run on a pool of workers, each one simulator/controller pair in a
+namespace of its own (by default just the pair in the optimiser's namespace), one episode per batch
+and worker at a time. Per batch and worker: set all the controller's gains (PD and integral) with a
+fresh ``gains_id`` through ``set_parameters_atomically``, call ``simulator/reset``, and wait for
 ``simulator/episode_result`` with that episode id. A result counts only if its header names the
-simulator and the controller whose parameters were checked at :meth:`RosEvaluator.connect` and
-the gain set just sent, so no other node's episode, no stale gains and no stranger's message can
-become a row. The episode may take as long as it needs while the simulator reports it running on
-``/diagnostics``; ``episode_timeout`` s without a word from it fail the episode. A failed episode
-(aborted, no word in time, a node missing, a result from someone else) is retried up to
-``max_retries`` times, after 1, 2, 4, ... s, once any episode still running was aborted
-(``simulator/abort``); then the run stops with :class:`EpisodeError`.
+simulator and the controller whose parameters were checked at :meth:`RosEvaluator.connect` and the
+gain set just sent, so no other node's episode, no stale gains and no stranger's message can become
+a row. An episode may take as long as it needs while the simulator reports it running on
+``/diagnostics``; ``episode_timeout`` s without a word from it fail the episode.
 
-The caller's executor must be spinning in another thread (:class:`runtime.Spinner`): this class
-blocks the calling thread on futures and events only, so the node answers its services meanwhile.
+A failed episode (aborted, no word in time, a node missing, a result from someone else) goes back
+to the queue for any worker; the worker that failed aborts what it may still run
+(``simulator/abort``) and waits 1, 2, 4, ... s before it takes another batch, and after
+``max_retries`` failures in a row it is given up. The run stops with :class:`EpisodeError` only
+when no worker is left. Every candidate's objectives are the same whichever worker runs it.
+
+The caller's executor must be spinning in another thread (:class:`runtime.Spinner`): this module
+blocks on futures and events only, so the node answers its services meanwhile.
 """
 from __future__ import annotations
 
 import os
+import queue
 import tempfile
 import threading
 import time
@@ -45,8 +51,8 @@ from .simulator import RESULT_QOS
 
 #: Seconds after which an unanswered idempotent service request is sent again.
 RESEND_PERIOD = 1.0
-#: Seconds before the first retry of a failed episode, doubling for each further one: time for a
-#: node to come back and be discovered (a restarted node can take seconds after a SIGKILL).
+#: Seconds before a worker that failed takes the next batch, doubling with each failure in a row:
+#: time for a node to come back and be discovered (a restarted node can take seconds after a SIGKILL).
 RETRY_DELAY = 1.0
 #: Seconds to wait, after an aborted episode, for the simulator's status saying why.
 REASON_WAIT = 0.5
@@ -56,102 +62,107 @@ class EpisodeError(RuntimeError):
     """An episode that gave no result."""
 
 
-class RosEvaluator:
-    """Evaluates gain sets by running episodes on the simulator and controller nodes.
+class _Waiting:
+    """Blocking waits for a thread that is not the executor's: on a condition the callbacks notify,
+    on futures, on services, always giving up when the context shuts down."""
 
-    ``node`` belongs to the caller (the optimiser node), whose executor spins in another thread.
-    """
-
-    def __init__(self, node: Node, episode_timeout: float = 10.0, max_retries: int = 3,
-                 startup_timeout: float = 30.0, simulator_node: str = 'simulator', controller_node: str = 'controller'):
-        if not episode_timeout > 0 or not startup_timeout > 0:
-            raise ValueError(f'episode_timeout and startup_timeout must be > 0, got {episode_timeout}, {startup_timeout}')
-        if isinstance(max_retries, bool) or not isinstance(max_retries, int) or max_retries < 0:
-            raise ValueError(f'max_retries must be an integer >= 0, got {max_retries!r}')
+    def __init__(self, node: Node):
         self.node = node
-        self.episode_timeout, self.max_retries, self.startup_timeout = episode_timeout, max_retries, startup_timeout
-        self._reset = node.create_client(Trigger, 'simulator/reset')
-        self._abort = node.create_client(Trigger, 'simulator/abort')
-        self._set_gains = node.create_client(SetParametersAtomically, f'{controller_node}/set_parameters_atomically')
-        self._get = {'simulator': node.create_client(GetParameters, f'{simulator_node}/get_parameters'),
-                     'controller': node.create_client(GetParameters, f'{controller_node}/get_parameters')}
-        self._simulator_name = node.resolve_service_name(simulator_node)  # its status on /diagnostics
-        self._lock = threading.Condition()
-        self._results = {}
-        self._status = (0.0, '', {})  # (monotonic time, message, values) of the simulator's last status
-        node.create_subscription(Float64MultiArray, 'simulator/episode_result', self._on_result, RESULT_QOS)
-        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_status, 10)
-        self.batch_size = self.steps = None
-        self.simulator_id = self.controller_id = None
-        self.episodes = self.failed_attempts = 0
-        self.lockstep_seconds = 0.0
+        self.lock = threading.Condition()
 
-    # -- waiting without spinning -------------------------------------------------------------------
-    def _alive(self) -> None:
+    def alive(self) -> None:
         if not self.node.context.ok():
             raise ExternalShutdownException()
 
-    def _wait(self, predicate, timeout: float) -> bool:
-        """Wait (on the condition the callbacks notify) until ``predicate()`` or ``timeout`` s."""
+    def until(self, predicate, timeout: float) -> bool:
+        """Wait until ``predicate()`` (checked under the lock) or ``timeout`` s."""
         deadline = time.monotonic() + timeout
-        with self._lock:
+        with self.lock:
             while not predicate():
-                self._alive()
+                self.alive()
                 left = deadline - time.monotonic()
                 if left <= 0:
                     return False
-                self._lock.wait(min(left, 0.1))
+                self.lock.wait(min(left, 0.1))
         return True
 
-    def _await_service(self, client, deadline: float, what: str, check=None) -> None:
+    def pause(self, seconds: float) -> None:
+        until = time.monotonic() + seconds
+        while (left := until - time.monotonic()) > 0:
+            self.alive()
+            time.sleep(min(left, 0.1))
+
+    def service(self, client, deadline: float, what: str, check=None) -> None:
         while not client.service_is_ready():
-            self._alive()
+            self.alive()
             if check is not None:
                 check()
             if time.monotonic() > deadline:
-                raise EpisodeError(f'{what}: no {self.node.resolve_service_name(client.srv_name)} in time: are the '
-                                   f'simulator and controller nodes running in namespace {self.node.get_namespace()!r}?')
+                where = self.node.resolve_service_name(client.srv_name)
+                raise EpisodeError(f'{what}: no {where} in time: are the simulator and controller nodes running '
+                                   f'in namespace {where.rsplit("/", 2)[0] or "/"!r}?')
             time.sleep(0.05)
 
-    def _call(self, client, request, deadline: float, what: str, resend: bool = True):
+    def call(self, client, request, deadline: float, what: str, resend: bool = True):
         """The answer to ``request`` before ``deadline``; an idempotent request (``resend``) is sent
         again every RESEND_PERIOD s, as a server that restarted never saw the first one."""
         while True:
-            self._await_service(client, deadline, what)
+            self.service(client, deadline, what)
             future = client.call_async(request)
             done = threading.Event()
             future.add_done_callback(lambda _: done.set())
             wait = max(0.0, deadline - time.monotonic())
             end = time.monotonic() + (min(wait, RESEND_PERIOD) if resend else wait)
             while not done.wait(0.1) and time.monotonic() < end:
-                self._alive()
+                self.alive()
             if future.done():
                 return future.result()
             client.remove_pending_request(future)
             if time.monotonic() >= deadline:
                 raise EpisodeError(f'{what}: no answer from {client.srv_name} in time')
 
-    # -- connection -------------------------------------------------------------------------------
-    def connect(self, params: QuadrotorParams, scenario: Scenario, check=None) -> None:
-        """Wait for the nodes' services, check they run ``params``/``scenario``, learn the batch size
-        and the ids of the two nodes.
 
-        ``check()`` is called while waiting and may raise to give up early (e.g. a node process exited).
-        """
+class Worker:
+    """One simulator/controller pair in ``namespace`` (relative to the node's, '' for its own)."""
+
+    def __init__(self, waiting: _Waiting, namespace: str, episode_timeout: float, startup_timeout: float,
+                 simulator_node: str, controller_node: str):
+        node, self.waiting = waiting.node, waiting
+        self.episode_timeout, self.startup_timeout = episode_timeout, startup_timeout
+        prefix = namespace.rstrip('/') + '/' if namespace else ''
+        self.name = node.resolve_topic_name(prefix + 'simulator').rsplit('/', 1)[0] or '/'
+        self._reset = node.create_client(Trigger, prefix + 'simulator/reset')
+        self._abort = node.create_client(Trigger, prefix + 'simulator/abort')
+        self._set_gains = node.create_client(SetParametersAtomically,
+                                             f'{prefix}{controller_node}/set_parameters_atomically')
+        self._get = {'simulator': node.create_client(GetParameters, f'{prefix}{simulator_node}/get_parameters'),
+                     'controller': node.create_client(GetParameters, f'{prefix}{controller_node}/get_parameters')}
+        self.status_name = node.resolve_service_name(prefix + simulator_node)  # its status on /diagnostics
+        self.results = {}
+        self.status = (0.0, '', {})  # (monotonic time, message, values) of the simulator's last status
+        node.create_subscription(Float64MultiArray, prefix + 'simulator/episode_result', self._on_result, RESULT_QOS)
+        self.batch_size = self.simulator_id = self.controller_id = self._model = None
+        self.episodes = self.failed_attempts = self.failures_in_a_row = 0
+        self.lockstep_seconds = 0.0
+
+    # -- connection -------------------------------------------------------------------------------
+    def connect(self, model: dict, check=None) -> None:
+        """Wait for the pair's services, check they run ``model``, learn the batch size and their ids."""
         deadline = time.monotonic() + self.startup_timeout
         for client in (self._reset, self._abort, self._set_gains, *self._get.values()):
-            self._await_service(client, deadline, 'connecting', check)
-        self._model = model_block(params, scenario)
+            self.waiting.service(client, deadline, 'connecting', check)
+        self._model = model
         sim, ctrl = self._checked('simulator', deadline), self._checked('controller', deadline)
         if sim['batch_size'] != ctrl['batch_size']:
-            raise ValueError(f"batch_size differs: simulator {sim['batch_size']}, controller {ctrl['batch_size']}")
-        self.batch_size, self.steps = sim['batch_size'], scenario.steps
+            raise ValueError(f"batch_size differs in {self.name}: simulator {sim['batch_size']}, "
+                             f"controller {ctrl['batch_size']}")
+        self.batch_size = sim['batch_size']
         self.simulator_id, self.controller_id = sim['instance_id'], ctrl['instance_id']
 
     def _checked(self, node: str, deadline: float) -> dict:
         """The node's batch size, instance id and model block, refused (ValueError) if the model differs."""
         names = [*self._model, 'batch_size', 'instance_id']
-        reply = self._call(self._get[node], GetParameters.Request(names=names), deadline, f'{node} parameters')
+        reply = self.waiting.call(self._get[node], GetParameters.Request(names=names), deadline, f'{node} parameters')
         if len(reply.values) != len(names):
             raise EpisodeError(f'the {node} node answered {len(reply.values)} of {len(names)} parameters')
         values = {n: ros_value(parameter_value_to_python(v)) for n, v in zip(names, reply.values)}
@@ -171,69 +182,33 @@ class RosEvaluator:
         if values['instance_id'] != seen or values['batch_size'] != self.batch_size:
             return False
         setattr(self, f'{node}_id', seen)
-        self.node.get_logger().info(f'the {node} was restarted: results now come from {node} {seen:.0f}')
+        self.waiting.node.get_logger().info(f'the {node} of {self.name} was restarted: results now come from '
+                                            f'{node} {seen:.0f}')
         return True
 
-    # -- evaluation -------------------------------------------------------------------------------
-    def __call__(self, gains) -> np.ndarray:
-        if self.batch_size is None:
-            raise RuntimeError('RosEvaluator: call connect() first')
-        gains = np.asarray(gains, dtype=float).reshape(-1, len(GAIN_NAMES))
-        out = np.empty((len(gains), 4))
-        for start in range(0, len(gains), self.batch_size):
-            chunk = gains[start:start + self.batch_size]
-            padded = np.vstack([chunk, np.repeat(chunk[-1:], self.batch_size - len(chunk), axis=0)])
-            out[start:start + len(chunk)] = self.episode(padded)[:len(chunk)]
-        return out
-
+    # -- episodes ---------------------------------------------------------------------------------
     def episode(self, gains: np.ndarray) -> np.ndarray:
-        """Objectives [batch_size, 4] of one episode with ``gains`` [batch_size, 8], retried on failure."""
-        for attempt in range(self.max_retries + 1):
-            try:
-                return self._attempt(gains)
-            except EpisodeError as err:
-                self.failed_attempts += 1
-                if attempt == self.max_retries:
-                    raise EpisodeError(f'{err}; giving up after {attempt + 1} attempts '
-                                       f'(max_retries {self.max_retries})') from None
-                self.node.get_logger().warning(f'{err}; retry {attempt + 1} of {self.max_retries} '
-                                               'once the simulator and controller answer')
-                self._pause(RETRY_DELAY * 2 ** attempt)
-                self._abort_running()
-
-    def _pause(self, seconds: float) -> None:
-        until = time.monotonic() + seconds
-        while (left := until - time.monotonic()) > 0:
-            self._alive()
-            time.sleep(min(left, 0.1))
-
-    def _abort_running(self) -> None:
-        """Ask the simulator to end an episode still running (one this evaluator gave up on)."""
-        if self._abort.service_is_ready():
-            try:
-                self._call(self._abort, Trigger.Request(), time.monotonic() + 2.0, 'aborting', resend=False)
-            except EpisodeError:
-                pass
-
-    def _attempt(self, gains: np.ndarray) -> np.ndarray:
+        """Objectives [batch_size, 4] of one episode with ``gains`` [batch_size, 8] (EpisodeError if none)."""
+        waiting = self.waiting
         deadline = time.monotonic() + self.startup_timeout
         gains_id = random_id()
-        self._send_gains(gains, gains_id, deadline)
-        with self._lock:
-            self._results.clear()
+        self.send_gains(gains, gains_id, deadline)
+        with waiting.lock:
+            self.results.clear()
         episode = self._start(deadline)
         started = time.monotonic()
-        with self._lock:
-            self._status = (started, self._status[1], self._status[2])
-        while not self._wait(lambda: episode in self._results, 0.2):
-            quiet = time.monotonic() - self._status[0]
+        with waiting.lock:
+            self.status = (started, *self.status[1:])
+        while not waiting.until(lambda: episode in self.results, 0.2):
+            quiet = time.monotonic() - self.status[0]
             if quiet > self.episode_timeout:
-                raise EpisodeError(f'no word from the simulator about episode {episode:.0f} for {quiet:.1f} s '
-                                   f'(episode_timeout {self.episode_timeout} s)')
-        with self._lock:
-            header, values = self._results.pop(episode)
+                raise EpisodeError(f'no word from the simulator of {self.name} about episode {episode:.0f} for '
+                                   f'{quiet:.1f} s (episode_timeout {self.episode_timeout} s)')
+        with waiting.lock:
+            header, values = self.results.pop(episode)
         if len(values) == 0:
-            raise EpisodeError(f'the simulator aborted episode {episode:.0f}: {self._abort_reason(episode)}')
+            raise EpisodeError(f'the simulator of {self.name} aborted episode {episode:.0f}: '
+                               f'{self._abort_reason(episode)}')
         for node, seen in (('simulator', header[1]), ('controller', header[2])):
             if seen != getattr(self, f'{node}_id') and seen:
                 self._replaced(node, seen)
@@ -242,68 +217,181 @@ class RosEvaluator:
             raise EpisodeError(
                 f'episode {episode:.0f} was run by simulator {header[1]:.0f} and controller {header[2]:.0f} with gain '
                 f'set {header[3]:.0f}, not by simulator {expected[0]:.0f} and controller {expected[1]:.0f} with '
-                f'{expected[2]:.0f}: another node answers in namespace {self.node.get_namespace()!r}')
+                f'{expected[2]:.0f}: another node answers in namespace {self.name!r}')
         self.lockstep_seconds += time.monotonic() - started
         self.episodes += 1
         return values[:, :4]
 
+    def abort_running(self) -> None:
+        """Ask the simulator to end an episode still running (one this worker gave up on)."""
+        if self._abort.service_is_ready():
+            try:
+                self.waiting.call(self._abort, Trigger.Request(), time.monotonic() + 2.0, 'aborting', resend=False)
+            except EpisodeError:
+                pass
+
     def _abort_reason(self, episode: float) -> str:
         tag = f'episode {episode:.0f} aborted'
-        if self._wait(lambda: tag in self._status[1], REASON_WAIT):
-            return self._status[1].split(': ', 1)[-1]
+        if self.waiting.until(lambda: tag in self.status[1], REASON_WAIT):
+            return self.status[1].split(': ', 1)[-1]
         return 'no reason given (see the simulator log)'
 
-    def hand_over(self, gains) -> None:
-        """Leave the controller holding one gain set (the run's chosen one) for every drone."""
-        self._send_gains(np.asarray(gains, dtype=float).reshape(1, -1), random_id(),
-                         time.monotonic() + self.startup_timeout)
-
-    def _send_gains(self, gains: np.ndarray, gains_id: float, deadline: float) -> None:
+    def send_gains(self, gains: np.ndarray, gains_id: float, deadline: float) -> None:
         """All gains of the batch (the integral ones zero) and their id, in one atomic set."""
         columns = {name: gains[:, j] for j, name in enumerate(GAIN_NAMES)}
         columns.update({name: np.zeros(1) for name in KI_NAMES})
         request = SetParametersAtomically.Request(parameters=[
             *(Parameter(name, value=[float(v) for v in values]).to_parameter_msg() for name, values in columns.items()),
             Parameter('gains_id', value=gains_id).to_parameter_msg()])
-        result = self._call(self._set_gains, request, deadline, 'setting the controller\'s gains').result
+        result = self.waiting.call(self._set_gains, request, deadline, "setting the controller's gains").result
         if not result.successful:
-            raise ValueError(f'the controller refused the gains: {result.reason}')
+            raise ValueError(f'the controller of {self.name} refused the gains: {result.reason}')
 
     def _start(self, deadline: float) -> float:
         """Reset the simulator; while it refuses (starting, an episode running, no controller), ask again."""
         while True:
             # Not sent again unanswered: a reset that did arrive has started an episode.
-            response = self._call(self._reset, Trigger.Request(), deadline, 'starting an episode', resend=False)
+            response = self.waiting.call(self._reset, Trigger.Request(), deadline, 'starting an episode', resend=False)
             if response.success:
                 return float(response.message)
             if time.monotonic() > deadline:
-                raise EpisodeError(f'the simulator refused to start an episode: {response.message}')
-            self._pause(0.05)
+                raise EpisodeError(f'the simulator of {self.name} refused to start an episode: {response.message}')
+            self.waiting.pause(0.05)
 
     # -- callbacks (executor thread) --------------------------------------------------------------
     def _on_result(self, msg) -> None:
         try:
             header, values = unpack(msg, RESULT)
         except ValueError as err:
-            self.node.get_logger().warning(f'ignoring an episode result: {err}', throttle_duration_sec=5.0)
+            self.waiting.node.get_logger().warning(f'ignoring an episode result: {err}', throttle_duration_sec=5.0)
             return
-        with self._lock:
-            self._results[float(header[0])] = (header.copy(), values.copy())
-            self._lock.notify_all()
+        with self.waiting.lock:
+            self.results[float(header[0])] = (header.copy(), values.copy())
+            self.waiting.lock.notify_all()
+
+    def on_status(self, status) -> None:
+        with self.waiting.lock:
+            self.status = (time.monotonic(), status.message, {kv.key: kv.value for kv in status.values})
+            self.waiting.lock.notify_all()
+
+
+class RosEvaluator:
+    """Evaluates gain sets by running episodes on a pool of simulator/controller pairs.
+
+    ``node`` belongs to the caller (the optimiser node), whose executor spins in another thread;
+    ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own).
+    """
+
+    def __init__(self, node: Node, episode_timeout: float = 10.0, max_retries: int = 3,
+                 startup_timeout: float = 30.0, simulator_node: str = 'simulator', controller_node: str = 'controller',
+                 workers=()):
+        if not episode_timeout > 0 or not startup_timeout > 0:
+            raise ValueError(f'episode_timeout and startup_timeout must be > 0, got {episode_timeout}, {startup_timeout}')
+        if isinstance(max_retries, bool) or not isinstance(max_retries, int) or max_retries < 0:
+            raise ValueError(f'max_retries must be an integer >= 0, got {max_retries!r}')
+        names = list(workers) or ['']
+        if len(set(names)) != len(names):
+            raise ValueError(f'workers must be distinct namespaces, got {names}')
+        self.node, self.max_retries = node, max_retries
+        self.waiting = _Waiting(node)
+        self.workers = [Worker(self.waiting, ns, episode_timeout, startup_timeout, simulator_node, controller_node)
+                        for ns in names]
+        self._by_status = {w.status_name: w for w in self.workers}
+        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_status, 10)
+        self.batch_size = self.steps = None
+
+    def connect(self, params: QuadrotorParams, scenario: Scenario, check=None) -> None:
+        """Connect every worker (see :meth:`Worker.connect`); they must share one batch size."""
+        model = model_block(params, scenario)
+        for worker in self.workers:
+            worker.connect(model, check)
+        sizes = {w.name: w.batch_size for w in self.workers}
+        if len(set(sizes.values())) != 1:
+            raise ValueError(f'the workers have different batch sizes: {sizes}')
+        self.batch_size, self.steps = self.workers[0].batch_size, scenario.steps
+
+    def __call__(self, gains) -> np.ndarray:
+        if self.batch_size is None:
+            raise RuntimeError('RosEvaluator: call connect() first')
+        gains = np.asarray(gains, dtype=float).reshape(-1, len(GAIN_NAMES))
+        n = self.batch_size
+        batches = [gains[a:a + n] for a in range(0, len(gains), n)]
+        padded = [np.vstack([b, np.repeat(b[-1:], n - len(b), axis=0)]) for b in batches]
+        results = self._dispatch(padded)
+        return np.vstack([r[:len(b)] for r, b in zip(results, batches)])
+
+    def _dispatch(self, batches: list) -> list:
+        """Run every batch on some live worker, each worker one episode at a time; results in order."""
+        todo = queue.Queue()
+        for i in range(len(batches)):
+            todo.put(i)
+        results, failures, stop = [None] * len(batches), [], threading.Event()
+        live = [w for w in self.workers if w.failures_in_a_row <= self.max_retries]
+
+        def work(worker: Worker) -> None:
+            # Until every batch has a result: a batch another worker failed may come back to the queue.
+            while not stop.is_set() and any(r is None for r in results):
+                try:
+                    i = todo.get(timeout=0.1)
+                except queue.Empty:
+                    continue
+                try:
+                    results[i] = worker.episode(batches[i])
+                    worker.failures_in_a_row = 0
+                except EpisodeError as err:
+                    worker.failed_attempts += 1
+                    worker.failures_in_a_row += 1
+                    todo.put(i)
+                    if worker.failures_in_a_row > self.max_retries:
+                        failures.append(f'{err}; giving up after {worker.failures_in_a_row} attempts '
+                                        f'(max_retries {self.max_retries}) on {worker.name}')
+                        return
+                    self.node.get_logger().warning(f'{err}; retry {worker.failures_in_a_row} of {self.max_retries} '
+                                                   f'once {worker.name} answers')
+                    self.waiting.pause(RETRY_DELAY * 2 ** (worker.failures_in_a_row - 1))
+                    worker.abort_running()
+                except BaseException as err:  # noqa: BLE001 - a refusal or a shutdown: the run stops with it
+                    failures.append(err)
+                    stop.set()
+                    return
+
+        if len(live) == 1:
+            work(live[0])  # one worker: in this thread, as simple as it gets
+        else:
+            threads = [threading.Thread(target=work, args=(w,), daemon=True) for w in live]
+            for thread in threads:
+                thread.start()
+            for thread in threads:
+                while thread.is_alive():
+                    thread.join(0.1)
+                    self.waiting.alive()
+        errors = [f for f in failures if isinstance(f, BaseException)]
+        if errors:
+            raise errors[0]
+        if any(r is None for r in results):
+            raise EpisodeError(failures[-1] if failures else 'no worker left to run the episodes')
+        return results
+
+    def hand_over(self, gains) -> None:
+        """Leave every worker's controller holding one gain set (the run's chosen one) for every drone."""
+        for worker in self.workers:
+            worker.send_gains(np.asarray(gains, dtype=float).reshape(1, -1), random_id(),
+                              time.monotonic() + worker.startup_timeout)
 
     def _on_status(self, msg) -> None:
         for status in msg.status:
-            if status.name == self._simulator_name:
-                with self._lock:
-                    self._status = (time.monotonic(), status.message, {kv.key: kv.value for kv in status.values})
-                    self._lock.notify_all()
+            worker = self._by_status.get(status.name)
+            if worker is not None:
+                worker.on_status(status)
 
     def stats(self) -> dict:
-        steps = self.episodes * (self.steps or 0)
-        return {'backend': 'ros', 'batch_size': self.batch_size, 'episodes': self.episodes,
-                'lockstep_steps': steps, 'lockstep_seconds': self.lockstep_seconds,
-                'lockstep_steps_per_s': steps / self.lockstep_seconds if self.lockstep_seconds else 0.0,
-                'failed_attempts': self.failed_attempts}
+        episodes = sum(w.episodes for w in self.workers)
+        steps = episodes * (self.steps or 0)
+        seconds = sum(w.lockstep_seconds for w in self.workers)
+        return {'backend': 'ros', 'batch_size': self.batch_size, 'workers': len(self.workers), 'episodes': episodes,
+                'lockstep_steps': steps, 'lockstep_seconds': seconds,
+                'lockstep_steps_per_s': steps / seconds if seconds else 0.0,
+                'failed_attempts': sum(w.failed_attempts for w in self.workers)}
 
 
 @contextmanager

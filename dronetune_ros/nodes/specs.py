@@ -79,6 +79,8 @@ CONTROLLER = {
 OPTIMISER = {
     'algorithm': Spec('aggregate_bbo', 'optimiser (see docs/algorithms.md)'),
     'seed': Spec(1, "seed of the algorithm's random generator"),
+    'runs': Spec(1, 'independent runs with seeds seed, seed + 1, ...: a campaign whose candidates share every '
+                    'lockstep episode; each run gives what it gives alone', constraints='integer >= 1'),
     'lower_bounds': Spec(list(GAIN_LOWER), f'search box, lower ({_ORDER})'),
     'upper_bounds': Spec(list(GAIN_UPPER), f'search box, upper ({_ORDER})'),
     'initial_gains': Spec(list(CONVENTIONAL_GAINS), f'gain sets seeding the first population, 8 values each ({_ORDER})'),
@@ -95,6 +97,9 @@ OPTIMISER = {
                         constraints='integer >= 0'),
     'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start, and for their '
                                   'answers before each episode', constraints='> 0'),
+    'workers': Spec(1, 'simulator/controller pairs that run the episodes: 1, the pair in this namespace; K > 1, the '
+                       'pairs in the namespaces w0 ... w<K-1> under it (on this machine or any of the DDS domain)',
+                    constraints='integer >= 1'),
     'simulator_node': Spec('simulator', 'name of the simulator node (relative to the namespace, or absolute)'),
     'controller_node': Spec('controller', 'name of the controller node (relative to the namespace, or absolute)'),
     'record': Spec(False, "write each generation's best episode as a rosbag2 bag (MCAP) in the run directory"),
@@ -145,6 +150,10 @@ def check_optimiser(values: dict) -> None:
     """The optimiser's own checks beyond types (the run's settings are checked by TuningSettings)."""
     if values.get('backend', 'ros') not in BACKENDS:
         raise ValueError(f"parameter 'backend' must be one of {', '.join(BACKENDS)}, got {values['backend']!r}")
+    if values.get('runs', 1) < 1:
+        raise ValueError(f"parameter 'runs' must be >= 1, got {values['runs']}")
+    if values.get('workers', 1) < 1:
+        raise ValueError(f"parameter 'workers' must be >= 1, got {values['workers']}")
     if values.get('launcher', 'ros2 run') not in LAUNCHERS:
         raise ValueError(f"parameter 'launcher' must be one of {', '.join(LAUNCHERS)}, got {values['launcher']!r}")
 
@@ -177,6 +186,11 @@ def gain_error(name: str, values, n: int) -> str | None:
         if not math.isfinite(v) or v < 0:
             return f'{name}[{i}] = {v!r}: gains must be finite and >= 0'
     return None
+
+
+def worker_namespaces(workers: int) -> list:
+    """The namespaces of ``workers`` simulator/controller pairs, relative to the optimiser's."""
+    return [''] if workers <= 1 else [f'w{i}' for i in range(workers)]
 
 
 def check_batch_size(values: dict) -> None:

@@ -1,0 +1,105 @@
+"""The floor of a lockstep step: a bare rclpy round trip of the same messages between two processes.
+
+``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, 12]`` state batch on
+``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
+else; :func:`floor` starts it (on the lockstep CPU, as the simulator and controller run), sends
+batches from this process with the same messages, QoS and wait-set take as the nodes, and times
+the round trips. What the simulator and controller add to it (unpacking, the model, the law,
+bookkeeping) is the cost a cheaper step can cut.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def _context(namespace: str):
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+
+    from ..nodes.processes import localhost_dds
+    localhost_dds()
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    return context, Node('roundtrip', namespace=namespace, context=context)
+
+
+def pong(n: int, namespace: str) -> None:
+    """Answer state batches with command batches until stdin closes."""
+    from std_msgs.msg import Float64MultiArray
+
+    from ..nodes.messages import COMMAND, Outbox
+    from ..nodes.runtime import SubscriptionWaiter
+    from ..nodes.simulator import LOCKSTEP_QOS
+    context, node = _context(namespace)
+    pub = node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
+    sub = node.create_subscription(Float64MultiArray, 'simulator/state', lambda msg: None, LOCKSTEP_QOS)
+    waiter, out = SubscriptionWaiter(node, sub), Outbox(COMMAND, n)
+    print('ready', flush=True)
+    while context.ok():
+        msg = waiter.take(1.0)
+        if msg is not None:
+            out.header[:2] = np.frombuffer(msg.data, dtype=np.float64)[:2]
+            pub.publish(out.msg)
+
+
+def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
+    """Median and mean ms per round trip of ``[n, 12]`` states against ``[n, 4]`` commands."""
+    from std_msgs.msg import Float64MultiArray
+
+    from ..nodes.messages import STATE, Outbox
+    from ..nodes.processes import node_environment
+    from ..nodes.runtime import SubscriptionWaiter
+    from ..nodes.simulator import LOCKSTEP_QOS
+    namespace = f'/dronetune_floor_{os.getpid()}'
+    peer = subprocess.Popen([sys.executable, '-m', __name__, 'pong', str(n), namespace], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True, env=node_environment())
+    mine = os.sched_getaffinity(0) if cpu is not None else None
+    try:
+        if cpu is not None:
+            os.sched_setaffinity(peer.pid, {cpu})
+            os.sched_setaffinity(0, {cpu})
+        assert peer.stdout.readline().strip() == 'ready'
+        context, node = _context(namespace)
+        pub = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
+        sub = node.create_subscription(Float64MultiArray, 'controller/command', lambda msg: None, LOCKSTEP_QOS)
+        waiter, box = SubscriptionWaiter(node, sub), Outbox(STATE, n)
+        box.values[:] = np.random.default_rng(0).random((n, 12))
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() == 0 or node.count_publishers('controller/command') == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError('the round-trip peer was not discovered')
+            time.sleep(0.05)
+        times = []
+        for k in range(steps + 200):  # the first 200 warm up (and let discovery settle)
+            box.header[:] = (1.0, float(k))
+            start = time.perf_counter()
+            pub.publish(box.msg)
+            while True:
+                msg = waiter.take(1.0)
+                if msg is None:
+                    pub.publish(box.msg)  # a message lost to a late match: send again
+                elif np.frombuffer(msg.data, dtype=np.float64)[1] == k:
+                    break
+            if k >= 200:
+                times.append(time.perf_counter() - start)
+        waiter.destroy()
+        node.destroy_node()
+        context.try_shutdown()
+    finally:
+        if mine is not None:
+            os.sched_setaffinity(0, mine)
+        peer.stdin.close()
+        peer.terminate()
+        peer.wait(10)
+    ms = np.array(times) * 1e3
+    return {'floor_ms_per_step': float(np.median(ms)), 'floor_ms_per_step_mean': float(ms.mean()), 'drones': n}
+
+
+if __name__ == '__main__' and sys.argv[1:2] == ['pong']:
+    pong(int(sys.argv[2]), sys.argv[3])
