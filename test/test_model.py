@@ -1,13 +1,14 @@
 """The quadrotor model against physics, the paper, an independent integrator and itself."""
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_UPPER, BatchController, BatchSimulator,
-                                 QuadrotorParams, Scenario, kernel, rollout)
-from dronetune_ros.model.rollout import pack_params
+                                 QuadrotorParams, Scenario, ScenarioArrays, kernel, rollout)
+from dronetune_ros.model.arrays import pack_params
 
 PAPER = QuadrotorParams()
 #: Distinct inertias, so that a swapped Ixx/Iyy in a formula cannot hide behind the paper's Ixx = Iyy.
@@ -38,7 +39,8 @@ def rotation(eta):
 
 
 def derivatives(state, command, params):
-    return np.array(kernel.derivatives(np.asarray(state, float), np.asarray(command, float), pack_params(params)))
+    return np.array(kernel.derivatives(np.asarray(state, float), np.asarray(command, float), pack_params(params),
+                                       np.zeros(3)))
 
 
 def random_states(n, seed):
@@ -81,10 +83,10 @@ def test_torque_free_rotation_conserves_kinetic_energy():
     s = np.array([0, 0, 0, 0, 0, 0, 0.2, -0.3, 0.5, 1.0, -0.7, 0.8])
     inertia = np.array(ASYMMETRIC.inertia)
     energy = lambda x: 0.5 * x[9:12] @ jacobian(x[6:9], inertia) @ x[9:12]  # noqa: E731
-    e0, u, applied, w = energy(s), np.zeros(4), np.zeros(4), np.zeros(4)
+    e0, u, still = energy(s), (0.0,) * 4, (0.0,) * 3
     worst = 0.0
     for _ in range(1000):
-        kernel.plant_step(s, u, P, 1e-3, 1, applied, w)
+        s = np.array(kernel.plant_step(tuple(s), u, P, still, 1e-3, 1, u)[0])
         worst = max(worst, abs(energy(s) - e0))
     assert abs(s[7]) < 1.2  # the check stays away from the 1/cos theta singularity
     assert np.abs(s[9:12] - [1.0, -0.7, 0.8]).max() > 0.1  # the rates did change: coupling is exercised
@@ -130,7 +132,7 @@ def test_rk4_agrees_with_dop853_under_the_same_held_commands(gains, substeps):
     x = tr.states[0, 0]
     worst = 0.0
     for k in range(scenario.steps):
-        sol = solve_ivp(lambda t, y, u: np.array(kernel.derivatives(y, u, P)), (0.0, scenario.dt), x,
+        sol = solve_ivp(lambda t, y, u: np.array(kernel.derivatives(y, u, P, np.zeros(3))), (0.0, scenario.dt), x,
                         method='DOP853', rtol=1e-10, atol=1e-12, args=(tr.commands[0, k],))
         x = sol.y[:, -1]
         worst = max(worst, np.abs(x - tr.states[0, k + 1]).max())
@@ -165,23 +167,26 @@ def test_a_batch_gives_bitwise_the_single_drone_rollouts():
 def test_fused_rollout_equals_stepwise_simulator_and_controller_bitwise(params, scenario, ki):
     gains = np.vstack([random_gains(15, seed=4), np.zeros(8)])  # zero gains drift away: a diverged drone
     fused = rollout(gains, params, scenario, ki=ki, traces=True)
-    sim = BatchSimulator(params, scenario, len(gains))
-    ctl = BatchController(params, scenario, gains, ki=ki)
+    assert fused.diverged.any()
+    assert_lockstep_equals_fused(BatchSimulator(params, scenario, len(gains)),
+                                 BatchController(params, scenario, gains, ki=ki), fused)
+
+
+def assert_lockstep_equals_fused(sim, ctl, fused):
+    """Step ``sim`` with ``ctl`` as the nodes do; commands, states, rotor speeds and results equal ``fused``."""
     k = 0
     while not sim.done:
         alive = ~np.isnan(fused.traces.commands[:, k, 0])
-        u = ctl.compute(sim.states)
+        u = ctl.compute(sim.measurements, sim.references)
         np.testing.assert_array_equal(u[alive], fused.traces.commands[alive, k])
         sim.step(u)
         np.testing.assert_array_equal(sim.states[alive], fused.traces.states[alive, k + 1])
-        if params.rotor_model:
+        if sim.params.rotor_model:
             np.testing.assert_array_equal(sim.rotor_speeds[alive], fused.traces.rotor_speeds[alive, k])
         k += 1
     stepwise = sim.result()
-    assert fused.diverged.any()
-    np.testing.assert_array_equal(stepwise.objectives, fused.objectives)
-    np.testing.assert_array_equal(stepwise.diverged, fused.diverged)
-    np.testing.assert_array_equal(stepwise.divergence_time, fused.divergence_time)
+    for field in ('objectives', 'metrics', 'saturation', 'diverged', 'divergence_time'):
+        np.testing.assert_array_equal(getattr(stepwise, field), getattr(fused, field), err_msg=field)
 
 
 def test_divergence_is_flagged_finite_worse_than_stable_and_ranked_by_survival():
@@ -210,19 +215,24 @@ def test_divergence_is_flagged_finite_worse_than_stable_and_ranked_by_survival()
     assert (np.diff(f, axis=0)[later] < 0).all()  # surviving longer is strictly better in every objective
 
 
+def rotor_map(u, P):
+    """(thrust and torques produced, rotor speeds, clipped) of the command u through the mixer and limits."""
+    w2, clipped = kernel.mix(tuple(u), P)
+    return np.array(kernel.forces(w2, P[9], P[10], P[8])), np.sqrt(w2), clipped
+
+
 def test_rotor_map_round_trips_unsaturated_commands_and_clips_to_the_limits():
     params = QuadrotorParams(rotor_model=True, rotor_speed_min=100.0, rotor_speed_max=900.0)
     P = pack_params(params)
-    applied, w = np.empty(4), np.empty(4)
     for u in np.random.default_rng(6).uniform([3.0, -0.02, -0.02, -0.01], [6.0, 0.02, 0.02, 0.01], (50, 4)):
-        kernel.rotor_map(u, P, applied, w)
-        assert ((w > 100.0) & (w < 900.0)).all()
+        applied, w, clipped = rotor_map(u, P)
+        assert ((w > 100.0) & (w < 900.0)).all() and not clipped
         np.testing.assert_allclose(applied, u, rtol=1e-12, atol=1e-15)
     k = params.thrust_coefficient
-    kernel.rotor_map(np.array([100.0, 0, 0, 0]), P, applied, w)
+    applied, w, clipped = rotor_map([100.0, 0, 0, 0], P)
     np.testing.assert_allclose(w, 900.0, rtol=1e-15)
-    assert applied[0] == pytest.approx(4 * k * 900.0 ** 2, rel=1e-15)
-    kernel.rotor_map(np.array([-1.0, 0, 0, 0]), P, applied, w)
+    assert clipped and applied[0] == pytest.approx(4 * k * 900.0 ** 2, rel=1e-15)
+    applied, w, clipped = rotor_map([-1.0, 0, 0, 0], P)
     np.testing.assert_allclose(w, 100.0, rtol=1e-15)
 
 
@@ -268,3 +278,193 @@ def test_traces_have_the_documented_shapes():
     assert tr.states.shape == (3, 1001, 12) and tr.commands.shape == (3, 1000, 4)
     np.testing.assert_array_equal(tr.states[:, 0], np.broadcast_to(Scenario().initial_state(), (3, 12)))
     assert rollout(random_gains(3)).traces is None
+
+
+def disturbed_arrays(n=6, seed=8, max_delay=2):
+    """Hand-made scenarios with wind, noise and bias, delays, uncertain plants, rotor limits and motor lag."""
+    rng = np.random.default_rng(seed)
+    nominal = QuadrotorParams(rotor_model=True, rotor_speed_min=80.0, rotor_speed_max=880.0)
+    scenario = Scenario(duration=3.0, substeps=2)
+    steps = scenario.steps
+    plant = np.array([pack_params(QuadrotorParams(
+        mass=nominal.mass * rng.uniform(0.8, 1.2), inertia=tuple(np.array(nominal.inertia) * rng.uniform(0.7, 1.3, 3)),
+        drag=tuple(np.array(nominal.drag) * rng.uniform(0.5, 1.5, 3)), rotor_model=True,
+        thrust_coefficient=nominal.thrust_coefficient * rng.uniform(0.9, 1.1), rotor_speed_min=80.0,
+        rotor_speed_max=880.0), nominal, motor_time_constant=[0.0, 0.02][j % 2], substep=scenario.dt / 2)
+        for j in range(n)])
+    x0 = np.tile(scenario.initial_state(), (n, 1))
+    x0[:, 6:9] = rng.uniform(-0.5, 0.5, (n, 3))
+    refs = np.tile(np.array(scenario.reference), (n, steps + 1, 1))
+    refs[:, 100:, 3] += rng.uniform(-1, 1, (n, 1))      # altitude steps at 1 s
+    refs[:, 150:, 2] += rng.uniform(-0.5, 0.5, (n, 1))   # yaw steps at 1.5 s
+    refs[0, 50:, 0] = 1.35                               # a roll step to the brink of max_tilt: some diverge
+    wind = rng.normal(0.0, 2.0, (n, steps, 3)).cumsum(axis=1) * 0.05 + rng.uniform(-3, 3, (n, 1, 3))
+    noise = rng.normal(0.0, 1.0, (n, steps, 8)) * [0.01, 0.01, 0.01, 0.05, 0.05, 0.05, 0.1, 0.1] + \
+        rng.uniform(-0.01, 0.01, (n, 1, 8))
+    delays = np.column_stack([np.arange(n) % (max_delay + 1), (np.arange(n) // 2) % 2])
+    return ScenarioArrays(nominal, scenario, x0, refs, plant, wind, noise, delays)
+
+
+def test_fused_rollout_equals_stepwise_pair_bitwise_with_every_disturbance():
+    """Wind, noise with bias, measurement and actuation delays, uncertain plants, limits, lag, PID with anti-windup."""
+    arrays = disturbed_arrays()
+    gains = np.vstack([random_gains(5, seed=9), CONVENTIONAL_GAINS])
+    ki, limit = np.random.default_rng(10).uniform(0.0, 2.0, (len(gains), 4)), [0.5, 0.5, 0.5, 2.0]
+    fused = rollout(gains, ki=ki, integral_limit=limit, traces=True, scenarios=arrays)
+    assert fused.objectives.shape == (len(gains) * len(arrays), 4)
+    assert fused.diverged.any() and not fused.diverged.all()
+    assert (fused.saturation > 0).any() and np.isfinite(fused.metrics).all()
+    assert_lockstep_equals_fused(
+        BatchSimulator(None, None, len(gains), scenarios=arrays),
+        BatchController(arrays.params, arrays.scenario, gains, ki=ki, integral_limit=limit, repeat=len(arrays)), fused)
+
+
+def one_scenario(params=PAPER, scenario=None, **changes):
+    """The nominal arrays of (params, scenario) with some per-scenario arrays replaced."""
+    base = ScenarioArrays.nominal(params, scenario or Scenario())
+    return replace(base, **{k: np.asarray(v, dtype=float)[None] if k != 'delays' else np.asarray([v])
+                            for k, v in changes.items()})
+
+
+def test_every_objective_kind_matches_its_definition_on_the_traces():
+    scenario = Scenario(duration=6.0)
+    steps, dt = scenario.steps, scenario.dt
+    refs = np.zeros((steps + 1, 4))
+    refs[200:, 3] = 1.0    # altitude step at 2 s
+    refs[300:, 2] = 0.5    # yaw step at 3 s
+    arrays = one_scenario(scenario=scenario, references=refs)
+    gains = np.vstack([CONVENTIONAL_GAINS, [8.0, 1.0, 8.0, 1.0, 8.0, 1.0, 3.0, 1.0]])
+    r = rollout(gains, scenarios=arrays, traces=True)
+    assert not r.diverged.any()
+    t = np.arange(steps + 1)
+    for i in range(len(gains)):
+        e = r.traces.states[i][:, [6, 7, 8, 2]] - refs
+        a = np.abs(e)
+        np.testing.assert_allclose(r.kind('iae')[i], 0.5 * (a[:-1] + a[1:]).sum(0) / steps, rtol=1e-12)
+        np.testing.assert_allclose(r.kind('itae')[i], (t[:-1, None] * a[:-1] + t[1:, None] * a[1:]).sum(0) / steps ** 2,
+                                   rtol=1e-12)
+        np.testing.assert_allclose(r.kind('ise')[i], 0.5 * (a[:-1] ** 2 + a[1:] ** 2).sum(0) / steps, rtol=1e-12)
+        band = np.array(arrays.band)
+        for ax, changes in enumerate([[0], [0], [0, 300], [0, 200]]):
+            over, settle = 0.0, 0.0
+            for n, start in enumerate(changes):
+                end = changes[n + 1] if n + 1 < len(changes) else steps + 1
+                seg = e[start:end, ax]
+                over = max(over, (-np.sign(seg[0]) * seg).max(initial=0.0))
+                out = np.flatnonzero(np.abs(seg) > band[ax])
+                settle += 0.0 if not out.size else min(out[-1] + 1, end - start - (end == steps + 1)) * dt
+            assert r.kind('overshoot')[i, ax] == pytest.approx(over, rel=1e-12, abs=1e-15)
+            assert r.kind('settling_time')[i, ax] == pytest.approx(settle, rel=1e-9)
+        u = r.traces.commands[i]
+        hover = PAPER.mass * PAPER.gravity
+        w2 = PAPER.rotor_speed_max ** 2
+        scale = [PAPER.arm_length * PAPER.thrust_coefficient * w2] * 2 + [2 * PAPER.torque_coefficient * w2, hover]
+        demand = np.abs(u[:, [1, 2, 3, 0]] - [0.0, 0.0, 0.0, hover]) / scale
+        np.testing.assert_allclose(r.kind('control_effort')[i], np.minimum(demand, 1.0).mean(0), rtol=1e-12)
+        np.testing.assert_array_equal(r.kind('rotor_saturation')[i], 0.0)  # no rotor model, no limits
+    assert r.kind('overshoot')[1, 3] > 0.01 and r.kind('settling_time')[0, 3] > 1.0
+
+
+def test_diverged_drones_get_every_kind_s_penalty_and_unwanted_kinds_are_not_computed():
+    r = rollout(np.vstack([CONVENTIONAL_GAINS, np.full(8, 1e200)]))
+    frac = 2.0 - r.divergence_time[1] / Scenario().duration
+    L = np.array([1.4, 1.4, 2 * np.pi, 50.0])
+    np.testing.assert_allclose(r.kind('iae')[1], L * frac)
+    np.testing.assert_allclose(r.kind('ise')[1], L ** 2 * frac)
+    np.testing.assert_allclose(r.kind('settling_time')[1], 10.0 * frac)
+    np.testing.assert_allclose(r.kind('rotor_saturation')[1], frac)
+    assert (r.metrics[1] > r.metrics[0]).all()
+    only = rollout(CONVENTIONAL_GAINS, kinds=('ise',))
+    assert np.isnan(only.kind('itae')).all() and np.isfinite(only.kind('ise')).all()
+    np.testing.assert_array_equal(only.kind('ise'), r.kind('ise')[:1])
+    np.testing.assert_array_equal(only.objectives, r.objectives[:1])  # IAE always comes along
+
+
+def test_measurements_are_the_delayed_state_plus_noise():
+    noise = np.random.default_rng(11).normal(0.0, 0.01, (Scenario().steps, 8))
+    arrays = one_scenario(noise=noise, delays=[3, 0])
+    sim, ctl = BatchSimulator(None, None, 1, scenarios=arrays), BatchController(PAPER, Scenario(), CONVENTIONAL_GAINS)
+    states = [sim.states.copy()]
+    channels = [6, 7, 8, 9, 10, 11, 2, 5]
+    while not sim.done:
+        k = sim.step_index
+        seen = states[max(k - 3, 0)][0]
+        np.testing.assert_array_equal(sim.measurements[0, channels], seen[channels] + noise[k])
+        np.testing.assert_array_equal(sim.measurements[0, [0, 1, 3, 4]], seen[[0, 1, 3, 4]])
+        sim.step(ctl.compute(sim.measurements, sim.references))
+        states.append(sim.states.copy())
+
+
+def test_actuation_delay_holds_the_hover_command_until_the_first_one_arrives():
+    arrays = one_scenario(scenario=Scenario(initial_attitude=(0, 0, 0), duration=1.0), delays=[0, 4])
+    sim = BatchSimulator(None, None, 1, scenarios=arrays)
+    climb = np.array([[2.0 * PAPER.mass * PAPER.gravity, 0.0, 0.0, 0.0]])
+    heights = []
+    while not sim.done:
+        sim.step(climb)
+        heights.append(sim.states[0, 2])
+    np.testing.assert_array_equal(heights[:4], -1.0)  # four steps of the hover command
+    assert heights[4] > -1.0 and heights[-1] > heights[5]
+
+
+def test_motor_speeds_follow_their_command_as_a_first_order_lag():
+    params = QuadrotorParams(rotor_model=True, rotor_speed_max=900.0)
+    scenario = Scenario(initial_attitude=(0, 0, 0), duration=0.5, substeps=3)
+    tau = 0.02
+    plant = pack_params(params, params, motor_time_constant=tau, substep=scenario.dt / 3)
+    sim = BatchSimulator(None, None, 1, scenarios=one_scenario(params, scenario, plant=plant))
+    k, b = params.thrust_coefficient, params.torque_coefficient
+    w_hover = np.sqrt(params.mass * params.gravity / (4 * k))
+    np.testing.assert_allclose(sim.rotor_speeds[0], w_hover, rtol=1e-15)
+    thrust = 1.3 * params.mass * params.gravity
+    target = np.sqrt(thrust / (4 * k))
+    for step in range(1, 21):
+        sim.step(np.array([[thrust, 0.0, 0.0, 0.0]]))
+        expected = target + (w_hover - target) * np.exp(-step * scenario.dt / tau)
+        np.testing.assert_allclose(sim.rotor_speeds[0], expected, rtol=1e-12)
+    assert b > 0
+
+
+def test_a_drone_drifts_with_a_steady_wind():
+    scenario = Scenario(initial_attitude=(0, 0, 0), duration=20.0, max_distance=1e3)
+    wind = np.tile([3.0, -1.0, 0.0], (scenario.steps, 1))
+    r = rollout(CONVENTIONAL_GAINS, scenarios=one_scenario(scenario=scenario, wind=wind), traces=True)
+    np.testing.assert_allclose(r.traces.states[0, -1, 3:5], [3.0, -1.0], rtol=1e-3)  # carried at the wind's speed
+    assert abs(r.traces.states[0, -1, 2]) < 1e-3 and r.kind('iae')[0, 0] < 1e-12
+
+
+def test_the_integral_clamp_bounds_the_integrators_and_tames_the_windup():
+    """Tight rotor limits saturate a 3 m climb; a clamped integrator overshoots less than a free one."""
+    params = QuadrotorParams(rotor_model=True, rotor_speed_max=660.0)  # thrust / weight 1.13
+    scenario = Scenario(initial_position=(0, 0, -3.0), initial_attitude=(0, 0, 0), duration=15.0)
+    gains, ki, limit = CONVENTIONAL_GAINS, [0.0, 0.0, 0.0, 2.0], [1.0, 1.0, 1.0, 1.0]
+    free = {}
+    for clamp in (None, limit):
+        sim = BatchSimulator(params, scenario, 1)
+        ctl = BatchController(params, scenario, gains, ki=ki, integral_limit=clamp)
+        worst = 0.0
+        while not sim.done:
+            sim.step(ctl.compute(sim.measurements, sim.references))
+            worst = max(worst, abs(ctl.integ[0, 3]))
+        free[clamp is None] = sim.result()
+        if clamp is not None:
+            assert worst == pytest.approx(limit[3] / ki[3])
+    assert free[True].saturation[0] > 0.2 > free[False].saturation[0]
+    cut = free[True].kind('rotor_saturation')[0]
+    assert cut[3] == free[True].saturation[0] and (cut[:3] <= cut[3]).all()  # the thrust is what gets cut
+    assert free[False].kind('overshoot')[0, 3] < 0.2 * free[True].kind('overshoot')[0, 3]
+    assert free[False].objectives[0, 3] < 0.5 * free[True].objectives[0, 3]
+
+
+def test_a_non_finite_measurement_never_enters_the_controller_state():
+    ctl = BatchController(PAPER, Scenario(), np.tile(CONVENTIONAL_GAINS, (3, 1)), ki=[0.5, 0.5, 0.5, 0.5])
+    states = np.tile(Scenario().initial_state(), (3, 1))
+    first = ctl.compute(states)
+    integ = ctl.integ.copy()
+    bad = states.copy()
+    bad[1, 6], bad[2, 2] = np.nan, np.inf
+    second = ctl.compute(bad)
+    np.testing.assert_array_equal(second[1:], first[1:])            # the last command, held
+    np.testing.assert_array_equal(ctl.integ[1:], integ[1:])          # integrators untouched
+    assert np.isfinite(ctl.integ).all() and (ctl.integ[0] != integ[0]).any()
+    np.testing.assert_array_equal(BatchController(PAPER, Scenario(), CONVENTIONAL_GAINS).compute(bad[1:2]), 0.0)

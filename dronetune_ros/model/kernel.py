@@ -1,32 +1,48 @@
-"""Numba kernels: the Euler-Lagrange quadrotor, the Luukkonen PD/PID law, RK4, objectives.
+"""Numba kernels: the Euler-Lagrange quadrotor in wind, the Luukkonen PD/PID law, the rotors, RK4.
 
 Every function works on one drone; the fused rollout and the stepwise batch functions used by
 the ROS nodes call the same ones, so both paths perform the same floating-point operations and
-give bitwise-equal results. The cores (``_control``, ``_plant_step``, ...) take and return
-tuples so that the fused loop keeps a drone's state in registers, free of the array reference
-counting numba emits around inlined array arguments; the public array functions wrap them.
-Packed arrays (built in ``rollout.py``):
+give bitwise-equal results. The cores take and return tuples so that the fused loop keeps a
+drone's state in registers, free of the array reference counting numba emits around inlined
+array arguments. A disturbance that is off (zero wind, zero noise, no delay, no motor lag,
+factors of 1) leaves every operation of the ideal model exactly as it was. Packed arrays
+(built in ``arrays.py``):
 
-``P``   mass, g, Ixx, Iyy, Izz, Ax, Ay, Az, l, k, b, w_min, w_max, rotor_on, Ax/m, Ay/m, Az/m,
-        1/Ixx, 1/Iyy, 1/Izz
-``ref`` phi_d, theta_d, psi_d, z_d
-``lim`` max_tilt, max_yaw_error, max_distance
+``P``     mass, g, Ixx, Iyy, Izz, Ax, Ay, Az, l, k, b, w_min, w_max, rotor_on, Ax/m, Ay/m, Az/m,
+          1/Ixx, 1/Iyy, 1/Izz, then the mixer's (nominal) k, b, l, motor_lag_on, and the motor's
+          decay over one substep and over half of one: the plant's true values, or the
+          controller's nominal ones
+``ref``   phi_d, theta_d, psi_d, z_d (per step in a scenario's reference array)
+``wind``  air velocity (x, y, z) in m/s, held over a control step
+``noise`` what the sensors add to phi, theta, psi, dphi, dtheta, dpsi, z, vz at a step
+``lim``   max_tilt, max_yaw_error, max_distance
 """
 import math
 
 import numpy as np
 from numba import njit, prange
 
+from . import objectives
+
 _OPTS = dict(cache=True, error_model='numpy', nogil=True)
 _INLINE = dict(inline='always', **_OPTS)
 
+#: Length of a packed parameter vector and the indices past the physical block.
+NP = 26
+MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY, MOTOR_DECAY_HALF = 20, 21, 22, 23, 24, 25
+#: Noise channels, in the order of a noise row.
+NOISE_CHANNELS = ('phi', 'theta', 'psi', 'dphi', 'dtheta', 'dpsi', 'z', 'vz')
+#: A rotor command is cut on an axis when the limits change it by more than this share of the axis's authority.
+CUT_TOLERANCE = 1e-9
+
 
 @njit(**_INLINE)
-def derivatives(s, u, P):
+def derivatives(s, u, P, wind):
     """Time derivative (a 12-tuple) of the state ``s`` under command ``u`` = (T, tau_phi, tau_theta, tau_psi).
 
-    Angular part: J(eta) eta_dd = tau - C(eta, eta_d) eta_d with Luukkonen's (2011) J = W^T I W
-    and Coriolis matrix C, whose product C eta_d is multiplied out here (checked against
+    Drag acts on the velocity relative to the air, ``wind`` (x, y, z). Angular part:
+    J(eta) eta_dd = tau - C(eta, eta_d) eta_d with Luukkonen's (2011) J = W^T I W and Coriolis
+    matrix C, whose product C eta_d is multiplied out here (checked against
     J_dot eta_d - 1/2 d/deta (eta_d^T J eta_d) in the tests).
     """
     ixx, iyy, izz = P[2], P[3], P[4]
@@ -59,9 +75,9 @@ def derivatives(s, u, P):
     z3 = (cp * v - sp * r2) * P[19]
     w = (sp * z2 + cp * z3) * sec
     return (s[3], s[4], s[5],
-            t_m * (cs * st * cp + ss * sp) - P[14] * s[3],
-            t_m * (ss * st * cp - cs * sp) - P[15] * s[4],
-            t_m * (ct * cp) - P[1] - P[16] * s[5],
+            t_m * (cs * st * cp + ss * sp) - P[14] * (s[3] - wind[0]),
+            t_m * (ss * st * cp - cs * sp) - P[15] * (s[4] - wind[1]),
+            t_m * (ct * cp) - P[1] - P[16] * (s[5] - wind[2]),
             dphi, dth, dpsi,
             z1 + st * w,
             cp * z2 - sp * z3,
@@ -69,41 +85,93 @@ def derivatives(s, u, P):
 
 
 @njit(**_INLINE)
-def _control(s, gains, ki, integ, ref, P, dt):
-    """Luukkonen's PD law with an optional integral term: (command, advanced integrator) as 4-tuples."""
-    e_phi = ref[0] - s[6]
-    e_th = ref[1] - s[7]
-    e_psi = ref[2] - s[8]
-    e_z = ref[3] - s[2]
-    i_phi = integ[0] + e_phi * dt
-    i_th = integ[1] + e_th * dt
-    i_psi = integ[2] + e_psi * dt
-    i_z = integ[3] + e_z * dt
-    u = ((P[1] + gains[7] * (-s[5]) + gains[6] * e_z + ki[3] * i_z) * P[0] / (math.cos(s[6]) * math.cos(s[7])),
-         (gains[1] * (-s[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[2],
-         (gains[3] * (-s[10]) + gains[2] * e_th + ki[1] * i_th) * P[3],
-         (gains[5] * (-s[11]) + gains[4] * e_psi + ki[2] * i_psi) * P[4])
+def control(m, gains, ki, imax, integ, ref, P, dt):
+    """Luukkonen's PD law with an integral term on the measured state ``m``: (command, integrator).
+
+    Anti-windup by clamping: each integrator stays within +-imax (= integral_limit / ki), so
+    the integral term never exceeds its limit; an infinite imax leaves the plain PID.
+    """
+    e_phi = ref[0] - m[6]
+    e_th = ref[1] - m[7]
+    e_psi = ref[2] - m[8]
+    e_z = ref[3] - m[2]
+    i_phi = min(max(integ[0] + e_phi * dt, -imax[0]), imax[0])
+    i_th = min(max(integ[1] + e_th * dt, -imax[1]), imax[1])
+    i_psi = min(max(integ[2] + e_psi * dt, -imax[2]), imax[2])
+    i_z = min(max(integ[3] + e_z * dt, -imax[3]), imax[3])
+    u = ((P[1] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[0] / (math.cos(m[6]) * math.cos(m[7])),
+         (gains[1] * (-m[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[2],
+         (gains[3] * (-m[10]) + gains[2] * e_th + ki[1] * i_th) * P[3],
+         (gains[5] * (-m[11]) + gains[4] * e_psi + ki[2] * i_psi) * P[4])
     return u, (i_phi, i_th, i_psi, i_z)
 
 
 @njit(**_INLINE)
-def _rotor_map(u, P):
-    """Thrust/torques -> rotor speeds (clipped to limits) -> (command actually produced, rotor speeds)."""
-    k, b, l = P[9], P[10], P[8]
-    w2_min, w2_max = P[11] * P[11], P[12] * P[12]
-    base, tp, tt, ty = u[0] / (4.0 * k), u[1] / (2.0 * k * l), u[2] / (2.0 * k * l), u[3] / (4.0 * b)
-    w1 = min(max(base - tt - ty, w2_min), w2_max)
-    w2 = min(max(base - tp + ty, w2_min), w2_max)
-    w3 = min(max(base + tt - ty, w2_min), w2_max)
-    w4 = min(max(base + tp + ty, w2_min), w2_max)
-    applied = (k * (w1 + w2 + w3 + w4), l * k * (w4 - w2), l * k * (w3 - w1), b * (-w1 + w2 - w3 + w4))
-    return applied, (math.sqrt(w1), math.sqrt(w2), math.sqrt(w3), math.sqrt(w4))
+def measure(x, n):
+    """What the controller sees of the state ``x``: angles, rates, z and vz plus the noise row ``n``."""
+    return (x[0], x[1], x[2] + n[6], x[3], x[4], x[5] + n[7],
+            x[6] + n[0], x[7] + n[1], x[8] + n[2], x[9] + n[3], x[10] + n[4], x[11] + n[5])
 
 
 @njit(**_INLINE)
-def _state(x):
-    """A state array as a 12-tuple."""
-    return (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11])
+def mix(u, P):
+    """Thrust/torques -> squared rotor-speed commands by the nominal mixer, clipped to the limits.
+
+    Returns (the four commands, whether the limits clipped one).
+    """
+    k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
+    w2_min, w2_max = P[11] * P[11], P[12] * P[12]
+    base, tp, tt, ty = u[0] / (4.0 * k), u[1] / (2.0 * k * l), u[2] / (2.0 * k * l), u[3] / (4.0 * b)
+    r1, r2, r3, r4 = base - tt - ty, base - tp + ty, base + tt - ty, base + tp + ty
+    w1 = min(max(r1, w2_min), w2_max)
+    w2 = min(max(r2, w2_min), w2_max)
+    w3 = min(max(r3, w2_min), w2_max)
+    w4 = min(max(r4, w2_min), w2_max)
+    return (w1, w2, w3, w4), (w1 != r1 or w2 != r2 or w3 != r3 or w4 != r4)
+
+
+@njit(**_INLINE)
+def forces(w2, k, b, l):
+    """Thrust and torques (T, tau_phi, tau_theta, tau_psi) of squared rotor speeds ``w2``."""
+    return (k * (w2[0] + w2[1] + w2[2] + w2[3]), l * k * (w2[3] - w2[1]), l * k * (w2[2] - w2[0]),
+            b * (-w2[0] + w2[1] - w2[2] + w2[3]))
+
+
+@njit(**_INLINE)
+def _squares(w):
+    return (w[0] * w[0], w[1] * w[1], w[2] * w[2], w[3] * w[3])
+
+
+@njit(**_INLINE)
+def _roots(w2):
+    return (math.sqrt(w2[0]), math.sqrt(w2[1]), math.sqrt(w2[2]), math.sqrt(w2[3]))
+
+
+@njit(**_INLINE)
+def _toward(target, w, decay):
+    """Rotor speeds after a first-order lag of the given decay factor toward ``target``."""
+    return (target[0] + (w[0] - target[0]) * decay, target[1] + (w[1] - target[1]) * decay,
+            target[2] + (w[2] - target[2]) * decay, target[3] + (w[3] - target[3]) * decay)
+
+
+@njit(**_INLINE)
+def _cut(u, w2, P):
+    """Per axis (phi, theta, psi, z), 1.0 where the clipped rotor commands no longer give ``u``."""
+    k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
+    w2_max = P[12] * P[12]
+    f = forces(w2, k, b, l)
+    tol = CUT_TOLERANCE * w2_max
+    return (1.0 if abs(f[1] - u[1]) > tol * l * k else 0.0, 1.0 if abs(f[2] - u[2]) > tol * l * k else 0.0,
+            1.0 if abs(f[3] - u[3]) > tol * 2.0 * b else 0.0, 1.0 if abs(f[0] - u[0]) > tol * 4.0 * k else 0.0)
+
+
+@njit(**_INLINE)
+def hover_speeds(Pc, P):
+    """Rotor speeds that the nominal hover command asks for (zeros without the rotor model)."""
+    if P[13] == 0.0:
+        return (0.0, 0.0, 0.0, 0.0)
+    w2, _ = mix((Pc[0] * Pc[1], 0.0, 0.0, 0.0), P)
+    return _roots(w2)
 
 
 @njit(**_INLINE)
@@ -115,12 +183,12 @@ def _axpy(s, a, k):
 
 
 @njit(**_INLINE)
-def _rk4(s, u, P, h):
-    """One classical RK4 step of length h under the constant command u."""
-    k1 = derivatives(s, u, P)
-    k2 = derivatives(_axpy(s, 0.5 * h, k1), u, P)
-    k3 = derivatives(_axpy(s, 0.5 * h, k2), u, P)
-    k4 = derivatives(_axpy(s, h, k3), u, P)
+def rk4(s, u0, u_half, u1, P, wind, h):
+    """One classical RK4 step of length h; the command is u0 at the start, u_half midway, u1 at the end."""
+    k1 = derivatives(s, u0, P, wind)
+    k2 = derivatives(_axpy(s, 0.5 * h, k1), u_half, P, wind)
+    k3 = derivatives(_axpy(s, 0.5 * h, k2), u_half, P, wind)
+    k4 = derivatives(_axpy(s, h, k3), u1, P, wind)
     c = h / 6.0
     return (s[0] + c * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
             s[1] + c * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
@@ -137,140 +205,108 @@ def _rk4(s, u, P, h):
 
 
 @njit(**_INLINE)
-def _plant_step(s, u, P, dt, substeps):
-    """Hold u for dt: (new state, command applied after the rotor model, rotor speeds or zeros)."""
-    if P[13] != 0.0:
-        applied, w = _rotor_map(u, P)
-    else:
-        applied, w = (u[0], u[1], u[2], u[3]), (0.0, 0.0, 0.0, 0.0)
+def plant_step(s, u, P, wind, dt, substeps, w):
+    """Hold u for dt in the wind: (new state, rotor speeds, cut per axis, any rotor clipped).
+
+    With the rotor model, the nominal mixer turns u into rotor-speed commands clipped to the
+    limits and the true k, b, l turn speeds into forces; with a motor time constant the speeds
+    ``w`` follow their commands as a first-order lag, solved exactly over each substep and
+    sampled at the RK4 stages. Without the rotor model u acts as it is.
+    """
     h = dt / substeps
+    zero = (0.0, 0.0, 0.0, 0.0)
+    if P[13] == 0.0:
+        for _ in range(substeps):
+            s = rk4(s, u, u, u, P, wind, h)
+        return s, zero, zero, False
+    w2, clipped = mix(u, P)
+    cut = _cut(u, w2, P) if clipped else zero
+    k, b, l = P[9], P[10], P[8]
+    if P[MOTOR_LAG] == 0.0:
+        applied = forces(w2, k, b, l)
+        for _ in range(substeps):
+            s = rk4(s, applied, applied, applied, P, wind, h)
+        return s, _roots(w2), cut, clipped
+    target = _roots(w2)
     for _ in range(substeps):
-        s = _rk4(s, applied, P, h)
-    return s, applied, w
+        w_half = _toward(target, w, P[MOTOR_DECAY_HALF])
+        w_end = _toward(target, w, P[MOTOR_DECAY])
+        s = rk4(s, forces(_squares(w), k, b, l), forces(_squares(w_half), k, b, l),
+                forces(_squares(w_end), k, b, l), P, wind, h)
+        w = w_end
+    return s, w, cut, clipped
+
+
+# Rows of 2-D arrays read as tuples by direct indexing: a view (``a[k]``) inside the step loop
+# would cost a reference-count increment and decrement per step.
+
+@njit(**_INLINE)
+def _row3(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2])
 
 
 @njit(**_INLINE)
-def _tracking_error(s, ref):
-    """Absolute tracking errors |phi - phi_d|, |theta - theta_d|, |psi - psi_d|, |z - z_d|."""
-    return abs(s[6] - ref[0]), abs(s[7] - ref[1]), abs(s[8] - ref[2]), abs(s[2] - ref[3])
+def _row4(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2], a[k, 3])
 
 
 @njit(**_INLINE)
-def has_diverged(s, ref, lim):
-    """Non-finite state, tilt at the limit, yaw run away, or position run away."""
-    # Any NaN or inf among the states makes their sum non-finite.
-    total = (s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8] + s[9] + s[10] + s[11])
-    dz = s[2] - ref[3]
-    return (not math.isfinite(total) or abs(s[6]) >= lim[0] or abs(s[7]) >= lim[0]
-            or abs(s[8] - ref[2]) > lim[1] or s[0] * s[0] + s[1] * s[1] + dz * dz > lim[2] * lim[2])
+def _row8(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7])
 
 
 @njit(**_INLINE)
-def _accumulate(s, ref, lim, e_prev, acc):
-    """Trapezoid sums after one step: (alive, errors, sums); a diverged drone keeps its old sums."""
-    if has_diverged(s, ref, lim):
-        return False, e_prev, acc
-    e = _tracking_error(s, ref)
-    return True, e, (acc[0] + (e_prev[0] + e[0]), acc[1] + (e_prev[1] + e[1]),
-                     acc[2] + (e_prev[2] + e[2]), acc[3] + (e_prev[3] + e[3]))
-
-
-@njit(**_INLINE)
-def finish(acc, status, lim, dt, steps, out):
-    """Objectives: time-averaged |error| (trapezoid), or the divergence penalty L * (2 - t_d / T).
-
-    The penalty exceeds any stable drone's objective (bounded by L = the divergence limits) and
-    grows the earlier a drone diverges, so longer survival ranks better.
-    """
-    if status[0] != 0.0:
-        for j in range(4):
-            out[j] = acc[j] * 0.5 / steps
-    else:
-        frac = 2.0 - status[1] / steps
-        out[0] = lim[0] * frac
-        out[1] = lim[0] * frac
-        out[2] = lim[1] * frac
-        out[3] = lim[2] * frac
-
-
-# Array forms of the cores, for the stepwise batch functions and for callers holding arrays.
-
-@njit(**_INLINE)
-def control(s, gains, ki, integ, ref, P, dt, u):
-    """Luukkonen's PD law with an optional integral term into ``u``; ``integ`` is advanced by one step."""
-    cmd, ig = _control(s, gains, ki, integ, ref, P, dt)
-    for j in range(4):
-        u[j] = cmd[j]
-        integ[j] = ig[j]
-
-
-@njit(**_INLINE)
-def rotor_map(u, P, applied, w):
-    """Thrust/torques -> rotor speeds ``w`` (clipped to limits) -> the thrust/torques ``applied``."""
-    a, speeds = _rotor_map(u, P)
-    for j in range(4):
-        applied[j] = a[j]
-        w[j] = speeds[j]
-
-
-@njit(**_INLINE)
-def plant_step(s, u, P, dt, substeps, applied, w):
-    """Advance ``s`` in place by dt with RK4 substeps under the held command ``u``.
-
-    ``applied`` gets the command after the rotor model; ``w`` the rotor speeds (if enabled).
-    """
-    new, a, speeds = _plant_step(_state(s), u, P, dt, substeps)
-    for j in range(12):
-        s[j] = new[j]
-    for j in range(4):
-        applied[j] = a[j]
-    if P[13] != 0.0:
-        for j in range(4):
-            w[j] = speeds[j]
-
-
-@njit(**_INLINE)
-def tracking_error(s, ref, e):
-    """Absolute tracking errors into ``e``."""
-    err = _tracking_error(s, ref)
-    for j in range(4):
-        e[j] = err[j]
-
-
-@njit(**_INLINE)
-def accumulate(s, ref, lim, step, e_prev, acc, status):
-    """Trapezoid sums after control step ``step`` (0-based); ``status`` is [alive, divergence_step]."""
-    alive, e, sums = _accumulate(s, ref, lim, (e_prev[0], e_prev[1], e_prev[2], e_prev[3]),
-                                 (acc[0], acc[1], acc[2], acc[3]))
-    if not alive:
-        status[0] = 0.0
-        status[1] = step + 1
-    for j in range(4):
-        e_prev[j] = e[j]
-        acc[j] = sums[j]
+def _row12(a, k):
+    return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7], a[k, 8], a[k, 9], a[k, 10],
+            a[k, 11])
 
 
 @njit(**_OPTS)
-def _rollout_drone(i, x0, gains, ki, ref, P, lim, dt, steps, substeps,
-                   objectives, status, trace_s, trace_u, trace_w):
-    s = _state(x0)
-    g_i, ki_i = gains[i], ki[i]
-    integ = acc = (0.0, 0.0, 0.0, 0.0)
-    e_prev = _tracking_error(s, ref)
+def _rollout_drone(i, per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+                   substeps, acc, status, trace_s, trace_u, trace_w):
+    c, j = i // per, i % per
+    s = _row12(x0, j)
+    P, R, W, N = plant[j], ref[j], wind[j], noise[j]
+    dm, da = delays[j, 0], delays[j, 1]
+    g_i, ki_i, im_i = gains[c], ki[c], imax[c]
+    a = acc[i]
+    objectives.start(s, _row4(R, 0), obj, a)
+    integ = (0.0, 0.0, 0.0, 0.0)
+    w = hover_speeds(Pc, P)
+    hover = (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
+    history = np.empty((dm + 1, 12))   # true states of the last dm steps (measurement delay)
+    history[0] = x0[j]
+    queue = np.empty((da + 1, 4))      # commands of the last da steps (actuation delay)
     traced = trace_s.shape[0] > 0
     if traced:
-        trace_s[i, 0] = x0
+        trace_s[i, 0] = x0[j]
     alive, k = True, 0
     while alive and k < steps:
-        u, integ = _control(s, g_i, ki_i, integ, ref, P, dt)
-        s, _, w = _plant_step(s, u, P, dt, substeps)
-        alive, e_prev, acc = _accumulate(s, ref, lim, e_prev, acc)
+        if dm == 0:
+            seen = s
+        elif k >= dm:
+            seen = _row12(history, (k - dm) % (dm + 1))
+        else:
+            seen = _row12(x0, j)
+        ref_k = _row4(R, k)
+        u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, im_i, integ, ref_k, Pc, dt)
+        if da == 0:
+            act = u
+        else:
+            for q in range(4):
+                queue[k % (da + 1), q] = u[q]
+            act = _row4(queue, (k - da) % (da + 1)) if k >= da else hover
+        s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
+        alive = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want, a)
+        if dm > 0:
+            for q in range(12):
+                history[(k + 1) % (dm + 1), q] = s[q]
         if traced:
-            for j in range(4):
-                trace_u[i, k, j] = u[j]
-                trace_w[i, k, j] = w[j]
-            for j in range(12):
-                trace_s[i, k + 1, j] = s[j]
+            for q in range(4):
+                trace_u[i, k, q] = u[q]
+                trace_w[i, k, q] = w[q]
+            for q in range(12):
+                trace_s[i, k + 1, q] = s[q]
             if not alive:
                 trace_s[i, k + 2:] = np.nan
                 trace_u[i, k + 1:] = np.nan
@@ -279,38 +315,94 @@ def _rollout_drone(i, x0, gains, ki, ref, P, lim, dt, steps, substeps,
     st = status[i]
     st[0] = 1.0 if alive else 0.0
     st[1] = 0.0 if alive else k
-    finish(acc, st, lim, dt, steps, objectives[i])
 
 
 @njit(parallel=True, **_OPTS)
-def rollout_kernel(x0, gains, ki, ref, P, lim, dt, steps, substeps,
-                   objectives, status, trace_s, trace_u, trace_w):
-    """Fused closed-loop episodes for every drone, in parallel over drones."""
-    for i in prange(gains.shape[0]):
-        _rollout_drone(i, x0, gains, ki, ref, P, lim, dt, steps, substeps,
-                       objectives, status, trace_s, trace_u, trace_w)
+def rollout_kernel(per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+                   substeps, acc, status, metrics, trace_s, trace_u, trace_w):
+    """Fused closed-loop episodes, in parallel over drones; drone i flies candidate i // per in scenario i % per."""
+    for i in prange(acc.shape[0]):
+        _rollout_drone(i, per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+                       substeps, acc, status, trace_s, trace_u, trace_w)
+        objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
 
 
 @njit(**_OPTS)
-def batch_control(states, gains, ki, integ, ref, P, dt, commands):
-    """The controller node's step: commands[N, 4] from states[N, 12]."""
+def batch_measure(states, history, x0, step, per, delays, noise, measured):
+    """The measurements [N, 12] of control step ``step`` of live drones (the state of dm steps ago plus noise)."""
     for i in range(states.shape[0]):
-        control(states[i], gains[i], ki[i], integ[i], ref, P, dt, commands[i])
+        j = i % per
+        dm = delays[j, 0]
+        if dm == 0:
+            seen = _row12(states, i)
+        elif step >= dm:
+            seen = _row12(history[i], (step - dm) % (dm + 1))
+        else:
+            seen = _row12(x0, j)
+        m = measure(seen, _row8(noise[j], step))
+        for q in range(12):
+            measured[i, q] = m[q]
 
 
 @njit(**_OPTS)
-def batch_plant_step(states, commands, P, dt, substeps, step, ref, lim, e_prev, acc, status, rotor_speeds):
-    """The simulator node's step: advance live drones under held commands and accumulate errors."""
-    applied = np.empty(4)
+def batch_control(measured, refs, per, gains, ki, imax, integ, P, dt, commands):
+    """The controller node's step: commands[N, 4] from measurements[N, 12]; drone i flies gains[i // per]."""
+    for i in range(measured.shape[0]):
+        c = i // per
+        u, ig = control(_row12(measured, i), gains[c], ki[c], imax[c], _row4(integ, i), _row4(refs, i), P, dt)
+        for q in range(4):
+            commands[i, q] = u[q]
+            integ[i, q] = ig[q]
+
+
+@njit(**_OPTS)
+def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, lim, obj, want, dt, substeps,
+                     history, queue, rotor_speeds, acc, status):
+    """The simulator node's step: delay the commands, advance live drones in the wind, accumulate objectives."""
     for i in range(states.shape[0]):
         if status[i, 0] == 0.0:
             continue
-        plant_step(states[i], commands[i], P, dt, substeps, applied, rotor_speeds[i])
-        accumulate(states[i], ref, lim, step, e_prev[i], acc[i], status[i])
+        j = i % per
+        dm, da = delays[j, 0], delays[j, 1]
+        u = _row4(commands, i)
+        if da == 0:
+            act = u
+        else:
+            for q in range(4):
+                queue[i, step % (da + 1), q] = u[q]
+            act = _row4(queue[i], (step - da) % (da + 1)) if step >= da else (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
+        s, w, cut, clipped = plant_step(_row12(states, i), act, plant[j], _row3(wind[j], step), dt, substeps,
+                                        _row4(rotor_speeds, i))
+        for q in range(12):
+            states[i, q] = s[q]
+            if dm > 0:
+                history[i, (step + 1) % (dm + 1), q] = s[q]
+        for q in range(4):
+            rotor_speeds[i, q] = w[q]
+        if not objectives.accumulate(s, _row4(ref[j], step + 1), _row4(ref[j], step), lim, step + 1, u, cut, clipped,
+                                     obj, want, acc[i]):
+            status[i, 0] = 0.0
+            status[i, 1] = step + 1
 
 
 @njit(**_OPTS)
-def batch_finish(acc, status, lim, dt, steps, objectives):
-    """Objectives[N, 4] at episode end."""
+def batch_start(states, x0, per, Pc, plant, ref, obj, history, rotor_speeds, acc, status):
+    """Put every drone at its scenario's start: states, delay history, hover rotor speeds, objective sums."""
+    for i in range(states.shape[0]):
+        j = i % per
+        for q in range(12):
+            states[i, q] = x0[j, q]
+            history[i, 0, q] = x0[j, q]
+        w = hover_speeds(Pc, plant[j])
+        for q in range(4):
+            rotor_speeds[i, q] = w[q]
+        objectives.start(_row12(x0, j), _row4(ref[j], 0), obj, acc[i])
+        status[i, 0] = 1.0
+        status[i, 1] = 0.0
+
+
+@njit(**_OPTS)
+def batch_finish(acc, status, lim, dt, steps, want, metrics):
+    """Objectives [N, ROWS + 1, 4] at episode end."""
     for i in range(acc.shape[0]):
-        finish(acc[i], status[i], lim, dt, steps, objectives[i])
+        objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])

@@ -1,25 +1,17 @@
-"""Batched closed-loop episodes: a functional entry point and a stepwise simulator for the nodes."""
+"""Batched closed-loop episodes: a functional entry point and a stepwise simulator/controller pair.
+
+Drones are candidates x scenarios: with S scenarios, drone ``c * S + j`` flies candidate c's gains
+in scenario j. Without a scenario set there is one scenario, the paper's (or the given one).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel
+from . import kernel, objectives
+from .arrays import ScenarioArrays
 from .params import GAIN_NAMES, KI_NAMES, QuadrotorParams, Scenario
-
-
-def pack_params(params: QuadrotorParams) -> np.ndarray:
-    """The kernel's flat parameter vector P."""
-    return np.array([params.mass, params.gravity, *params.inertia, *params.drag, params.arm_length,
-                     params.thrust_coefficient, params.torque_coefficient, params.rotor_speed_min,
-                     params.rotor_speed_max, 1.0 if params.rotor_model else 0.0,
-                     *(a / params.mass for a in params.drag), *(1.0 / i for i in params.inertia)])
-
-
-def pack_limits(scenario: Scenario) -> np.ndarray:
-    """The kernel's divergence limits (also the penalty scale L)."""
-    return np.array([scenario.max_tilt, scenario.max_yaw_error, scenario.max_distance])
 
 
 def as_gain_matrix(values, n: int | None, names=GAIN_NAMES, label='gains') -> np.ndarray:
@@ -44,90 +36,146 @@ def as_gain_matrix(values, n: int | None, names=GAIN_NAMES, label='gains') -> np
     return np.ascontiguousarray(arr)
 
 
+def integrator_bounds(ki: np.ndarray, integral_limit) -> np.ndarray:
+    """Bounds of the integrators [N, 4]: integral_limit / ki, infinite where ki = 0 or there is no limit."""
+    if integral_limit is None:
+        return np.full(ki.shape, np.inf)
+    limit = np.asarray(integral_limit, dtype=float)
+    if limit.shape != (4,) or np.isnan(limit).any() or (limit <= 0).any():
+        raise ValueError(f'integral_limit must be 4 numbers > 0 ({", ".join(KI_NAMES)} order), got {integral_limit!r}')
+    with np.errstate(divide='ignore'):
+        return np.ascontiguousarray(np.where(ki > 0, limit / np.where(ki > 0, ki, 1.0), np.inf))
+
+
 @dataclass(frozen=True)
 class Traces:
     """Time series of an episode; entries after a drone diverged are NaN."""
 
     time: np.ndarray            # [K + 1]
-    states: np.ndarray          # [N, K + 1, 12]
+    states: np.ndarray          # [N, K + 1, 12]  the true states
     commands: np.ndarray        # [N, K, 4]  (T, tau_phi, tau_theta, tau_psi) from the controller
     rotor_speeds: np.ndarray | None  # [N, K, 4] in rad/s, when the rotor model is on
 
 
 @dataclass(frozen=True)
 class RolloutResult:
-    """Objectives [N, 4] (phi, theta, psi, z), weighted cost [N], divergence flags and time."""
+    """Objectives [N, 4] (IAE of phi, theta, psi, z), weighted cost [N], divergence flags and time.
+
+    ``metrics`` [N, ROWS, 4] holds every objective kind (``objectives.KINDS`` order) and the two
+    envelope rows (largest |error| of the episode and of its final window); ``saturation`` [N]
+    is the share of steps in which a rotor was at a limit.
+    """
 
     objectives: np.ndarray
     cost: np.ndarray
     diverged: np.ndarray
     divergence_time: np.ndarray  # seconds; NaN for drones that did not diverge
     traces: Traces | None = None
+    metrics: np.ndarray | None = None
+    saturation: np.ndarray | None = None
+
+    def kind(self, name: str) -> np.ndarray:
+        """The [N, 4] objectives of one kind (e.g. ``'itae'``)."""
+        if name not in objectives.KINDS:
+            raise ValueError(f'objective must be one of {", ".join(objectives.KINDS)}, got {name!r}')
+        return self.metrics[:, objectives.KINDS.index(name)]
 
 
-def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None,
-            ki=None, traces: bool = False) -> RolloutResult:
-    """Simulate one episode of the scenario for every row of ``gains`` [N, 8] (GAIN_NAMES order).
+def wanted(kinds=None) -> np.ndarray:
+    """The kernel's mask of metric rows to compute: ``kinds`` (names of ``objectives.ROW_NAMES``), or all."""
+    if kinds is None:
+        return np.ones(objectives.ROWS, dtype=np.bool_)
+    unknown = sorted(set(kinds) - set(objectives.ROW_NAMES))
+    if unknown:
+        raise ValueError(f'unknown objective {unknown[0]!r}; known: {", ".join(objectives.ROW_NAMES)}')
+    return np.array([name == 'iae' or name in kinds for name in objectives.ROW_NAMES])
 
-    ``ki`` [N, 4] or [4] are the integral gains (ki_phi, ki_theta, ki_psi, ki_z), zero by default.
+
+def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None, ki=None,
+            traces: bool = False, *, scenarios: ScenarioArrays | None = None, integral_limit=None,
+            kinds=None) -> RolloutResult:
+    """Simulate one episode for every row of ``gains`` [C, 8] (GAIN_NAMES order) in every scenario.
+
+    ``ki`` [C, 4] or [4] are the integral gains (ki_phi, ki_theta, ki_psi, ki_z), zero by default;
+    ``integral_limit`` (4 values) clamps each integral term (anti-windup), none by default.
+    ``scenarios`` (from a ``ScenarioSet``) replaces ``params`` and ``scenario`` by S scenarios:
+    the result has C * S rows, candidate-major. ``kinds`` limits the metrics computed (IAE always).
     """
-    params = params or QuadrotorParams()
-    scenario = scenario or Scenario()
+    if scenarios is None:
+        scenarios = ScenarioArrays.nominal(params or QuadrotorParams(), scenario or Scenario())
+    elif params is not None or scenario is not None:
+        raise ValueError('give either params and scenario or scenarios, not both')
+    arr = scenarios
     g = as_gain_matrix(gains, None)
-    n = g.shape[0]
-    k_i = np.zeros((n, 4)) if ki is None else as_gain_matrix(ki, n, KI_NAMES, 'ki')
-    steps = scenario.steps
-    objectives = np.empty((n, 4))
+    k_i = np.zeros((len(g), 4)) if ki is None else as_gain_matrix(ki, len(g), KI_NAMES, 'ki')
+    imax = integrator_bounds(k_i, integral_limit)
+    base = arr.scenario
+    steps, n = base.steps, len(g) * len(arr)
+    acc = np.empty((n, objectives.ACC_ROWS, 4))
     status = np.empty((n, 2))
+    metrics = np.empty((n, objectives.ROWS + 1, 4))
     if traces:
         trace_s = np.empty((n, steps + 1, 12))
         trace_u = np.empty((n, steps, 4))
         trace_w = np.zeros((n, steps, 4))
     else:
         trace_s, trace_u, trace_w = np.empty((0, 1, 12)), np.empty((0, 1, 4)), np.empty((0, 1, 4))
-    kernel.rollout_kernel(scenario.initial_state(), g, k_i, np.array(scenario.reference), pack_params(params),
-                          pack_limits(scenario), scenario.dt, steps, scenario.substeps,
-                          objectives, status, trace_s, trace_u, trace_w)
+    kernel.rollout_kernel(len(arr), arr.initial_states, g, k_i, imax, arr.controller, arr.plant, arr.references,
+                          arr.wind, arr.noise, arr.delays, arr.limits, arr.objective, wanted(kinds), base.dt, steps,
+                          base.substeps, acc, status, metrics, trace_s, trace_u, trace_w)
     tr = None
     if traces:
-        tr = Traces(np.arange(steps + 1) * scenario.dt, trace_s, trace_u,
-                    trace_w if params.rotor_model else None)
-    return _result(objectives, status, scenario, tr)
+        rotors = arr.params.rotor_model
+        tr = Traces(np.arange(steps + 1) * base.dt, trace_s, trace_u, trace_w if rotors else None)
+    return _result(metrics, status, base, tr)
 
 
-def _result(objectives, status, scenario: Scenario, tr=None) -> RolloutResult:
+def _result(metrics, status, scenario: Scenario, tr=None) -> RolloutResult:
     diverged = status[:, 0] == 0.0
     t_div = np.where(diverged, status[:, 1] * scenario.dt, np.nan)
-    return RolloutResult(objectives, objectives @ np.array(scenario.weights), diverged, t_div, tr)
+    iae = np.ascontiguousarray(metrics[:, 0])
+    return RolloutResult(iae, iae @ np.array(scenario.weights), diverged, t_div, tr,
+                         np.ascontiguousarray(metrics[:, :objectives.ROWS]), metrics[:, objectives.ROWS, 0].copy())
 
 
 class BatchSimulator:
-    """Stepwise plant for N drones, the simulator node's core: reset, then ``step`` with commands.
+    """Stepwise plant for n candidates x S scenarios, the simulator node's core.
 
-    Runs the same kernel functions as :func:`rollout`, so a controller computing commands with
-    :class:`BatchController` reproduces ``rollout`` bitwise.
+    ``reset()``, then ``step(commands)`` until ``done``, then ``result()``. The simulator owns
+    the scenarios and their disturbances: ``measurements`` [N, 12] is what the controller may
+    see (the state of the measurement delay ago plus sensor noise), ``references`` [N, 4] the
+    setpoints of the current step; ``states`` are the true states. Runs the same kernel
+    functions as :func:`rollout`, so a :class:`BatchController` fed with ``measurements`` and
+    ``references`` reproduces ``rollout`` bitwise.
     """
 
-    def __init__(self, params: QuadrotorParams, scenario: Scenario, n: int):
+    def __init__(self, params: QuadrotorParams, scenario: Scenario, n: int, *, scenarios: ScenarioArrays | None = None,
+                 kinds=None):
         if int(n) != n or n < 1:
             raise ValueError(f'batch size must be an integer >= 1, got {n!r}')
-        self.params, self.scenario, self.n = params, scenario, int(n)
-        self._P, self._lim = pack_params(params), pack_limits(scenario)
-        self._ref = np.array(scenario.reference)
+        self.arrays = scenarios if scenarios is not None else ScenarioArrays.nominal(params, scenario)
+        self._want = wanted(kinds)
+        self.params, self.scenario = self.arrays.params, self.arrays.scenario
+        self.per = len(self.arrays)
+        self.n, self.n_drones = int(n), int(n) * self.per
+        n_drones, (dm, da) = self.n_drones, self.arrays.max_delays
+        self.states = np.empty((n_drones, 12))
+        self.measurements = np.empty((n_drones, 12))
+        self.rotor_speeds = np.zeros((n_drones, 4))
+        self._history = np.zeros((n_drones, dm + 1, 12))
+        self._queue = np.zeros((n_drones, da + 1, 4))
+        self._acc = np.empty((n_drones, objectives.ACC_ROWS, 4))
+        self._status = np.empty((n_drones, 2))
         self.reset()
 
     def reset(self) -> np.ndarray:
-        """Put every drone at the scenario's start; returns states [N, 12]."""
+        """Put every drone at its scenario's start; returns the measurements [N, 12]."""
+        a = self.arrays
         self.step_index = 0
-        self.states = np.repeat(self.scenario.initial_state()[None, :], self.n, axis=0)
-        self.rotor_speeds = np.zeros((self.n, 4))
-        self._status = np.zeros((self.n, 2))
-        self._status[:, 0] = 1.0
-        self._acc = np.zeros((self.n, 4))
-        self._e_prev = np.empty((self.n, 4))
-        for i in range(self.n):
-            kernel.tracking_error(self.states[i], self._ref, self._e_prev[i])
-        return self.states
+        kernel.batch_start(self.states, a.initial_states, self.per, a.controller, a.plant, a.references, a.objective,
+                           self._history, self.rotor_speeds, self._acc, self._status)
+        self._measure()
+        return self.measurements
 
     @property
     def done(self) -> bool:
@@ -137,51 +185,95 @@ class BatchSimulator:
     def time(self) -> float:
         return self.step_index * self.scenario.dt
 
+    @property
+    def references(self) -> np.ndarray:
+        """Setpoints (phi_d, theta_d, psi_d, z_d) [N, 4] of the current step."""
+        return np.tile(self.arrays.references[:, min(self.step_index, self.scenario.steps)], (self.n, 1))
+
     def step(self, commands: np.ndarray) -> np.ndarray:
-        """Hold commands [N, 4] for one control step; returns the new states [N, 12]."""
+        """Hold commands [N, 4] for one control step; returns the next measurements [N, 12].
+
+        Commands to diverged drones are ignored; after the last step the measurements stay.
+        """
         if self.done:
             raise RuntimeError('episode is over; call reset()')
         u = np.ascontiguousarray(commands, dtype=float)
-        if u.shape != (self.n, 4):
-            raise ValueError(f'commands must have shape ({self.n}, 4), got {u.shape}')
-        kernel.batch_plant_step(self.states, u, self._P, self.scenario.dt, self.scenario.substeps,
-                                self.step_index, self._ref, self._lim, self._e_prev, self._acc,
-                                self._status, self.rotor_speeds)
+        if u.shape != (self.n_drones, 4):
+            raise ValueError(f'commands must have shape ({self.n_drones}, 4), got {u.shape}')
+        a, s = self.arrays, self.scenario
+        kernel.batch_plant_step(self.states, u, self.step_index, self.per, a.controller, a.plant, a.references,
+                                a.wind, a.delays, a.limits, a.objective, self._want, s.dt, s.substeps, self._history,
+                                self._queue, self.rotor_speeds, self._acc, self._status)
         self.step_index += 1
-        return self.states
+        if not self.done:
+            self._measure()
+        return self.measurements
+
+    def _measure(self) -> None:
+        a = self.arrays
+        kernel.batch_measure(self.states, self._history, a.initial_states, self.step_index, self.per, a.delays,
+                             a.noise, self.measurements)
 
     def result(self) -> RolloutResult:
-        """Objectives of the finished episode."""
+        """Objectives of the finished episode, one row per drone."""
         if not self.done:
             raise RuntimeError(f'episode not finished: step {self.step_index} of {self.scenario.steps}')
-        objectives = np.empty((self.n, 4))
-        kernel.batch_finish(self._acc, self._status, self._lim, self.scenario.dt, self.scenario.steps, objectives)
-        return _result(objectives, self._status.copy(), self.scenario)
+        metrics = np.empty((self.n_drones, objectives.ROWS + 1, 4))
+        kernel.batch_finish(self._acc, self._status, self.arrays.limits, self.scenario.dt, self.scenario.steps,
+                            self._want, metrics)
+        return _result(metrics, self._status.copy(), self.scenario)
 
 
 class BatchController:
-    """The batched PD/PID law, the controller node's core: commands [N, 4] from states [N, 12]."""
+    """The batched PD/PID law, the controller node's core: commands [N, 4] from measurements [N, 12].
 
-    def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, ki=None):
-        self._P = pack_params(params)
+    Uses the NOMINAL parameters only (a real controller does not know the true mass). Gains are
+    per candidate; ``repeat`` drones (the scenarios of a set) fly each candidate's gains. A drone
+    whose measurement or reference is not finite keeps its last command (zero before the first)
+    and its integrators, so a bad input never enters the controller's state.
+    """
+
+    def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, ki=None, *, integral_limit=None,
+                 repeat: int = 1):
+        if int(repeat) != repeat or repeat < 1:
+            raise ValueError(f'repeat must be an integer >= 1, got {repeat!r}')
+        self._P = ScenarioArrays.nominal(params, scenario).controller
         self._ref = np.array(scenario.reference)
-        self.dt = scenario.dt
-        self.set_gains(gains, ki)
+        self.dt, self.repeat = scenario.dt, int(repeat)
+        self.set_gains(gains, ki, integral_limit)
 
-    def set_gains(self, gains, ki=None) -> None:
-        """Replace the gains (validated, [N, 8] or [8]) and the integral gains; resets integrators."""
+    def set_gains(self, gains, ki=None, integral_limit=None) -> None:
+        """Replace the gains (validated, [C, 8] or [8]), integral gains and limit; resets integrators."""
         g = as_gain_matrix(gains, None)
         self.gains = g
-        self.ki = np.zeros((g.shape[0], 4)) if ki is None else as_gain_matrix(ki, g.shape[0], KI_NAMES, 'ki')
+        self.ki = np.zeros((len(g), 4)) if ki is None else as_gain_matrix(ki, len(g), KI_NAMES, 'ki')
+        self.integral_limit = integral_limit
+        self._imax = integrator_bounds(self.ki, integral_limit)
         self.reset()
 
-    def reset(self) -> None:
-        self.integ = np.zeros((self.gains.shape[0], 4))
+    @property
+    def n_drones(self) -> int:
+        return self.gains.shape[0] * self.repeat
 
-    def compute(self, states: np.ndarray) -> np.ndarray:
-        s = np.ascontiguousarray(states, dtype=float)
-        if s.shape != (self.gains.shape[0], 12):
-            raise ValueError(f'states must have shape ({self.gains.shape[0]}, 12), got {s.shape}')
-        out = np.empty((s.shape[0], 4))
-        kernel.batch_control(s, self.gains, self.ki, self.integ, self._ref, self._P, self.dt, out)
+    def reset(self) -> None:
+        self.integ = np.zeros((self.n_drones, 4))
+        self.last = np.zeros((self.n_drones, 4))
+
+    def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
+        """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
+        n = self.n_drones
+        s = np.ascontiguousarray(measurements, dtype=float)
+        if s.shape != (n, 12):
+            raise ValueError(f'states must have shape ({n}, 12), got {s.shape}')
+        r = np.tile(self._ref, (n, 1)) if references is None else np.ascontiguousarray(references, dtype=float)
+        if r.shape != (n, 4):
+            raise ValueError(f'references must have shape ({n}, 4), got {r.shape}')
+        bad = ~(np.isfinite(s).all(axis=1) & np.isfinite(r).all(axis=1))
+        held = self.integ[bad]
+        out = np.empty((n, 4))
+        kernel.batch_control(s, r, self.repeat, self.gains, self.ki, self._imax, self.integ, self._P, self.dt, out)
+        if bad.any():
+            self.integ[bad] = held
+            out[bad] = self.last[bad]
+        self.last = out.copy()
         return out

@@ -1,0 +1,117 @@
+"""The kernel's packed inputs: parameter vectors and the per-scenario arrays of a batch of episodes."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .kernel import NOISE_CHANNELS, NP
+from .params import QuadrotorParams, Scenario
+
+#: Settling band (phi, theta, psi in rad, z in m) and final window (s) when nothing else is said.
+DEFAULT_BAND = (0.02, 0.02, 0.02, 0.05)
+DEFAULT_FINAL_WINDOW = 1.0
+
+
+def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, motor_time_constant: float = 0.0,
+                substep: float = 1.0) -> np.ndarray:
+    """The kernel's parameter vector P of ``params``.
+
+    ``mixer`` (default: ``params``) supplies the mixer's k, b, l: a real mixer is built from the
+    nominal constants, whatever the true ones are. A motor time constant > 0 turns on the
+    first-order rotor lag, its decay precomputed for a substep of ``substep`` seconds.
+    """
+    mixer = mixer or params
+    lag = motor_time_constant > 0.0
+    return np.array([params.mass, params.gravity, *params.inertia, *params.drag, params.arm_length,
+                     params.thrust_coefficient, params.torque_coefficient, params.rotor_speed_min,
+                     params.rotor_speed_max, 1.0 if params.rotor_model else 0.0,
+                     *(a / params.mass for a in params.drag), *(1.0 / i for i in params.inertia),
+                     mixer.thrust_coefficient, mixer.torque_coefficient, mixer.arm_length, 1.0 if lag else 0.0,
+                     math.exp(-substep / motor_time_constant) if lag else 0.0,
+                     math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0])
+
+
+def pack_limits(scenario: Scenario) -> np.ndarray:
+    """The kernel's divergence limits (also the penalty scale L)."""
+    return np.array([scenario.max_tilt, scenario.max_yaw_error, scenario.max_distance])
+
+
+def pack_objective(params: QuadrotorParams, scenario: Scenario, band=DEFAULT_BAND,
+                   final_window: float = DEFAULT_FINAL_WINDOW) -> np.ndarray:
+    """The objectives' constants: settling band, 1 / authority per axis, hover thrust, first final sample.
+
+    Authority (nominal): l k w_max^2 for roll and pitch, 2 b w_max^2 for yaw, the hover thrust m g for z.
+    """
+    w2 = params.rotor_speed_max ** 2
+    roll = params.arm_length * params.thrust_coefficient * w2
+    hover = params.mass * params.gravity
+    first = scenario.steps - int(round(final_window / scenario.dt))
+    return np.array([*band, 1.0 / roll, 1.0 / roll, 1.0 / (2.0 * params.torque_coefficient * w2), 1.0 / hover,
+                     hover, float(first)])
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioArrays:
+    """Everything the kernel needs for S scenarios sharing timing and limits (one row each).
+
+    ``params`` and ``scenario`` are the nominal model and the base scenario (timing, limits, cost
+    weights); the controller sees only ``params``. Per scenario: start state, reference per step
+    boundary [S, K + 1, 4], the plant's true parameters [S, NP], wind per step [S, K, 3], sensor
+    noise per step [S, K, 8] (NOISE_CHANNELS order), and measurement and actuation delays in
+    steps [S, 2]. Built by :meth:`nominal` for one scenario, or by a ``scenarios.ScenarioSet``.
+    """
+
+    params: QuadrotorParams
+    scenario: Scenario
+    initial_states: np.ndarray
+    references: np.ndarray
+    plant: np.ndarray
+    wind: np.ndarray
+    noise: np.ndarray
+    delays: np.ndarray
+    band: tuple = DEFAULT_BAND
+    final_window: float = DEFAULT_FINAL_WINDOW
+    labels: tuple = ()
+    controller: np.ndarray = field(init=False)
+    limits: np.ndarray = field(init=False)
+    objective: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        n, steps = len(self.initial_states), self.scenario.steps
+        shapes = {'initial_states': (n, 12), 'references': (n, steps + 1, 4), 'plant': (n, NP),
+                  'wind': (n, steps, 3), 'noise': (n, steps, len(NOISE_CHANNELS)), 'delays': (n, 2)}
+        for name, shape in shapes.items():
+            value = getattr(self, name)
+            if value.shape != shape:
+                raise ValueError(f'ScenarioArrays.{name} must have shape {shape}, got {value.shape}')
+            dtype = np.int64 if name == 'delays' else np.float64
+            set_(self, name, np.ascontiguousarray(value, dtype=dtype))
+        if n < 1:
+            raise ValueError('ScenarioArrays needs at least one scenario')
+        if (self.delays < 0).any():
+            raise ValueError('delays must be >= 0 steps')
+        if not self.labels:
+            set_(self, 'labels', tuple(f'scenario {j}' for j in range(n)))
+        set_(self, 'controller', pack_params(self.params))
+        set_(self, 'limits', pack_limits(self.scenario))
+        set_(self, 'objective', pack_objective(self.params, self.scenario, self.band, self.final_window))
+
+    @classmethod
+    def nominal(cls, params: QuadrotorParams, scenario: Scenario, **options) -> 'ScenarioArrays':
+        """The one ideal scenario: exact model, constant reference, no wind, noise or delay."""
+        steps = scenario.steps
+        return cls(params, scenario, scenario.initial_state()[None, :],
+                   np.tile(np.array(scenario.reference), (1, steps + 1, 1)), pack_params(params)[None, :],
+                   np.zeros((1, steps, 3)), np.zeros((1, steps, len(NOISE_CHANNELS))), np.zeros((1, 2), np.int64),
+                   labels=('nominal',), **options)
+
+    def __len__(self) -> int:
+        return len(self.initial_states)
+
+    @property
+    def max_delays(self) -> tuple:
+        """(measurement, actuation): the longest delays in steps."""
+        return int(self.delays[:, 0].max()), int(self.delays[:, 1].max())

@@ -1,0 +1,159 @@
+"""Per-axis episode objectives, accumulated step by step in the numba kernel (one drone at a time).
+
+Every kind is computed for the four axes (phi, theta, psi, z) from the TRUE state (the sensors'
+noise and delay are the controller's problem, not the score's). Errors are e = x - x_d, sampled
+at the K + 1 step boundaries of an episode of T = K dt:
+
+``iae``               time-averaged |e| (trapezoid): the paper's objective
+``itae``              (2 / T^2) int t |e| dt (trapezoid): |e| weighted by time, a weighted mean of |e|
+``ise``               time-averaged e^2 (trapezoid)
+``overshoot``         largest excursion past the setpoint, opposite to the error when the setpoint last moved
+``settling_time``     seconds from each setpoint change until |e| stays inside the band, summed
+``control_effort``    time-averaged |u - u_hover| / authority of the axis's command, each sample at most 1
+``rotor_saturation``  share of the steps in which the rotor limits cut the axis's command
+
+Two more rows feed the success check: the largest |e| of the episode and of its final window.
+A drone that diverges at step k_d gets every objective B (2 - k_d / K), with B the bound of the
+kind (the divergence limits L for the error kinds, L^2 for ise, T for settling time, 1 for the
+shares), which exceeds the objective of a drone that stays within the limits and is better the
+longer the drone survived.
+
+``obj`` (packed in ``arrays.py``): settling band (4), 1 / authority (4, axis order), hover
+thrust, first sample of the final window. ``want`` [ROWS] says which rows to compute (IAE is
+always computed); the others come out NaN, and a tuning that needs one kind does not pay for all.
+"""
+import math
+
+from numba import njit
+
+_INLINE = dict(inline='always', cache=True, error_model='numpy', nogil=True)
+
+#: The objective kinds, in the order of the rows of a metrics array.
+KINDS = ('iae', 'itae', 'ise', 'overshoot', 'settling_time', 'control_effort', 'rotor_saturation')
+#: Rows after the kinds: the largest |error| of the episode and of its final window.
+MAX_ERROR, FINAL_ERROR = len(KINDS), len(KINDS) + 1
+ROW_NAMES = KINDS + ('max_error', 'final_error')
+ROWS = len(ROW_NAMES)
+#: Extra accumulator rows: approach sign, segment start, last sample outside the band, previous |e|,
+#: saturated steps (column 0).
+_SIGN, _SEGMENT, _LAST_OUT, _PREV, _SATURATED = ROWS, ROWS + 1, ROWS + 2, ROWS + 3, ROWS + 4
+ACC_ROWS = ROWS + 5
+#: Which command drives each axis (phi, theta, psi, z) in (T, tau_phi, tau_theta, tau_psi).
+_COMMAND_OF_AXIS = (1, 2, 3, 0)
+_IAE, _ITAE, _ISE, _OVERSHOOT, _SETTLING, _EFFORT, _CUT = range(7)
+
+
+@njit(**_INLINE)
+def _signed_errors(s, ref):
+    return (s[6] - ref[0], s[7] - ref[1], s[8] - ref[2], s[2] - ref[3])
+
+
+@njit(**_INLINE)
+def _sign(x):
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(**_INLINE)
+def has_diverged(s, ref, lim):
+    """Non-finite state, tilt at the limit, yaw run away, or position run away."""
+    # Any NaN or inf among the states makes their sum non-finite.
+    total = (s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8] + s[9] + s[10] + s[11])
+    dz = s[2] - ref[3]
+    return (not math.isfinite(total) or abs(s[6]) >= lim[0] or abs(s[7]) >= lim[0]
+            or abs(s[8] - ref[2]) > lim[1] or s[0] * s[0] + s[1] * s[1] + dz * dz > lim[2] * lim[2])
+
+
+@njit(**_INLINE)
+def start(s, ref, obj, a):
+    """Reset the accumulator rows ``a`` [ACC_ROWS, 4] with sample 0 (the start state)."""
+    e = _signed_errors(s, ref)
+    for ax in range(4):
+        for r in range(ACC_ROWS):
+            a[r, ax] = 0.0
+        ea = abs(e[ax])
+        a[_PREV, ax] = ea
+        a[_SIGN, ax] = _sign(e[ax])
+        a[_LAST_OUT, ax] = 0.0 if ea > obj[ax] else -1.0
+        a[MAX_ERROR, ax] = ea
+        if obj[9] <= 0.0:
+            a[FINAL_ERROR, ax] = ea
+
+
+@njit(**_INLINE)
+def accumulate(s, ref, ref_prev, lim, n, u, cut, clipped, obj, want, a):
+    """Add sample ``n`` (the state after step n - 1 under the demanded command ``u``); False if diverged.
+
+    A diverged drone keeps its old sums.
+    """
+    if has_diverged(s, ref, lim):
+        return False
+    e = _signed_errors(s, ref)
+    for ax in range(4):
+        ea, ep = abs(e[ax]), a[_PREV, ax]
+        a[_IAE, ax] = a[_IAE, ax] + (ep + ea)
+        if want[_ITAE]:
+            a[_ITAE, ax] += (n - 1) * ep + n * ea
+        if want[_ISE]:
+            a[_ISE, ax] += ep * ep + ea * ea
+        if want[_OVERSHOOT] or want[_SETTLING]:
+            if ref[ax] != ref_prev[ax]:  # the setpoint moved: a new segment for overshoot and settling
+                a[_SETTLING, ax] += a[_LAST_OUT, ax] + 1.0 - a[_SEGMENT, ax]
+                a[_SEGMENT, ax] = n
+                a[_LAST_OUT, ax] = n - 1.0
+                a[_SIGN, ax] = _sign(e[ax])
+            if ea > obj[ax]:
+                a[_LAST_OUT, ax] = n
+            a[_OVERSHOOT, ax] = max(a[_OVERSHOOT, ax], -a[_SIGN, ax] * e[ax])
+        if want[_EFFORT]:
+            c = _COMMAND_OF_AXIS[ax]
+            a[_EFFORT, ax] += min(abs(u[c] - (obj[8] if c == 0 else 0.0)) * obj[4 + ax], 1.0)
+        if want[_CUT]:
+            a[_CUT, ax] += cut[ax]
+        if want[MAX_ERROR]:
+            a[MAX_ERROR, ax] = max(a[MAX_ERROR, ax], ea)
+        if want[FINAL_ERROR] and n >= obj[9]:
+            a[FINAL_ERROR, ax] = max(a[FINAL_ERROR, ax], ea)
+        a[_PREV, ax] = ea
+    if clipped:
+        a[_SATURATED, 0] += 1.0
+    return True
+
+
+@njit(**_INLINE)
+def finish(a, status, lim, dt, steps, want, out):
+    """Objectives of every kind into ``out`` [ROWS + 1, 4]; row ROWS, column 0: the saturated share of steps.
+
+    ``status`` is (alive, divergence step).
+    """
+    if status[0] != 0.0:
+        for ax in range(4):
+            out[_IAE, ax] = a[_IAE, ax] * 0.5 / steps
+            out[_ITAE, ax] = a[_ITAE, ax] / (steps * steps)
+            out[_ISE, ax] = a[_ISE, ax] * 0.5 / steps
+            out[_OVERSHOOT, ax] = a[_OVERSHOOT, ax]
+            out[_SETTLING, ax] = (a[_SETTLING, ax] + min(a[_LAST_OUT, ax] + 1.0, steps) - a[_SEGMENT, ax]) * dt
+            out[_EFFORT, ax] = a[_EFFORT, ax] / steps
+            out[_CUT, ax] = a[_CUT, ax] / steps
+            out[MAX_ERROR, ax] = a[MAX_ERROR, ax]
+            out[FINAL_ERROR, ax] = a[FINAL_ERROR, ax]
+        out[ROWS, 0] = a[_SATURATED, 0] / steps
+    else:
+        frac = 2.0 - status[1] / steps
+        for ax in range(4):
+            bound = lim[0] if ax < 2 else (lim[1] if ax == 2 else lim[2])
+            out[_IAE, ax] = bound * frac
+            out[_ITAE, ax] = bound * frac
+            out[_ISE, ax] = bound * bound * frac
+            out[_OVERSHOOT, ax] = bound * frac
+            out[_SETTLING, ax] = steps * dt * frac
+            out[_EFFORT, ax] = frac
+            out[_CUT, ax] = frac
+            out[MAX_ERROR, ax] = bound * frac
+            out[FINAL_ERROR, ax] = bound * frac
+        out[ROWS, 0] = a[_SATURATED, 0] / status[1]
+    for ax in range(4):
+        for r in range(1, ROWS):
+            if not want[r]:
+                out[r, ax] = math.nan
+        if ax:
+            out[ROWS, ax] = 0.0
