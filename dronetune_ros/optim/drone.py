@@ -1,40 +1,90 @@
-"""The paper's tuning problem: 8 PD gains in the paper's bounds, 4 tracking-error objectives."""
+"""The tuning problem: 8 PD gains (or 12 with the integral gains) in a box, 4 per-axis objectives.
+
+By default the paper's: the IAE of one episode of the nominal scenario. With a scenario set each
+candidate flies every scenario and each axis's objective is aggregated over them.
+"""
 from __future__ import annotations
 
 import numpy as np
 
-from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_UPPER, QuadrotorParams, Scenario, rollout
+from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
+from ..model.objectives import KINDS
+from ..scenarios import ScenarioSet
+from ..scenarios.evaluate import SetEvaluation, aggregate, check_aggregate
 from .problem import Problem
+
+#: Search bounds of the integral gains (KI_NAMES order), beside the paper's PD bounds.
+KI_LOWER = np.zeros(4)
+KI_UPPER = np.array([5.0, 5.0, 5.0, 3.0])
+#: The variables of a tuning with and without the integral gains.
+PID_NAMES = GAIN_NAMES + KI_NAMES
+
+
+def variable_names(tune_integral: bool) -> tuple:
+    return PID_NAMES if tune_integral else GAIN_NAMES
+
+
+def default_bounds(tune_integral: bool) -> tuple:
+    """(lower, upper): the paper's PD bounds, followed by KI_LOWER/KI_UPPER with the integral gains."""
+    if tune_integral:
+        return np.concatenate([GAIN_LOWER, KI_LOWER]), np.concatenate([GAIN_UPPER, KI_UPPER])
+    return GAIN_LOWER.copy(), GAIN_UPPER.copy()
+
+
+def conventional(tune_integral: bool) -> np.ndarray:
+    """The conventional gains, with zero integral gains for a PID tuning."""
+    return np.concatenate([CONVENTIONAL_GAINS, np.zeros(4)]) if tune_integral else CONVENTIONAL_GAINS.copy()
 
 
 class InProcessEvaluator:
-    """Evaluator ``gains[N, 8] -> objectives[N, 4]`` that runs the model in this process."""
+    """Evaluator ``X[N, 8 or 12] -> objectives[N, 4]`` that runs the model in this process.
 
-    def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None):
-        self.params = params or QuadrotorParams()
-        self.scenario = scenario or Scenario()
+    Each row of X is PD gains (GAIN_NAMES) optionally followed by the integral gains (KI_NAMES);
+    every candidate flies every scenario of ``scenarios`` (default: the nominal scenario of
+    ``params`` and ``scenario``), and its ``objective`` per axis is aggregated over them.
+    """
 
-    def __call__(self, gains: np.ndarray) -> np.ndarray:
-        return rollout(gains, self.params, self.scenario).objectives
+    def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None, *,
+                 scenarios: ScenarioSet | None = None, objective: str = 'iae', aggregate: str = 'mean',
+                 cvar_alpha: float = 0.25, integral_limit=None):
+        if objective not in KINDS:
+            raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {objective!r}')
+        check_aggregate(aggregate, cvar_alpha)
+        self.scenario_set = scenarios if scenarios is not None else ScenarioSet.nominal(params, scenario)
+        self.params, self.scenario = self.scenario_set.params, self.scenario_set.base
+        self.objective, self.aggregate, self.cvar_alpha = objective, aggregate, cvar_alpha
+        self.integral_limit = integral_limit
+        self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,))
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        ki = X[:, 8:12] if X.shape[1] == 12 else None
+        result = self.evaluation.run(X[:, :8], ki, self.integral_limit)
+        return aggregate(result.objectives(self.objective), self.aggregate, self.cvar_alpha)
 
 
 class DroneTuningProblem(Problem):
-    """Minimise the (phi, theta, psi, z) time-averaged tracking errors over the gains.
+    """Minimise the four per-axis objectives (phi, theta, psi, z) over the gains.
 
-    ``evaluator`` is any callable gains[N, 8] -> objectives[N, 4] (the ROS evaluator plugs in here);
-    the default runs the model in process. Bounds default to the paper's. ``reference_point`` is
-    the objective vector of the conventional gains, so hypervolume measures how much of "better
-    than hand-tuned" a front covers; it is a property of the model, so it is always computed in
-    process (a remote evaluator gives the same numbers and need not spend an episode on it).
+    ``evaluator`` is any callable X[N, n_var] -> objectives[N, 4] (the ROS evaluator plugs in
+    here); the default runs the model in process with ``options`` (``scenarios``, ``objective``,
+    ``aggregate``, ``cvar_alpha``, ``integral_limit``: see :class:`InProcessEvaluator`). With
+    ``tune_integral`` the variables are the 8 PD gains and the 4 integral gains. Bounds default
+    to the paper's (and KI_LOWER/KI_UPPER). ``reference_point`` is the objective vector of the
+    conventional gains, so hypervolume measures how much of "better than hand-tuned" a front
+    covers; it is a property of the model, so it is always computed in process (a remote
+    evaluator gives the same numbers and need not spend an episode on it).
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None,
-                 evaluator=None, lower_bounds=None, upper_bounds=None):
-        super().__init__(8, 4, GAIN_LOWER if lower_bounds is None else lower_bounds,
-                         GAIN_UPPER if upper_bounds is None else upper_bounds, name='drone')
-        in_process = InProcessEvaluator(params, scenario)
+                 evaluator=None, lower_bounds=None, upper_bounds=None, *, tune_integral: bool = False, **options):
+        lower, upper = default_bounds(tune_integral)
+        super().__init__(12 if tune_integral else 8, 4, lower if lower_bounds is None else lower_bounds,
+                         upper if upper_bounds is None else upper_bounds, name='drone')
+        in_process = InProcessEvaluator(params, scenario, **options)
         self.evaluator = evaluator if evaluator is not None else in_process
-        self.conventional_gains = CONVENTIONAL_GAINS.copy()
+        self.tune_integral = tune_integral
+        self.conventional_gains = conventional(tune_integral)
         self.reference_point = in_process(self.conventional_gains[None, :])[0]
 
     def _evaluate(self, X):
