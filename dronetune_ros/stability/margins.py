@@ -1,0 +1,121 @@
+"""Gain and phase margins of each axis loop, linearised about hover, computed with python-control.
+
+About hover with small angles every axis is a double integrator driven by the law's commanded
+acceleration (the law multiplies by the nominal inertia or mass, so the nominal plant has unit
+gain): phi_dd = a_phi, theta_dd = a_theta, psi_dd = a_psi, z_dd = a_z - (A_z / m) z_d. The
+rotors add a first-order lag 1 / (tau s + 1) on each axis's force (thrust ~ w^2, linearised),
+the sample-and-hold of the 100 Hz loop is the plant's ZOH discretisation, and the measurement
+and actuation delays are whole steps z^-d. The law measures both the angle and its rate:
+u = (kp + ki dt z / (z - 1)) (r - y) - kd y_dot, so the loop broken at the plant input is
+L(z) = (kp + ki dt z / (z - 1)) G_y(z) + kd G_ydot(z), times z^-d. Margins come from
+``control.stability_margins`` on the exact frequency response of that discrete loop (state-space
+form, well conditioned near the double pole at z = 1) up to the Nyquist frequency. The gain
+margin is the smallest one at a phase crossover above the gain crossover (with an integrator
+the phase also crosses -180 deg at low frequency, where lowering the gain is the risk).
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import OBJECTIVE_NAMES, QuadrotorParams
+
+#: Frequency grid points between 1e-3 rad/s and the Nyquist frequency (crossings are interpolated).
+GRID = 2_000
+
+
+@dataclass(frozen=True)
+class AxisLoop:
+    """One axis's loop: PID gains, drag pole (1/s), motor time constant (s), delay (steps), period (s)."""
+
+    kp: float
+    kd: float
+    ki: float
+    drag: float = 0.0
+    motor_time_constant: float = 0.0
+    delay_steps: int = 0
+    dt: float = 0.01
+
+    def system(self):
+        """The open loop L(z) as a python-control state-space system."""
+        import control as ct
+        a, tau, dt = self.drag, self.motor_time_constant, self.dt
+        if tau > 0.0:
+            A = np.array([[0.0, 1.0, 0.0], [0.0, -a, 1.0], [0.0, 0.0, -1.0 / tau]])
+            B, C = np.array([[0.0], [0.0], [1.0 / tau]]), np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        else:
+            A, B, C = np.array([[0.0, 1.0], [0.0, -a]]), np.array([[0.0], [1.0]]), np.eye(2)
+        plant = ct.c2d(ct.ss(A, B, C, np.zeros((2, 1))), dt, 'zoh')
+        if self.ki > 0.0:  # i_k = i_{k-1} + e_k dt: the state is i_{k-1}
+            law = ct.ss([[1.0]], [[self.ki * dt, 0.0]], [[1.0]], [[self.kp + self.ki * dt, self.kd]], dt)
+        else:
+            law = ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[self.kp, self.kd]], dt)
+        loop = ct.series(plant, law)
+        d = self.delay_steps
+        if d:
+            delay = ct.ss(np.eye(d, k=-1), np.eye(d, 1), np.eye(1, d, d - 1), [[0.0]], dt)
+            loop = ct.series(delay, loop)
+        return loop
+
+    def margins(self) -> dict:
+        """Gain margin (dB; None if infinite), phase margin (deg; None without gain crossover), and
+        the gain and phase crossover frequencies (rad/s)."""
+        import control as ct
+        omega = np.logspace(-3.0, math.log10(0.999 * math.pi / self.dt), GRID)
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')
+            gm, pm, _, wpc, wgc, _ = ct.stability_margins(ct.FRD(self.system(), omega, smooth=False), returnall=True)
+        gm, pm, wpc, wgc = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (gm, pm, wpc, wgc))
+        out = {'gain_margin_db': None, 'phase_margin_deg': None, 'crossover_rad_s': None,
+               'phase_crossover_rad_s': None}
+        if wgc.size:
+            k = int(np.argmin(pm))
+            out['phase_margin_deg'], out['crossover_rad_s'] = float(pm[k]), float(wgc[k])
+        above = wpc > (wgc.max() if wgc.size else 0.0)
+        if above.any():
+            k = int(np.flatnonzero(above)[np.argmin(gm[above])])
+            out['gain_margin_db'], out['phase_crossover_rad_s'] = float(20.0 * np.log10(gm[k])), float(wpc[k])
+        return out
+
+
+def axis_loops(gains, ki, params: QuadrotorParams, dt: float, delay_steps: int = 0,
+               motor_time_constant: float = 0.0) -> dict:
+    """The four loops (phi, theta, psi, z) of PD gains (GAIN_NAMES order) and integral gains (KI_NAMES)."""
+    g = np.asarray(gains, dtype=float)
+    k = np.zeros(4) if ki is None else np.asarray(ki, dtype=float)
+    tau = motor_time_constant if params.rotor_model else 0.0
+    drag = (0.0, 0.0, 0.0, params.drag[2] / params.mass)
+    return {axis: AxisLoop(float(g[2 * a]), float(g[2 * a + 1]), float(k[a]), drag[a], tau, int(delay_steps), dt)
+            for a, axis in enumerate(OBJECTIVE_NAMES)}
+
+
+def loop_conditions(scenario_set) -> dict:
+    """The worst loop a set asks for: its longest total delay (steps) and slowest motor (s)."""
+    specs = [scenario_set.spec(j) for j in range(len(scenario_set))]
+    return {'delay_steps': max(s.measurement_delay + s.actuation_delay for s in specs),
+            'motor_time_constant': max(s.motor_time_constant for s in specs) if scenario_set.params.rotor_model
+            else 0.0}
+
+
+def gain_set_margins(gains, ki, scenario_set, conditions: dict | None = None) -> dict:
+    """Margins per axis of a gain set on a set's nominal drone, at the set's worst delay and motor lag."""
+    conditions = conditions or loop_conditions(scenario_set)
+    loops = axis_loops(gains, ki, scenario_set.params, scenario_set.base.dt, **conditions)
+    return {'conditions': dict(conditions), **{axis: loop.margins() for axis, loop in loops.items()}}
+
+
+def describe(margins: dict) -> list:
+    """One line per axis, e.g. ``phi: gain margin 14.7 dB at 48.2 rad/s, phase margin 43.8 deg at 5.58 rad/s``."""
+    def figure(value, unit, at):
+        return 'infinite' if value is None else f'{value:.3g} {unit} at {at:.3g} rad/s'
+    c = margins['conditions']
+    lines = [f'Stability margins, linearised about hover (delay {c["delay_steps"]} steps, motor time constant '
+             f'{c["motor_time_constant"]:g} s):']
+    for axis in OBJECTIVE_NAMES:
+        m = margins[axis]
+        lines.append(f'  {axis}: gain margin {figure(m["gain_margin_db"], "dB", m["phase_crossover_rad_s"] or 0.0)}, '
+                     f'phase margin {figure(m["phase_margin_deg"], "deg", m["crossover_rad_s"] or 0.0)}')
+    return lines
