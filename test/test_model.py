@@ -290,8 +290,8 @@ def disturbed_arrays(n=6, seed=8, max_delay=2):
         mass=nominal.mass * rng.uniform(0.8, 1.2), inertia=tuple(np.array(nominal.inertia) * rng.uniform(0.7, 1.3, 3)),
         drag=tuple(np.array(nominal.drag) * rng.uniform(0.5, 1.5, 3)), rotor_model=True,
         thrust_coefficient=nominal.thrust_coefficient * rng.uniform(0.9, 1.1), rotor_speed_min=80.0,
-        rotor_speed_max=880.0), nominal, motor_time_constant=[0.0, 0.02][j % 2], substep=scenario.dt / 2)
-        for j in range(n)])
+        rotor_speed_max=880.0), nominal, motor_time_constant=[0.0, 0.02][j % 2], substep=scenario.dt / 2,
+        torque_priority=j % 3 == 0) for j in range(n)])
     x0 = np.tile(scenario.initial_state(), (n, 1))
     x0[:, 6:9] = rng.uniform(-0.5, 0.5, (n, 3))
     refs = np.tile(np.array(scenario.reference), (n, steps + 1, 1))
@@ -468,3 +468,47 @@ def test_a_non_finite_measurement_never_enters_the_controller_state():
     np.testing.assert_array_equal(ctl.integ[1:], integ[1:])          # integrators untouched
     assert np.isfinite(ctl.integ).all() and (ctl.integ[0] != integ[0]).any()
     np.testing.assert_array_equal(BatchController(PAPER, Scenario(), CONVENTIONAL_GAINS).compute(bad[1:2]), 0.0)
+
+
+def test_a_torque_priority_mixer_keeps_the_torques_and_gives_up_thrust():
+    params = QuadrotorParams(rotor_model=True, rotor_speed_min=100.0, rotor_speed_max=800.0)
+    clip, keep = pack_params(params), pack_params(params, torque_priority=True)
+    k, w2 = params.thrust_coefficient, 800.0 ** 2
+    u = [2.0 * 4 * k * w2, 0.02, -0.03, 0.004]        # twice the thrust the rotors have, moderate torques
+    clipped, _, cut = rotor_map(u, clip)
+    kept, speeds, changed = rotor_map(u, keep)
+    assert cut and changed and speeds.max() == pytest.approx(800.0)
+    np.testing.assert_allclose(kept[1:], u[1:], rtol=1e-12)                  # every torque as asked
+    assert kept[0] < u[0] and abs(clipped[1] - u[1]) > 0.5 * abs(u[1])       # clipping loses the roll torque
+    huge = [4 * k * w2 / 2, 10.0, 0.0, 0.0]                                 # more roll than two rotors give
+    kept, speeds, _ = rotor_map(huge, keep)
+    assert speeds.min() == pytest.approx(100.0) and speeds.max() == pytest.approx(800.0)
+    assert 0 < kept[1] < 10.0  # the roll torque scaled to the whole range, the collective then has one value
+    assert kept[0] == pytest.approx(2 * k * (100.0 ** 2 + w2), rel=1e-12)
+    calm = [0.9 * 4 * k * w2, 0.001, 0.0, 0.0]
+    np.testing.assert_array_equal(rotor_map(calm, keep)[0], rotor_map(calm, clip)[0])
+    assert not rotor_map(calm, keep)[2]
+
+
+def test_conditional_integration_holds_an_integrator_while_its_axis_moves():
+    """The paper's recovery with a z integrator: gated, it stays still while the drone climbs, and overshoots less."""
+    gains, ki = CONVENTIONAL_GAINS, [0.0, 0.0, 0.0, 1.5]
+    runs = {}
+    for gate in (None, [0.5, 0.5, 0.5, 0.2]):
+        sim, ctl = BatchSimulator(PAPER, Scenario(), 1), BatchController(PAPER, Scenario(), gains, ki, integral_gate=gate)
+        held = True
+        while not sim.done:
+            before = ctl.integ[0, 3]
+            m = sim.measurements.copy()
+            sim.step(ctl.compute(m, sim.references))
+            if gate is not None and abs(m[0, 5]) > gate[3]:
+                held &= ctl.integ[0, 3] == before
+            elif gate is not None:
+                assert ctl.integ[0, 3] == before + (0.0 - m[0, 2]) * 0.01
+        assert held
+        runs[gate is None] = sim.result()
+    assert runs[False].kind('overshoot')[0, 3] < 0.5 * runs[True].kind('overshoot')[0, 3]
+    gated = rollout(gains, ki=ki, integral_gate=[0.5, 0.5, 0.5, 0.2])
+    np.testing.assert_array_equal(gated.objectives, runs[False].objectives)
+    with pytest.raises(ValueError, match='integral_gate must be 4 numbers > 0'):
+        rollout(gains, ki=ki, integral_gate=[0.5, 0.5, 0.0, 0.2])

@@ -22,7 +22,7 @@ EVERYTHING = {
     'turbulence': [0.0, 7.7], 'gusts': [0, 2], 'gust_amplitude': [0.5, 3.0], 'gust_duration': [0.5, 2.0],
     'noise_attitude': 0.01, 'noise_rate': 0.05, 'noise_altitude': 0.1, 'noise_vertical_speed': 0.1,
     'bias_attitude': [-0.01, 0.01], 'bias_altitude': [-0.1, 0.1], 'measurement_delay': [0, 2],
-    'actuation_delay': [0, 1],
+    'actuation_delay': [0, 1], 'mixer': 'torque_priority',
 }
 
 
@@ -86,6 +86,7 @@ def test_every_drawn_value_is_inside_its_range():
     ({'success': {'band': [0.1, 0.1]}}, 'scenarios.success.band must be 4 numbers'),
     ({'success': {'final_window': 20.0}}, 'scenarios.success.final_window must be within the episode'),
     ({'success': {'window': 1.0}}, "scenarios.success: unknown key 'window'"),
+    ({'mixer': 'airmode'}, 'scenarios.mixer must be one of clip, torque_priority'),
 ])
 def test_a_bad_block_is_refused_in_one_line_naming_the_key(block, words):
     with pytest.raises(ValueError) as err:

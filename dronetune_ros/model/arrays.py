@@ -15,12 +15,13 @@ DEFAULT_FINAL_WINDOW = 1.0
 
 
 def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, motor_time_constant: float = 0.0,
-                substep: float = 1.0) -> np.ndarray:
+                substep: float = 1.0, torque_priority: bool = False) -> np.ndarray:
     """The kernel's parameter vector P of ``params``.
 
     ``mixer`` (default: ``params``) supplies the mixer's k, b, l: a real mixer is built from the
     nominal constants, whatever the true ones are. A motor time constant > 0 turns on the
     first-order rotor lag, its decay precomputed for a substep of ``substep`` seconds.
+    ``torque_priority`` desaturates the rotor commands keeping the torques (else each is clipped).
     """
     mixer = mixer or params
     lag = motor_time_constant > 0.0
@@ -30,7 +31,8 @@ def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, m
                      *(a / params.mass for a in params.drag), *(1.0 / i for i in params.inertia),
                      mixer.thrust_coefficient, mixer.torque_coefficient, mixer.arm_length, 1.0 if lag else 0.0,
                      math.exp(-substep / motor_time_constant) if lag else 0.0,
-                     math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0])
+                     math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0,
+                     1.0 if torque_priority else 0.0])
 
 
 def pack_limits(scenario: Scenario) -> np.ndarray:

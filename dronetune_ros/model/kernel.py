@@ -9,9 +9,9 @@ factors of 1) leaves every operation of the ideal model exactly as it was. Packe
 (built in ``arrays.py``):
 
 ``P``     mass, g, Ixx, Iyy, Izz, Ax, Ay, Az, l, k, b, w_min, w_max, rotor_on, Ax/m, Ay/m, Az/m,
-          1/Ixx, 1/Iyy, 1/Izz, then the mixer's (nominal) k, b, l, motor_lag_on, and the motor's
-          decay over one substep and over half of one: the plant's true values, or the
-          controller's nominal ones
+          1/Ixx, 1/Iyy, 1/Izz, then the mixer's (nominal) k, b, l, motor_lag_on, the motor's
+          decay over one substep and over half of one, and torque_priority: the plant's true
+          values, or the controller's nominal ones
 ``ref``   phi_d, theta_d, psi_d, z_d (per step in a scenario's reference array)
 ``wind``  air velocity (x, y, z) in m/s, held over a control step
 ``noise`` what the sensors add to phi, theta, psi, dphi, dtheta, dpsi, z, vz at a step
@@ -28,8 +28,8 @@ _OPTS = dict(cache=True, error_model='numpy', nogil=True)
 _INLINE = dict(inline='always', **_OPTS)
 
 #: Length of a packed parameter vector and the indices past the physical block.
-NP = 26
-MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY, MOTOR_DECAY_HALF = 20, 21, 22, 23, 24, 25
+NP = 27
+MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY, MOTOR_DECAY_HALF, TORQUE_PRIORITY = 20, 21, 22, 23, 24, 25, 26
 #: Noise channels, in the order of a noise row.
 NOISE_CHANNELS = ('phi', 'theta', 'psi', 'dphi', 'dtheta', 'dpsi', 'z', 'vz')
 #: A rotor command is cut on an axis when the limits change it by more than this share of the axis's authority.
@@ -85,20 +85,22 @@ def derivatives(s, u, P, wind):
 
 
 @njit(**_INLINE)
-def control(m, gains, ki, imax, integ, ref, P, dt):
+def control(m, gains, ki, windup, integ, ref, P, dt):
     """Luukkonen's PD law with an integral term on the measured state ``m``: (command, integrator).
 
-    Anti-windup by clamping: each integrator stays within +-imax (= integral_limit / ki), so
-    the integral term never exceeds its limit; an infinite imax leaves the plain PID.
+    Anti-windup (``windup``: 4 bounds, then 4 rate gates): each integrator is clamped to
+    +-bound (= integral_limit / ki), so the integral term never exceeds its limit, and runs only
+    while the axis's measured rate (dphi, dtheta, dpsi, vz) is within its gate, i.e. near a
+    steady state (conditional integration). Infinite bounds and gates leave the plain PID.
     """
     e_phi = ref[0] - m[6]
     e_th = ref[1] - m[7]
     e_psi = ref[2] - m[8]
     e_z = ref[3] - m[2]
-    i_phi = min(max(integ[0] + e_phi * dt, -imax[0]), imax[0])
-    i_th = min(max(integ[1] + e_th * dt, -imax[1]), imax[1])
-    i_psi = min(max(integ[2] + e_psi * dt, -imax[2]), imax[2])
-    i_z = min(max(integ[3] + e_z * dt, -imax[3]), imax[3])
+    i_phi = min(max(integ[0] + (e_phi * dt if abs(m[9]) <= windup[4] else 0.0), -windup[0]), windup[0])
+    i_th = min(max(integ[1] + (e_th * dt if abs(m[10]) <= windup[5] else 0.0), -windup[1]), windup[1])
+    i_psi = min(max(integ[2] + (e_psi * dt if abs(m[11]) <= windup[6] else 0.0), -windup[2]), windup[2])
+    i_z = min(max(integ[3] + (e_z * dt if abs(m[5]) <= windup[7] else 0.0), -windup[3]), windup[3])
     u = ((P[1] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[0] / (math.cos(m[6]) * math.cos(m[7])),
          (gains[1] * (-m[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[2],
          (gains[3] * (-m[10]) + gains[2] * e_th + ki[1] * i_th) * P[3],
@@ -115,13 +117,28 @@ def measure(x, n):
 
 @njit(**_INLINE)
 def mix(u, P):
-    """Thrust/torques -> squared rotor-speed commands by the nominal mixer, clipped to the limits.
+    """Thrust/torques -> squared rotor-speed commands by the nominal mixer, within the limits.
 
-    Returns (the four commands, whether the limits clipped one).
+    Each command is clipped on its own, or with torque priority first desaturated as flight
+    stacks do (PX4's mixer): the collective moves to fit the torques' spread inside the limits,
+    and only torques that need more than the whole range are scaled down. Returns (the four
+    commands, whether the limits changed the command).
     """
     k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
     w2_min, w2_max = P[11] * P[11], P[12] * P[12]
     base, tp, tt, ty = u[0] / (4.0 * k), u[1] / (2.0 * k * l), u[2] / (2.0 * k * l), u[3] / (4.0 * b)
+    if P[TORQUE_PRIORITY] != 0.0:
+        d1, d2, d3, d4 = -tt - ty, -tp + ty, tt - ty, tp + ty
+        lo, hi = min(min(d1, d2), min(d3, d4)), max(max(d1, d2), max(d3, d4))
+        room = w2_max - w2_min
+        scaled = hi - lo > room
+        if scaled:
+            f = room / (hi - lo)
+            d1, d2, d3, d4, lo, hi = d1 * f, d2 * f, d3 * f, d4 * f, lo * f, hi * f
+        fitted = min(max(base, w2_min - lo), w2_max - hi)
+        return ((min(max(fitted + d1, w2_min), w2_max), min(max(fitted + d2, w2_min), w2_max),
+                 min(max(fitted + d3, w2_min), w2_max), min(max(fitted + d4, w2_min), w2_max)),
+                scaled or fitted != base)
     r1, r2, r3, r4 = base - tt - ty, base - tp + ty, base + tt - ty, base + tp + ty
     w1 = min(max(r1, w2_min), w2_max)
     w2 = min(max(r2, w2_min), w2_max)
@@ -262,13 +279,13 @@ def _row12(a, k):
 
 
 @njit(**_OPTS)
-def _rollout_drone(i, per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                    substeps, acc, status, trace_s, trace_u, trace_w):
     c, j = i // per, i % per
     s = _row12(x0, j)
     P, R, W, N = plant[j], ref[j], wind[j], noise[j]
     dm, da = delays[j, 0], delays[j, 1]
-    g_i, ki_i, im_i = gains[c], ki[c], imax[c]
+    g_i, ki_i, wu_i = gains[c], ki[c], windup[c]
     a = acc[i]
     objectives.start(s, _row4(R, 0), obj, a)
     integ = (0.0, 0.0, 0.0, 0.0)
@@ -289,7 +306,7 @@ def _rollout_drone(i, per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, del
         else:
             seen = _row12(x0, j)
         ref_k = _row4(R, k)
-        u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, im_i, integ, ref_k, Pc, dt)
+        u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
         if da == 0:
             act = u
         else:
@@ -318,11 +335,11 @@ def _rollout_drone(i, per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, del
 
 
 @njit(parallel=True, **_OPTS)
-def rollout_kernel(per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+def rollout_kernel(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                    substeps, acc, status, metrics, trace_s, trace_u, trace_w):
     """Fused closed-loop episodes, in parallel over drones; drone i flies candidate i // per in scenario i % per."""
     for i in prange(acc.shape[0]):
-        _rollout_drone(i, per, x0, gains, ki, imax, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+        _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                        substeps, acc, status, trace_s, trace_u, trace_w)
         objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
 
@@ -345,11 +362,11 @@ def batch_measure(states, history, x0, step, per, delays, noise, measured):
 
 
 @njit(**_OPTS)
-def batch_control(measured, refs, per, gains, ki, imax, integ, P, dt, commands):
+def batch_control(measured, refs, per, gains, ki, windup, integ, P, dt, commands):
     """The controller node's step: commands[N, 4] from measurements[N, 12]; drone i flies gains[i // per]."""
     for i in range(measured.shape[0]):
         c = i // per
-        u, ig = control(_row12(measured, i), gains[c], ki[c], imax[c], _row4(integ, i), _row4(refs, i), P, dt)
+        u, ig = control(_row12(measured, i), gains[c], ki[c], windup[c], _row4(integ, i), _row4(refs, i), P, dt)
         for q in range(4):
             commands[i, q] = u[q]
             integ[i, q] = ig[q]

@@ -36,15 +36,24 @@ def as_gain_matrix(values, n: int | None, names=GAIN_NAMES, label='gains') -> np
     return np.ascontiguousarray(arr)
 
 
-def integrator_bounds(ki: np.ndarray, integral_limit) -> np.ndarray:
-    """Bounds of the integrators [N, 4]: integral_limit / ki, infinite where ki = 0 or there is no limit."""
-    if integral_limit is None:
-        return np.full(ki.shape, np.inf)
-    limit = np.asarray(integral_limit, dtype=float)
-    if limit.shape != (4,) or np.isnan(limit).any() or (limit <= 0).any():
-        raise ValueError(f'integral_limit must be 4 numbers > 0 ({", ".join(KI_NAMES)} order), got {integral_limit!r}')
-    with np.errstate(divide='ignore'):
-        return np.ascontiguousarray(np.where(ki > 0, limit / np.where(ki > 0, ki, 1.0), np.inf))
+def _four(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (4,) or np.isnan(arr).any() or (arr <= 0).any():
+        raise ValueError(f'{name} must be 4 numbers > 0 (phi, theta, psi, z), got {value!r}')
+    return arr
+
+
+def windup_bounds(ki: np.ndarray, integral_limit=None, integral_gate=None) -> np.ndarray:
+    """The kernel's anti-windup [N, 8]: integrator bounds integral_limit / ki (infinite where ki = 0 or
+    without a limit), then the rate gates of conditional integration (infinite without)."""
+    out = np.full((len(ki), 8), np.inf)
+    if integral_limit is not None:
+        limit = _four('integral_limit', integral_limit)
+        with np.errstate(divide='ignore'):
+            out[:, :4] = np.where(ki > 0, limit / np.where(ki > 0, ki, 1.0), np.inf)
+    if integral_gate is not None:
+        out[:, 4:] = _four('integral_gate', integral_gate)
+    return out
 
 
 @dataclass(frozen=True)
@@ -93,11 +102,13 @@ def wanted(kinds=None) -> np.ndarray:
 
 def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None, ki=None,
             traces: bool = False, *, scenarios: ScenarioArrays | None = None, integral_limit=None,
-            kinds=None) -> RolloutResult:
+            integral_gate=None, kinds=None) -> RolloutResult:
     """Simulate one episode for every row of ``gains`` [C, 8] (GAIN_NAMES order) in every scenario.
 
     ``ki`` [C, 4] or [4] are the integral gains (ki_phi, ki_theta, ki_psi, ki_z), zero by default;
-    ``integral_limit`` (4 values) clamps each integral term (anti-windup), none by default.
+    ``integral_limit`` (4 values) clamps each integral term and ``integral_gate`` (4 rates: rad/s for
+    the angles, m/s for z) stops an axis's integrator while its rate is larger (anti-windup); none
+    by default.
     ``scenarios`` (from a ``ScenarioSet``) replaces ``params`` and ``scenario`` by S scenarios:
     the result has C * S rows, candidate-major. ``kinds`` limits the metrics computed (IAE always).
     """
@@ -108,7 +119,7 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
     arr = scenarios
     g = as_gain_matrix(gains, None)
     k_i = np.zeros((len(g), 4)) if ki is None else as_gain_matrix(ki, len(g), KI_NAMES, 'ki')
-    imax = integrator_bounds(k_i, integral_limit)
+    windup = windup_bounds(k_i, integral_limit, integral_gate)
     base = arr.scenario
     steps, n = base.steps, len(g) * len(arr)
     acc = np.empty((n, objectives.ACC_ROWS, 4))
@@ -120,7 +131,7 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
         trace_w = np.zeros((n, steps, 4))
     else:
         trace_s, trace_u, trace_w = np.empty((0, 1, 12)), np.empty((0, 1, 4)), np.empty((0, 1, 4))
-    kernel.rollout_kernel(len(arr), arr.initial_states, g, k_i, imax, arr.controller, arr.plant, arr.references,
+    kernel.rollout_kernel(len(arr), arr.initial_states, g, k_i, windup, arr.controller, arr.plant, arr.references,
                           arr.wind, arr.noise, arr.delays, arr.limits, arr.objective, wanted(kinds), base.dt, steps,
                           base.substeps, acc, status, metrics, trace_s, trace_u, trace_w)
     tr = None
@@ -234,21 +245,20 @@ class BatchController:
     """
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, ki=None, *, integral_limit=None,
-                 repeat: int = 1):
+                 integral_gate=None, repeat: int = 1):
         if int(repeat) != repeat or repeat < 1:
             raise ValueError(f'repeat must be an integer >= 1, got {repeat!r}')
         self._P = ScenarioArrays.nominal(params, scenario).controller
         self._ref = np.array(scenario.reference)
         self.dt, self.repeat = scenario.dt, int(repeat)
-        self.set_gains(gains, ki, integral_limit)
+        self.set_gains(gains, ki, integral_limit, integral_gate)
 
-    def set_gains(self, gains, ki=None, integral_limit=None) -> None:
-        """Replace the gains (validated, [C, 8] or [8]), integral gains and limit; resets integrators."""
+    def set_gains(self, gains, ki=None, integral_limit=None, integral_gate=None) -> None:
+        """Replace the gains (validated, [C, 8] or [8]), integral gains and anti-windup; resets integrators."""
         g = as_gain_matrix(gains, None)
         self.gains = g
         self.ki = np.zeros((len(g), 4)) if ki is None else as_gain_matrix(ki, len(g), KI_NAMES, 'ki')
-        self.integral_limit = integral_limit
-        self._imax = integrator_bounds(self.ki, integral_limit)
+        self._windup = windup_bounds(self.ki, integral_limit, integral_gate)
         self.reset()
 
     @property
@@ -271,7 +281,7 @@ class BatchController:
         bad = ~(np.isfinite(s).all(axis=1) & np.isfinite(r).all(axis=1))
         held = self.integ[bad]
         out = np.empty((n, 4))
-        kernel.batch_control(s, r, self.repeat, self.gains, self.ki, self._imax, self.integ, self._P, self.dt, out)
+        kernel.batch_control(s, r, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt, out)
         if bad.any():
             self.integ[bad] = held
             out[bad] = self.last[bad]

@@ -42,24 +42,25 @@ class InProcessEvaluator:
     Each row of X is PD gains (GAIN_NAMES) optionally followed by the integral gains (KI_NAMES);
     every candidate flies every scenario of ``scenarios`` (default: the nominal scenario of
     ``params`` and ``scenario``), and its ``objective`` per axis is aggregated over them.
+    ``integral_limit`` and ``integral_gate`` are the law's anti-windup (see ``model.rollout``).
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None, *,
                  scenarios: ScenarioSet | None = None, objective: str = 'iae', aggregate: str = 'mean',
-                 cvar_alpha: float = 0.25, integral_limit=None):
+                 cvar_alpha: float = 0.25, integral_limit=None, integral_gate=None):
         if objective not in KINDS:
             raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {objective!r}')
         check_aggregate(aggregate, cvar_alpha)
         self.scenario_set = scenarios if scenarios is not None else ScenarioSet.nominal(params, scenario)
         self.params, self.scenario = self.scenario_set.params, self.scenario_set.base
         self.objective, self.aggregate, self.cvar_alpha = objective, aggregate, cvar_alpha
-        self.integral_limit = integral_limit
+        self.integral_limit, self.integral_gate = integral_limit, integral_gate
         self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,))
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         ki = X[:, 8:12] if X.shape[1] == 12 else None
-        result = self.evaluation.run(X[:, :8], ki, self.integral_limit)
+        result = self.evaluation.run(X[:, :8], ki, self.integral_limit, self.integral_gate)
         return aggregate(result.objectives(self.objective), self.aggregate, self.cvar_alpha)
 
 
@@ -68,7 +69,7 @@ class DroneTuningProblem(Problem):
 
     ``evaluator`` is any callable X[N, n_var] -> objectives[N, 4] (the ROS evaluator plugs in
     here); the default runs the model in process with ``options`` (``scenarios``, ``objective``,
-    ``aggregate``, ``cvar_alpha``, ``integral_limit``: see :class:`InProcessEvaluator`). With
+    ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``: see :class:`InProcessEvaluator`). With
     ``tune_integral`` the variables are the 8 PD gains and the 4 integral gains. Bounds default
     to the paper's (and KI_LOWER/KI_UPPER). ``reference_point`` is the objective vector of the
     conventional gains, so hypervolume measures how much of "better than hand-tuned" a front

@@ -102,13 +102,14 @@ class SetEvaluation:
             self._arrays = [self.scenario_set.arrays(a, a + self.chunk) for a in range(0, n, self.chunk)]
         return self._arrays
 
-    def run(self, gains, ki=None, integral_limit=None) -> SetResult:
-        """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario."""
+    def run(self, gains, ki=None, integral_limit=None, integral_gate=None) -> SetResult:
+        """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario, with the anti-windup."""
         gains = np.atleast_2d(np.asarray(gains, dtype=float))
         c = len(gains)
         parts = []
         for arrays in self.arrays():
-            r = rollout(gains, ki=ki, integral_limit=integral_limit, scenarios=arrays, kinds=self.kinds)
+            r = rollout(gains, ki=ki, integral_limit=integral_limit, integral_gate=integral_gate, scenarios=arrays,
+                        kinds=self.kinds)
             s = len(arrays)
             parts.append((r.metrics.reshape(c, s, *r.metrics.shape[1:]), r.saturation.reshape(c, s),
                           r.diverged.reshape(c, s)))

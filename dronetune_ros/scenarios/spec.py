@@ -3,7 +3,8 @@
 A set shares the model block's timing and divergence limits (``dt``, ``duration``, ``substeps``,
 ``max_*``) and describes each scenario by the keys of ``SCENARIO_KEYS``: a start state, a
 reference profile, parameter uncertainty (factors on the nominal values, which only the plant
-sees), wind, sensor noise, delays and motor lag. A key is a number (every scenario gets it) or
+sees), wind, sensor noise, delays and motor lag; ``mixer`` says how the rotor limits are met for the
+whole set. A key is a number (every scenario gets it) or
 ``[low, high]`` (each scenario draws it uniformly); keys of three components (``inertia``,
 ``initial_attitude``, ...) also take three numbers. Absent keys are off: the base scenario's start
 and reference, exact parameters, still air, perfect sensors, no delay.
@@ -76,7 +77,9 @@ SCENARIO_KEYS = {
 }
 #: Keys drawn once per gust, from a stream of their own.
 GUST_KEYS = ('gust_start', 'gust_duration', 'gust_amplitude', 'gust_direction')
-SET_KEYS = ('seed', 'n_scenarios', 'profiles', 'explicit', 'success')
+SET_KEYS = ('seed', 'n_scenarios', 'profiles', 'explicit', 'success', 'mixer')
+#: How the rotor limits are met: each command clipped, or torques kept first (see ``kernel.mix``).
+MIXERS = ('clip', 'torque_priority')
 SUCCESS_KEYS = ('envelope', 'band', 'final_window')
 _STREAM_SPEC, _STREAM_GUSTS, _STREAM_NOISE, _STREAM_TURBULENCE = range(4)
 
@@ -242,6 +245,9 @@ class ScenarioSet:
                 raise _fail(f'{src}.profiles', f'must be a list of profile names ({", ".join(PROFILES)})', profiles)
             self._profiles = tuple(self._profile(f'{src}.profiles[{i}]', p) for i, p in enumerate(profiles))
         self.success = self._success(block.get('success', {}))
+        self.mixer = block.get('mixer', 'clip')
+        if self.mixer not in MIXERS:
+            raise _fail(f'{src}.mixer', f'must be one of {", ".join(MIXERS)}', self.mixer)
 
     def _profile(self, key: str, name) -> str:
         if name not in PROFILES:
@@ -391,7 +397,7 @@ class ScenarioSet:
         plant, wind, noise = [], [], []
         for j, spec in zip(range(start, stop), specs):
             plant.append(pack_params(self.true_params(spec), self.params, spec.motor_time_constant,
-                                     base.dt / base.substeps))
+                                     base.dt / base.substeps, self.mixer == 'torque_priority'))
             wind.append(signals.wind(np.random.default_rng([self.seed, j, _STREAM_TURBULENCE]), spec, steps, base.dt))
             noise.append(signals.sensor_noise(np.random.default_rng([self.seed, j, _STREAM_NOISE]), spec.noise,
                                               spec.bias, steps))
