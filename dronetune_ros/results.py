@@ -13,15 +13,18 @@ import json
 import os
 import pickle
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from .model import GAIN_NAMES, OBJECTIVE_NAMES
+from .model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, OBJECTIVE_NAMES, read_param_file
 from .model.params import PHYSICAL_KEYS, SCENARIO_KEYS
 
 OBJECTIVE_COLUMNS = tuple(f'F_{name}' for name in OBJECTIVE_NAMES)
+#: The controller's anti-windup parameters in a gains file (4 values each, phi theta psi z).
+WINDUP_KEYS = ('integral_limit', 'integral_gate')
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -86,11 +89,11 @@ def history_csv(history: list) -> str:
     return csv_text(keys, [[entry.get(k, '') for k in keys] for entry in history])
 
 
-def points_csv(X, F, weights, generations=None) -> str:
-    """Gains, objectives and weighted cost per row (with the generation of each row if given)."""
-    X, F = np.asarray(X, dtype=float).reshape(-1, len(GAIN_NAMES)), np.asarray(F, dtype=float)
+def points_csv(X, F, weights, generations=None, names=GAIN_NAMES) -> str:
+    """Gains (columns ``names``), objectives and weighted cost per row (with the generation of each row if given)."""
+    X, F = np.asarray(X, dtype=float).reshape(-1, len(names)), np.asarray(F, dtype=float)
     cost = F @ np.asarray(weights, dtype=float)
-    header = [*GAIN_NAMES, *OBJECTIVE_COLUMNS, 'cost']
+    header = [*names, *OBJECTIVE_COLUMNS, 'cost']
     rows = [[*x, *f, c] for x, f, c in zip(X, F, cost)]
     if generations is not None:
         header = ['generation', *header]
@@ -125,9 +128,66 @@ def model_block(params, scenario) -> dict:
     return block
 
 
-def gains_block(gains) -> dict:
-    """Controller parameters of one gain set: every gain as a one-value array (all drones)."""
-    return {name: [float(v)] for name, v in zip(GAIN_NAMES, np.asarray(gains, dtype=float).ravel())}
+def gains_block(gains, windup=None) -> dict:
+    """Controller parameters of one gain set (8 PD gains, or 12 with the integral gains): every gain as a
+    one-value array (all drones), and a PID set's anti-windup ``windup`` = (integral_limit, integral_gate)."""
+    values = np.asarray(gains, dtype=float).ravel()
+    block = {name: [float(v)] for name, v in zip(GAIN_NAMES + KI_NAMES, values)}
+    if windup is not None:
+        block['integral_limit'], block['integral_gate'] = ([float(v) for v in w] for w in windup)
+    return block
+
+
+@dataclass(frozen=True)
+class GainSet:
+    """A controller's gains: ``gains`` [8] (GAIN_NAMES), ``ki`` [4] (KI_NAMES) and the anti-windup."""
+
+    label: str
+    gains: np.ndarray
+    ki: np.ndarray
+    integral_limit: tuple | None = None
+    integral_gate: tuple | None = None
+
+    @classmethod
+    def conventional(cls) -> 'GainSet':
+        return cls('conventional', CONVENTIONAL_GAINS.copy(), np.zeros(4))
+
+
+def read_gains(path: str | Path) -> GainSet:
+    """The gain set of a controller parameter file (a run's ``best_gains.yaml``, PD or PID).
+
+    Reads the ``controller`` block (any namespace) or a plain mapping; a gain is a number or a
+    one-value list; absent integral gains are zero. Errors name the file and the key.
+    """
+    blocks = read_param_file(path)
+    names = [n for n in blocks if n.rsplit('/', 1)[-1] == 'controller'] or [n for n in blocks if n == '/**']
+    if not names:
+        raise ValueError(f'{path}: no controller block (expected /**/controller: ros__parameters: kp_phi: ...)')
+    block = blocks[names[-1]]
+    unknown = sorted(set(block) - set(GAIN_NAMES + KI_NAMES + WINDUP_KEYS + ('batch_size',)))
+    if unknown:
+        raise ValueError(f'{path}: unknown controller parameter {unknown[0]!r}')
+
+    def value(name, default=None):
+        v = block.get(name, default)
+        if v is None:
+            raise ValueError(f'{path}: {name} is missing')
+        v = v[0] if isinstance(v, list) and len(v) == 1 else v
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
+            raise ValueError(f'{path}: {name} must be a number >= 0 (or a one-value list), got {block.get(name)!r}')
+        return float(v)
+
+    windup = []
+    for name in WINDUP_KEYS:
+        four = block.get(name)
+        if four is not None:
+            if not isinstance(four, list) or len(four) != 4 or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < float('inf') for v in four):
+                raise ValueError(f'{path}: {name} must be 4 numbers > 0, got {four!r}')
+            four = tuple(float(v) for v in four)
+        windup.append(four)
+    return GainSet(str(path), np.array([value(n) for n in GAIN_NAMES]), np.array([value(n, 0.0) for n in KI_NAMES]),
+                   *windup)
 
 
 class RunFiles:

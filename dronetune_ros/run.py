@@ -15,44 +15,71 @@ from pathlib import Path
 import numpy as np
 
 from .metrics import hypervolume, nondominated
-from .model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, OBJECTIVE_NAMES, QuadrotorParams, Scenario
+from .model import OBJECTIVE_NAMES, QuadrotorParams, Scenario, read_param_file, split_config
+from .model.objectives import KINDS
+from .model.params import default_params_file
 from .optim import algorithm_parameters, make_algorithm
-from .optim.drone import DroneTuningProblem
+from .optim.drone import DroneTuningProblem, conventional, default_bounds, variable_names
 from .optim.selection import METHODS, select
 from .results import RunFiles, atomic_write, gains_block, history_csv, model_block, parameter_file, points_csv, ros_value
+from .scenarios import ScenarioSet
+from .scenarios.evaluate import check_aggregate
+from .stability import describe as describe_margins
+from .stability import gain_set_margins
 
 #: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
-RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id')
+RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id',
+            'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate')
+#: Anti-windup of a PID tuning. The limit of each integral term (phi, theta, psi in rad/s^2, z in
+#: m/s^2): 4 m/s^2 covers the hover thrust of a drone 40 % heavier than the controller believes.
+DEFAULT_INTEGRAL_LIMIT = (1.0, 1.0, 1.0, 4.0)
+#: Conditional integration: an axis integrates only while its rate (rad/s, m/s) is at most this,
+#: near a steady state, so a large transient (the paper's recovery) does not wind it up.
+DEFAULT_INTEGRAL_GATE = (0.5, 0.5, 0.5, 0.2)
 
 
-def _gain_vector(name: str, value) -> tuple:
+def _gain_vector(name: str, value, names: tuple) -> tuple:
     arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-    if arr is None or arr.shape != (len(GAIN_NAMES),) or not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name} must be {len(GAIN_NAMES)} finite numbers ({", ".join(GAIN_NAMES)}), got {value!r}')
+    if arr is None or arr.shape != (len(names),) or not np.all(np.isfinite(arr)):
+        raise ValueError(f'{name} must be {len(names)} finite numbers ({", ".join(names)}), got {value!r}')
     return tuple(float(v) for v in arr)
 
 
 @dataclass(frozen=True)
 class TuningSettings:
-    """What determines a run: algorithm and its options, seed, search box, seeds, model; and where it goes.
+    """What determines a run: algorithm and its options, seed, search box, seeds, model, scenarios,
+    objective; and where it goes.
 
     ``options`` are the algorithm's parameters (``population_size`` and ``iterations`` among them);
-    aggregation algorithms take their ``weights`` from the scenario. ``initial_gains`` holds one or
-    more gain sets (8 values each) seeding the first population. ``run_id`` defaults to
+    aggregation algorithms take their ``weights`` from the scenario. The variables are the 8 PD
+    gains, or with ``tune_integral`` also the 4 integral gains (clamped by ``integral_limit``, the
+    anti-windup). ``initial_gains`` holds one or more gain sets (one value per variable each)
+    seeding the first population; bounds and seeds default to the paper's box and the conventional
+    gains (and KI bounds, zero integral gains). ``scenarios`` is the ``scenarios`` block of the
+    model (empty: the one scenario of ``scenario``); each axis's ``objective`` is aggregated over
+    it by ``aggregate`` (``cvar`` with ``cvar_alpha``). ``run_id`` defaults to
     ``<algorithm>_seed<seed>``, so that a stopped run resumes under the same name.
     """
 
     algorithm: str = 'aggregate_bbo'
     options: dict = field(default_factory=dict)
     seed: int = 1
-    lower_bounds: tuple = tuple(GAIN_LOWER)
-    upper_bounds: tuple = tuple(GAIN_UPPER)
-    initial_gains: tuple = tuple(CONVENTIONAL_GAINS)
+    lower_bounds: tuple = ()
+    upper_bounds: tuple = ()
+    initial_gains: tuple | None = None
     selection: str = 'knee'
     output_dir: str = 'results'
     run_id: str = ''
     params: QuadrotorParams = QuadrotorParams()
     scenario: Scenario = Scenario()
+    objective: str = 'iae'
+    aggregate: str = 'mean'
+    cvar_alpha: float = 0.25
+    tune_integral: bool = False
+    integral_limit: tuple = DEFAULT_INTEGRAL_LIMIT
+    integral_gate: tuple = DEFAULT_INTEGRAL_GATE
+    scenarios: dict = field(default_factory=dict)
+    scenario_set: ScenarioSet = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -61,17 +88,38 @@ class TuningSettings:
         make_algorithm(self.algorithm, **self.algorithm_options())  # validates name and options
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ValueError(f'seed must be an integer >= 0, got {self.seed!r}')
-        lower, upper = _gain_vector('lower_bounds', self.lower_bounds), _gain_vector('upper_bounds', self.upper_bounds)
-        for name, lo, hi in zip(GAIN_NAMES, lower, upper):
+        if not isinstance(self.tune_integral, (bool, np.bool_)):
+            raise ValueError(f'tune_integral must be true or false, got {self.tune_integral!r}')
+        names = self.variables
+        lower, upper = default_bounds(self.tune_integral)
+        lower = _gain_vector('lower_bounds', self.lower_bounds if len(self.lower_bounds) else lower, names)
+        upper = _gain_vector('upper_bounds', self.upper_bounds if len(self.upper_bounds) else upper, names)
+        for name, lo, hi in zip(names, lower, upper):
             if not 0.0 <= lo <= hi:
                 raise ValueError(f'bounds of {name} must satisfy 0 <= lower <= upper, got [{lo}, {hi}]')
         set_(self, 'lower_bounds', lower)
         set_(self, 'upper_bounds', upper)
-        initial = np.asarray(self.initial_gains, dtype=float).ravel()
-        if initial.size % len(GAIN_NAMES) or not np.all(np.isfinite(initial)):
-            raise ValueError(f'initial_gains must be finite gain sets of {len(GAIN_NAMES)} values each, '
+        seeds = conventional(self.tune_integral) if self.initial_gains is None else self.initial_gains
+        initial = np.asarray(seeds, dtype=float).ravel()
+        if initial.size % len(names) or not np.all(np.isfinite(initial)):
+            raise ValueError(f'initial_gains must be finite gain sets of {len(names)} values each, '
                              f'got {len(initial)} values')
         set_(self, 'initial_gains', tuple(float(v) for v in initial))
+        if self.objective not in KINDS:
+            raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {self.objective!r}')
+        check_aggregate(self.aggregate, self.cvar_alpha)
+        set_(self, 'cvar_alpha', float(self.cvar_alpha))
+        limit = np.asarray(self.integral_limit, dtype=float) if not isinstance(self.integral_limit, str) else None
+        if limit is None or limit.shape != (4,) or not (np.isfinite(limit) & (limit > 0)).all():
+            raise ValueError(f'integral_limit must be 4 finite numbers > 0 (phi, theta, psi, z), '
+                             f'got {self.integral_limit!r}')
+        set_(self, 'integral_limit', tuple(float(v) for v in limit))
+        gate = np.asarray(self.integral_gate, dtype=float) if not isinstance(self.integral_gate, str) else None
+        if gate is None or gate.shape != (4,) or not (np.isfinite(gate) & (gate > 0)).all():
+            raise ValueError(f'integral_gate must be 4 finite numbers > 0 (rad/s for phi, theta, psi, m/s for z), '
+                             f'got {self.integral_gate!r}')
+        set_(self, 'integral_gate', tuple(float(v) for v in gate))
+        set_(self, 'scenario_set', ScenarioSet(self.scenarios, self.params, self.scenario))
         if self.selection not in METHODS:
             raise ValueError(f'selection must be one of {", ".join(METHODS)}, got {self.selection!r}')
         if not isinstance(self.output_dir, str) or not self.output_dir:
@@ -82,13 +130,36 @@ class TuningSettings:
         set_(self, 'run_id', run_id)
 
     @classmethod
-    def from_parameters(cls, values: dict, params: QuadrotorParams, scenario: Scenario) -> 'TuningSettings':
+    def from_parameters(cls, values: dict, params: QuadrotorParams, scenario: Scenario,
+                        scenarios: dict | None = None) -> 'TuningSettings':
         """Settings from the optimiser's flat parameters (run keys plus the algorithm's; others ignored)."""
         algorithm = values.get('algorithm', cls.algorithm)
         names = algorithm_parameters(algorithm)  # raises for an unknown algorithm
         options = {k: values[k] for k in names if k in values and k != 'weights'}
         run = {k: (tuple(values[k]) if isinstance(values[k], list) else values[k]) for k in RUN_KEYS if k in values}
-        return cls(**run, options=options, params=params, scenario=scenario)
+        return cls(**run, options=options, params=params, scenario=scenario, scenarios=scenarios or {})
+
+    @classmethod
+    def from_files(cls, files, output_dir: str | None = None) -> 'TuningSettings':
+        """Settings from parameter files (later files win): the ``/**`` model block with its
+        ``scenarios`` block, layered on config/quadrotor.yaml, and the ``optimiser`` block."""
+        model, optimiser = {}, {}
+        for path in [default_params_file(), *files]:
+            for node, values in read_param_file(path).items():
+                if node == '/**':
+                    model.update(values)
+                elif node.rsplit('/', 1)[-1] == 'optimiser':
+                    optimiser.update(values)
+        scenarios = model.pop('scenarios', {})
+        params, scenario = split_config(model, source=' + '.join(map(str, files)))
+        if output_dir is not None:
+            optimiser['output_dir'] = str(output_dir)
+        return cls.from_parameters(optimiser, params, scenario, scenarios)
+
+    @property
+    def variables(self) -> tuple:
+        """Names of the tuned gains: GAIN_NAMES, then KI_NAMES with ``tune_integral``."""
+        return variable_names(self.tune_integral)
 
     def algorithm_options(self) -> dict:
         options = dict(self.options)
@@ -116,9 +187,11 @@ class TuningSettings:
 
     def fingerprint(self) -> dict:
         """Everything the numbers of a run depend on (what a checkpoint must agree with)."""
-        keep = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains')
+        keep = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'objective', 'aggregate',
+                'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate')
         out = {k: v for k, v in self.parameters().items() if k not in RUN_KEYS or k in keep}
         out.update(model_block(self.params, self.scenario))
+        out.update(self.scenario_set.describe())
         return out
 
 
@@ -147,7 +220,11 @@ class Tuning:
     def __init__(self, settings: TuningSettings, evaluator=None, resume: bool = False, record: dict | None = None):
         self.settings = s = settings
         self.files = RunFiles(s.run_dir)
-        self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds)
+        self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds,
+                                          tune_integral=s.tune_integral, scenarios=s.scenario_set,
+                                          objective=s.objective, aggregate=s.aggregate, cvar_alpha=s.cvar_alpha,
+                                          integral_limit=s.integral_limit if s.tune_integral else None,
+                                          integral_gate=s.integral_gate if s.tune_integral else None)
         self.evaluator = self.problem.evaluator
         self.weights = np.array(s.scenario.weights)
         self.seconds = {'run': 0.0, 'evaluation': 0.0}
@@ -158,7 +235,7 @@ class Tuning:
             self.algorithm, self.seconds = state['algorithm'], state['seconds']
         else:
             self.algorithm = make_algorithm(s.algorithm, **s.algorithm_options())
-            initial = np.reshape(s.initial_gains, (-1, len(GAIN_NAMES))) if s.initial_gains else None
+            initial = np.reshape(s.initial_gains, (-1, len(s.variables))) if s.initial_gains else None
             self.algorithm.setup(self.problem, seed=s.seed, initial=initial)
             for path in (self.files.checkpoint, self.files.history, self.files.evaluations, self.files.front,
                          self.files.best_gains, self.files.summary, self.files.report, self.files.history_plot,
@@ -167,7 +244,7 @@ class Tuning:
         record = s.parameters() if record is None else {k: ros_value(v) for k, v in record.items()}
         self.files.dir.mkdir(parents=True, exist_ok=True)
         atomic_write(self.files.parameters, parameter_file(
-            {'/**': model_block(s.params, s.scenario), '/**/optimiser': record},
+            {'/**': {**model_block(s.params, s.scenario), **s.scenario_set.describe()}, '/**/optimiser': record},
             f'Effective parameters of run {s.run_id}.'))
 
     @property
@@ -206,11 +283,11 @@ class Tuning:
     def front(self) -> tuple:
         """(gains [M, 8], objectives [M, 4]): the archive of a Pareto algorithm, else the
         non-dominated evaluations."""
-        result = self.algorithm.result()
+        result, n = self.algorithm.result(), self.problem.n_var
         if result.is_front:
-            return np.asarray(result.x).reshape(-1, 8), np.asarray(result.f).reshape(-1, 4)
+            return np.asarray(result.x).reshape(-1, n), np.asarray(result.f).reshape(-1, 4)
         if not len(result.F_evaluated):
-            return np.empty((0, 8)), np.empty((0, 4))
+            return np.empty((0, n)), np.empty((0, 4))
         mask = nondominated(result.F_evaluated)
         return result.X_evaluated[mask], result.F_evaluated[mask]
 
@@ -224,12 +301,18 @@ class Tuning:
         ref = self.problem.reference_point
         steps = np.diff([0] + [h['evaluations'] for h in result.history])
         generations = np.repeat(np.arange(len(steps)), steps)
-        atomic_write(files.evaluations, points_csv(result.X_evaluated, result.F_evaluated, self.weights, generations))
-        atomic_write(files.front, points_csv(X, F, self.weights))
+        names = s.variables
+        atomic_write(files.evaluations, points_csv(result.X_evaluated, result.F_evaluated, self.weights, generations,
+                                                   names))
+        atomic_write(files.front, points_csv(X, F, self.weights, names=names))
+        margins = gain_set_margins(gains[:8], gains[8:] if s.tune_integral else None, s.scenario_set)
+        over = '' if s.scenario_set.is_nominal else f' over {len(s.scenario_set)} scenarios ({s.aggregate})'
         atomic_write(files.best_gains, parameter_file(
-            {'/**/controller': gains_block(gains)},
+            {'/**/controller': gains_block(gains, (s.integral_limit, s.integral_gate) if s.tune_integral else None)},
             f'Gains of run {s.run_id} ({s.algorithm}, seed {s.seed}), chosen by {chosen.describe()}.\n'
+            + f'{s.objective.upper() if s.objective in ("iae", "itae", "ise") else s.objective}{over}: '
             + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n'
+            + '\n'.join(describe_margins(margins)) + '\n'
             'Load with: controller --ros-args --params-file best_gains.yaml'))
         stats = getattr(self.evaluator, 'stats', None)
         summary = {
@@ -242,8 +325,10 @@ class Tuning:
             'front_size': len(F), 'hypervolume': hypervolume(F, ref) if len(F) else 0.0,
             'best_cost': None if result.cost is None else float(result.cost),
             'selection': {'method': chosen.method, 'rule': chosen.describe(), 'index': chosen.index,
-                          'gains': dict(zip(GAIN_NAMES, map(float, gains))),
+                          'gains': dict(zip(names, map(float, gains))),
                           'objectives': dict(zip(OBJECTIVE_NAMES, map(float, objectives))), 'cost': cost},
+            'objective': s.objective, 'aggregate': s.aggregate, 'scenarios': len(s.scenario_set),
+            'margins': margins,
         }
         files.write_json(files.summary, summary)
         atomic_write(files.report, _report(s, summary))
@@ -288,7 +373,7 @@ def _same_settings(saved: dict, current: dict, path) -> None:
 
 def _report(s: TuningSettings, summary: dict) -> str:
     sel = summary['selection']
-    rows = [f'| {n} | {sel["gains"][n]:.6g} | {c:.6g} |' for n, c in zip(GAIN_NAMES, CONVENTIONAL_GAINS)]
+    rows = [f'| {n} | {sel["gains"][n]:.6g} | {c:.6g} |' for n, c in zip(s.variables, conventional(s.tune_integral))]
     rows += [f'| F_{n} | {sel["objectives"][n]:.6g} | {summary["reference_point"][n]:.6g} |' for n in OBJECTIVE_NAMES]
     rows.append(f'| cost | {sel["cost"]:.6g} | {summary["reference_cost"]:.6g} |')
     seconds = summary['seconds']

@@ -112,8 +112,9 @@ def describe(margins: dict) -> list:
     def figure(value, unit, at):
         return 'infinite' if value is None else f'{value:.3g} {unit} at {at:.3g} rad/s'
     c = margins['conditions']
-    lines = [f'Stability margins, linearised about hover (delay {c["delay_steps"]} steps, motor time constant '
-             f'{c["motor_time_constant"]:g} s):']
+    steps = c['delay_steps']
+    lines = [f'Stability margins, linearised about hover (delay {steps} step{"" if steps == 1 else "s"}, '
+             f'motor time constant {c["motor_time_constant"]:g} s):']
     for axis in OBJECTIVE_NAMES:
         m = margins[axis]
         lines.append(f'  {axis}: gain margin {figure(m["gain_margin_db"], "dB", m["phase_crossover_rad_s"] or 0.0)}, '
