@@ -15,6 +15,7 @@ from .nodes.processes import localhost_dds
 #: (command, module, help); ``bench`` takes a second word.
 COMMANDS = (
     ('simulate', 'dronetune_ros.simulate', 'run the paper scenario once and print the objectives'),
+    ('validate', 'dronetune_ros.validate', 'Monte-Carlo validation of gain sets on a scenario set'),
     ('tune', 'dronetune_ros.tune', 'tune the gains through the simulator, controller and optimiser nodes'),
     ('reproduce', 'dronetune_ros.report.reproduce', "regenerate the paper's tables and figures"),
 )
@@ -22,6 +23,7 @@ BENCHMARKS = (
     ('sim', 'dronetune_ros.bench.sim', 'episodes per second of the batched model'),
     ('moo', 'dronetune_ros.bench.moo', "our multi-objective algorithms beside pymoo's NSGA-II"),
     ('ros', 'dronetune_ros.bench.ros', 'the paper run through three ROS processes vs in-process'),
+    ('robust', 'dronetune_ros.bench.robust', 'robust evaluation speed vs one scenario, and the robust tuning'),
 )
 
 

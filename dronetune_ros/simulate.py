@@ -1,9 +1,16 @@
-"""``dronetune simulate``: one episode of the scenario with given (default: conventional) gains."""
+"""``dronetune simulate``: one episode of the scenario with given (default: conventional) gains.
+
+The gains are eight comma-separated numbers or a gains file (a run's ``best_gains.yaml``, PD or
+PID with its integral gains and anti-windup limit).
+"""
 from __future__ import annotations
 
 import json
 
-from .model import CONVENTIONAL_GAINS, GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
+import numpy as np
+
+from .model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
+from .results import GainSet, read_gains
 
 
 def parse_gains(text: str):
@@ -25,14 +32,21 @@ def add_arguments(parser) -> None:
     parser.add_argument('--params-file', help='ROS parameter file with the /** quadrotor block '
                         '(default: config/quadrotor.yaml, the paper)')
     parser.add_argument('--gains', type=str, default=None,
-                        help='comma-separated ' + ','.join(GAIN_NAMES) + ' (default: conventional)')
+                        help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
+                        'best_gains.yaml (default: conventional)')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
 
 def run(args) -> int:
     params, scenario = load_config(args.params_file)
-    gains = CONVENTIONAL_GAINS if args.gains is None else parse_gains(args.gains)
-    result = rollout(gains, params, scenario)
+    if args.gains is None:
+        gains = GainSet.conventional()
+    elif ',' in args.gains:
+        gains = GainSet('given', np.array(parse_gains(args.gains)), np.zeros(4))
+    else:
+        gains = read_gains(args.gains)
+    result = rollout(gains.gains, params, scenario, ki=gains.ki, integral_limit=gains.integral_limit,
+                     integral_gate=gains.integral_gate)
     objectives = {name: float(v) for name, v in zip(OBJECTIVE_NAMES, result.objectives[0])}
     cost, diverged = float(result.cost[0]), bool(result.diverged[0])
     if args.json:

@@ -108,3 +108,24 @@ def test_a_pd_run_over_a_set_keeps_eight_gains(tmp_path):
     assert outcome.X.shape[1] == 8
     block = read_param_file(outcome.run_dir / 'best_gains.yaml')['/**/controller']
     assert list(block) == list(GAIN_NAMES)
+
+
+def test_bench_robust_times_the_evaluation_and_the_tuning(tmp_path, capsys):
+    import json
+
+    import yaml
+
+    from dronetune_ros import cli
+    data = yaml.safe_load((CONFIG / 'robust.yaml').read_text())
+    data['/**']['ros__parameters']['scenarios']['n_scenarios'] = 4
+    data['/**/optimiser']['ros__parameters'].update(population_size=8, iterations=2)
+    path = tmp_path / 'robust_small.yaml'
+    path.write_text(yaml.safe_dump(data))
+    code = cli.main(['bench', 'robust', '--params-file', str(path), '--batches', '1', '--repeats', '1',
+                     '--out', str(tmp_path / 'results'), '--json'])
+    r = json.loads(capsys.readouterr()[0])
+    assert code == 0 and r['scenarios'] == 4
+    for row in r['evaluation'].values():
+        assert row['one_scenario']['episodes'] == 50 and row['4_scenarios']['episodes'] == 200 and row['ratio'] > 0
+    assert r['tuning']['episodes'] == 8 * 2 * 4
+    assert (Path(r['tuning']['run_dir']) / 'best_gains.yaml').exists()

@@ -45,14 +45,15 @@ def _peak_rss_mb(drones: int) -> float:
     return float(proc.stdout.split()[-1])
 
 
-def _best_time(batches, repeats: int) -> float:
-    """Best wall time over ``repeats`` of rolling out every batch in turn."""
-    from ..model import rollout
+def best_time(batches, repeats: int, evaluate=None) -> float:
+    """Best wall time over ``repeats`` of evaluating every batch in turn (default: ``rollout``)."""
+    if evaluate is None:
+        from ..model import rollout as evaluate
     best = float('inf')
     for _ in range(repeats):
         start = time.perf_counter()
         for gains in batches:
-            rollout(gains)
+            evaluate(gains)
         best = min(best, time.perf_counter() - start)
     return best
 
@@ -75,7 +76,7 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
             numba.set_num_threads(threads)
             rollout(gains[BATCH_SIZES[0]][0])  # JIT (or cache load) and thread start-up, untimed
             for n in BATCH_SIZES:
-                seconds[n, threads] = _best_time(gains[n], repeats)
+                seconds[n, threads] = best_time(gains[n], repeats)
     finally:
         numba.set_num_threads(before)
     diverged = np.mean([rollout(g).diverged.mean() for n in BATCH_SIZES for g in gains[n]])

@@ -1,0 +1,108 @@
+"""``dronetune bench robust``: robust evaluation speed beside the one-scenario figure, and the robust tuning.
+
+Episodes per second on one core of the evaluation a tuning runs (candidates x scenarios in one
+batch, only the tuned objective computed), for the paper's one scenario and for the 32 scenarios
+of ``config/robust.yaml`` (wind, noise, delay, rotor limits and lag, uncertain plants, PID), with
+the same candidates: random gains in the box (some diverge early, as in a tuning's first
+generations) and the conventional gains (none diverge). Then the whole robust tuning of
+``config/robust.yaml`` (50 x 30 candidates x 32 scenarios = 48,000 episodes) in process on one
+core, its results written to ``--out``.
+"""
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+
+from .sim import best_time
+
+CANDIDATES = 50
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument('--json', action='store_true', help='print one JSON object')
+    parser.add_argument('--seed', type=int, default=0, help='seed of the random gains (default 0)')
+    parser.add_argument('--batches', type=int, default=10, help='batches of 50 candidates per figure (default 10)')
+    parser.add_argument('--repeats', type=int, default=3, help='timings per figure; the best counts (default 3)')
+    parser.add_argument('--params-file', default=None, help='the robust experiment (default: config/robust.yaml)')
+    parser.add_argument('--out', default='results', help='where the robust tuning writes its run (default: results)')
+
+
+def _rate(evaluator, batches, repeats: int, per: int) -> dict:
+    """Best episodes/s of ``evaluator`` over the batches of candidates flying ``per`` scenarios each."""
+    best = best_time(batches, repeats, evaluator)
+    episodes = sum(len(X) for X in batches) * per
+    return {'episodes': episodes, 'seconds': best, 'episodes_per_s': episodes / best}
+
+
+def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int = 3) -> dict:
+    """The figures, with numba on one thread (restored afterwards)."""
+    import numba
+
+    from ..optim.drone import InProcessEvaluator, conventional
+    from ..run import Tuning, TuningSettings
+    if batches < 1 or repeats < 1:
+        raise ValueError(f'--batches and --repeats must be >= 1, got {batches} and {repeats}')
+    settings = TuningSettings.from_files([experiment], output_dir=out)
+    nominal = TuningSettings.from_files([])
+    robust = InProcessEvaluator(scenarios=settings.scenario_set, objective=settings.objective,
+                                aggregate=settings.aggregate, cvar_alpha=settings.cvar_alpha,
+                                integral_limit=settings.integral_limit, integral_gate=settings.integral_gate)
+    paper = InProcessEvaluator(nominal.params, nominal.scenario)
+    per = len(settings.scenario_set)
+    rng = np.random.default_rng(seed)
+    lower, upper = np.array(settings.lower_bounds), np.array(settings.upper_bounds)
+    random = [rng.uniform(lower, upper, (CANDIDATES, len(lower))) for _ in range(batches)]
+    steady = [np.tile(conventional(settings.tune_integral), (CANDIDATES, 1))] * batches
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        robust(random[0]), paper(random[0][:, :8])   # compile or load the kernels, untimed
+        figures = {}
+        for name, X in (('random', random), ('conventional', steady)):
+            one = _rate(paper, [x[:, :8] for x in X], repeats, 1)
+            many = _rate(robust, X, repeats, per)
+            figures[name] = {'one_scenario': one, f'{per}_scenarios': many,
+                             'ratio': many['episodes_per_s'] / one['episodes_per_s']}
+        start = time.perf_counter()
+        tuning = Tuning(settings)
+        outcome = tuning.run()
+        wall = time.perf_counter() - start
+    finally:
+        numba.set_num_threads(before)
+    generations, evaluations = settings.budget
+    return {
+        'experiment': str(experiment), 'scenarios': per, 'candidates_per_batch': CANDIDATES, 'seed': seed,
+        'batches': batches, 'repeats': repeats, 'evaluation': figures,
+        'tuning': {'generations': generations, 'candidates': evaluations, 'episodes': evaluations * per,
+                   'seconds_run_loop': tuning.seconds['run'], 'seconds_evaluating': tuning.seconds['evaluation'],
+                   'seconds_wall': wall, 'episodes_per_s': evaluations * per / tuning.seconds['evaluation'],
+                   'run_dir': str(outcome.run_dir), 'cost': outcome.cost,
+                   'reference_cost': outcome.summary['reference_cost']},
+    }
+
+
+def _print_table(r: dict) -> None:
+    per = r['scenarios']
+    print(f"bench robust: {r['experiment']}, {r['candidates_per_batch']} candidates per batch, {r['batches']} batches, "
+          f"best of {r['repeats']}, one core")
+    print(f"{'candidates':<14} {'1 scenario (ep/s)':>18} {f'{per} scenarios (ep/s)':>20} {'ratio':>7}")
+    for name, row in r['evaluation'].items():
+        print(f"{name:<14} {row['one_scenario']['episodes_per_s']:>18.0f} "
+              f"{row[f'{per}_scenarios']['episodes_per_s']:>20.0f} {row['ratio']:>7.2f}")
+    t = r['tuning']
+    print(f"\nrobust tuning: {t['generations']} generations x {t['candidates'] // t['generations']} candidates x {per} "
+          f"scenarios = {t['episodes']} episodes in {t['seconds_run_loop']:.2f} s ({t['seconds_evaluating']:.2f} s "
+          f"evaluating, {t['episodes_per_s']:.0f} episodes/s; {t['seconds_wall']:.2f} s with set-up and results)")
+    print(f"chosen cost {t['cost']:.4g} (conventional {t['reference_cost']:.4g}); results in {t['run_dir']}")
+
+
+def run(args) -> int:
+    from ..tune import config_file
+    result = measure(args.params_file or config_file('robust.yaml'), args.out, args.seed, args.batches, args.repeats)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        _print_table(result)
+    return 0

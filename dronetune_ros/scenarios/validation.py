@@ -1,0 +1,84 @@
+"""Monte-Carlo validation of gain sets over a (held-out) scenario set: figures, a table, box plots."""
+from __future__ import annotations
+
+import math
+
+from ..model import OBJECTIVE_NAMES
+from ..stability import gain_set_margins, loop_conditions
+from .evaluate import SetEvaluation
+from .spec import ScenarioSet
+
+
+def _plain(value):
+    """JSON-safe: non-finite floats as None."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae') -> tuple:
+    """Every gain set (``results.GainSet``) in every scenario: (one summary per gain set, the SetResults).
+
+    A summary is ``{"gains": label, "episodes", "success_rate", "diverged", "objective", "cost":
+    {mean, p50, p95, worst}, "objectives": {kind: {axis: {...}}}, "saturation": {...}, "margins":
+    {axis: {...}}}``.
+    """
+    evaluation = SetEvaluation(scenario_set)
+    conditions = loop_conditions(scenario_set)
+    summaries, results = [], []
+    for g in gain_sets:
+        result = evaluation.run(g.gains, g.ki, g.integral_limit, g.integral_gate)
+        summary = {'gains': g.label, **result.summary(0, objective),
+                   'margins': gain_set_margins(g.gains, g.ki, scenario_set, conditions)}
+        summaries.append(_plain(summary))
+        results.append(result)
+    return summaries, results
+
+
+def table(summaries: list, scenario_set: ScenarioSet) -> str:
+    """A Markdown table of the summaries: success, cost statistics, saturation, phase margins."""
+    kind = summaries[0]['objective']
+    lines = [f'{summaries[0]["episodes"]} episodes of {scenario_set.source} per gain set; cost = weighted '
+             f'{kind} (phi + theta + psi + z); phase margin (deg) per axis at delay '
+             f'{summaries[0]["margins"]["conditions"]["delay_steps"]} steps.', '',
+             '| gains | success | diverged | cost mean | p50 | p95 | worst | saturation | PM phi | theta | psi | z |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|']
+    for s in summaries:
+        c, m = s['cost'], s['margins']
+        pm = ['-' if m[a]['phase_margin_deg'] is None else f'{m[a]["phase_margin_deg"]:.1f}' for a in OBJECTIVE_NAMES]
+        lines.append(f'| {s["gains"]} | {100 * s["success_rate"]:.1f} % | {s["diverged"]} | {c["mean"]:.4g} | '
+                     f'{c["p50"]:.4g} | {c["p95"]:.4g} | {c["worst"]:.4g} | {100 * s["saturation"]["mean"]:.1f} % | '
+                     + ' | '.join(pm) + ' |')
+    return '\n'.join(lines) + '\n'
+
+
+def boxplots(summaries: list, results: list, kind: str = 'iae'):
+    """Two matplotlib figures: the cost per scenario, and each axis's objective, one box per gain set."""
+    from matplotlib.figure import Figure
+    labels = [s['gains'] for s in summaries]
+    cost = Figure(figsize=(1.6 + 1.4 * len(labels), 4))
+    ax = cost.subplots()
+    ax.boxplot([r.cost(kind)[0] for r in results], showfliers=True)
+    ax.set_xticks(range(1, len(labels) + 1), [_short(label) for label in labels])
+    ax.set(ylabel=f'cost ({kind}, weighted sum)', yscale='log',
+           title=f'{results[0].metrics.shape[1]} scenarios per gain set')
+    ax.grid(alpha=0.3)
+    cost.tight_layout()
+    axes = Figure(figsize=(10, 6))
+    for a, (name, ax) in enumerate(zip(OBJECTIVE_NAMES, axes.subplots(2, 2).ravel())):
+        ax.boxplot([r.objectives(kind)[0, :, a] for r in results])
+        ax.set_xticks(range(1, len(labels) + 1), [_short(label) for label in labels], fontsize=7)
+        ax.set(title=f'F_{name} ({"m" if name == "z" else "rad"})', yscale='log')
+        ax.grid(alpha=0.3)
+    axes.tight_layout()
+    return cost, axes
+
+
+def _short(label: str) -> str:
+    parts = label.replace('\\', '/').split('/')
+    return '/'.join(parts[-2:]) if len(parts) > 2 else label
+
