@@ -287,7 +287,7 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     dm, da = delays[j, 0], delays[j, 1]
     g_i, ki_i, wu_i = gains[c], ki[c], windup[c]
     a = acc[i]
-    objectives.start(s, _row4(R, 0), obj, a)
+    prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
     hover = (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
@@ -314,7 +314,8 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
                 queue[k % (da + 1), q] = u[q]
             act = _row4(queue, (k - da) % (da + 1)) if k >= da else hover
         s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
-        alive = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want, a)
+        alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
+                                                 a, prev, iae)
         if dm > 0:
             for q in range(12):
                 history[(k + 1) % (dm + 1), q] = s[q]
@@ -329,6 +330,7 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
                 trace_u[i, k + 1:] = np.nan
                 trace_w[i, k + 1:] = np.nan
         k += 1
+    objectives.keep(a, prev, iae)
     st = status[i]
     st[0] = 1.0 if alive else 0.0
     st[1] = 0.0 if alive else k
@@ -396,8 +398,11 @@ def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, 
                 history[i, (step + 1) % (dm + 1), q] = s[q]
         for q in range(4):
             rotor_speeds[i, q] = w[q]
-        if not objectives.accumulate(s, _row4(ref[j], step + 1), _row4(ref[j], step), lim, step + 1, u, cut, clipped,
-                                     obj, want, acc[i]):
+        prev, iae = objectives.kept(acc[i])
+        alive, prev, iae = objectives.accumulate(s, _row4(ref[j], step + 1), _row4(ref[j], step), lim, step + 1, u,
+                                                 cut, clipped, obj, want, acc[i], prev, iae)
+        objectives.keep(acc[i], prev, iae)
+        if not alive:
             status[i, 0] = 0.0
             status[i, 1] = step + 1
 

@@ -20,7 +20,8 @@ longer the drone survived.
 
 ``obj`` (packed in ``arrays.py``): settling band (4), 1 / authority (4, axis order), hover
 thrust, first sample of the final window. ``want`` [ROWS] says which rows to compute (IAE is
-always computed); the others come out NaN, and a tuning that needs one kind does not pay for all.
+always computed, and ``want[0]`` says whether any other is); the others come out NaN, and a
+tuning that needs one kind does not pay for all.
 """
 import math
 
@@ -65,7 +66,7 @@ def has_diverged(s, ref, lim):
 
 @njit(**_INLINE)
 def start(s, ref, obj, a):
-    """Reset the accumulator rows ``a`` [ACC_ROWS, 4] with sample 0 (the start state)."""
+    """Reset the accumulator rows ``a`` [ACC_ROWS, 4] with sample 0 (the start state); returns its |errors|."""
     e = _signed_errors(s, ref)
     for ax in range(4):
         for r in range(ACC_ROWS):
@@ -77,46 +78,65 @@ def start(s, ref, obj, a):
         a[MAX_ERROR, ax] = ea
         if obj[9] <= 0.0:
             a[FINAL_ERROR, ax] = ea
+    return (abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]))
 
 
 @njit(**_INLINE)
-def accumulate(s, ref, ref_prev, lim, n, u, cut, clipped, obj, want, a):
-    """Add sample ``n`` (the state after step n - 1 under the demanded command ``u``); False if diverged.
+def accumulate(s, ref, ref_prev, lim, n, u, cut, clipped, obj, want, a, prev, iae):
+    """Add sample ``n`` (the state after step n - 1 under the demanded command ``u``).
 
-    A diverged drone keeps its old sums.
+    The IAE sums ``iae`` and the previous |errors| ``prev`` are tuples (registers in the fused
+    loop); the other kinds wanted accumulate in ``a`` (``want[0]``: any of them). Returns
+    (alive, |errors|, IAE sums); a diverged drone keeps its old sums.
     """
     if has_diverged(s, ref, lim):
-        return False
+        return False, prev, iae
     e = _signed_errors(s, ref)
-    for ax in range(4):
-        ea, ep = abs(e[ax]), a[_PREV, ax]
-        a[_IAE, ax] = a[_IAE, ax] + (ep + ea)
-        if want[_ITAE]:
-            a[_ITAE, ax] += (n - 1) * ep + n * ea
-        if want[_ISE]:
-            a[_ISE, ax] += ep * ep + ea * ea
-        if want[_OVERSHOOT] or want[_SETTLING]:
-            if ref[ax] != ref_prev[ax]:  # the setpoint moved: a new segment for overshoot and settling
-                a[_SETTLING, ax] += a[_LAST_OUT, ax] + 1.0 - a[_SEGMENT, ax]
-                a[_SEGMENT, ax] = n
-                a[_LAST_OUT, ax] = n - 1.0
-                a[_SIGN, ax] = _sign(e[ax])
-            if ea > obj[ax]:
-                a[_LAST_OUT, ax] = n
-            a[_OVERSHOOT, ax] = max(a[_OVERSHOOT, ax], -a[_SIGN, ax] * e[ax])
-        if want[_EFFORT]:
-            c = _COMMAND_OF_AXIS[ax]
-            a[_EFFORT, ax] += min(abs(u[c] - (obj[8] if c == 0 else 0.0)) * obj[4 + ax], 1.0)
-        if want[_CUT]:
-            a[_CUT, ax] += cut[ax]
-        if want[MAX_ERROR]:
-            a[MAX_ERROR, ax] = max(a[MAX_ERROR, ax], ea)
-        if want[FINAL_ERROR] and n >= obj[9]:
-            a[FINAL_ERROR, ax] = max(a[FINAL_ERROR, ax], ea)
-        a[_PREV, ax] = ea
+    ea = (abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]))
+    sums = (iae[0] + (prev[0] + ea[0]), iae[1] + (prev[1] + ea[1]), iae[2] + (prev[2] + ea[2]),
+            iae[3] + (prev[3] + ea[3]))
+    if want[0]:
+        for ax in range(4):
+            now, ep = ea[ax], prev[ax]
+            if want[_ITAE]:
+                a[_ITAE, ax] += (n - 1) * ep + n * now
+            if want[_ISE]:
+                a[_ISE, ax] += ep * ep + now * now
+            if want[_OVERSHOOT] or want[_SETTLING]:
+                if ref[ax] != ref_prev[ax]:  # the setpoint moved: a new segment for overshoot and settling
+                    a[_SETTLING, ax] += a[_LAST_OUT, ax] + 1.0 - a[_SEGMENT, ax]
+                    a[_SEGMENT, ax] = n
+                    a[_LAST_OUT, ax] = n - 1.0
+                    a[_SIGN, ax] = _sign(e[ax])
+                if now > obj[ax]:
+                    a[_LAST_OUT, ax] = n
+                a[_OVERSHOOT, ax] = max(a[_OVERSHOOT, ax], -a[_SIGN, ax] * e[ax])
+            if want[_EFFORT]:
+                c = _COMMAND_OF_AXIS[ax]
+                a[_EFFORT, ax] += min(abs(u[c] - (obj[8] if c == 0 else 0.0)) * obj[4 + ax], 1.0)
+            if want[_CUT]:
+                a[_CUT, ax] += cut[ax]
+            if want[MAX_ERROR]:
+                a[MAX_ERROR, ax] = max(a[MAX_ERROR, ax], now)
+            if want[FINAL_ERROR] and n >= obj[9]:
+                a[FINAL_ERROR, ax] = max(a[FINAL_ERROR, ax], now)
     if clipped:
         a[_SATURATED, 0] += 1.0
-    return True
+    return True, ea, sums
+
+
+@njit(**_INLINE)
+def keep(a, prev, iae):
+    """Store the tuple part of the sums in ``a`` (between stepwise calls, and before ``finish``)."""
+    for ax in range(4):
+        a[_PREV, ax] = prev[ax]
+        a[_IAE, ax] = iae[ax]
+
+
+@njit(**_INLINE)
+def kept(a):
+    """(previous |errors|, IAE sums) of ``a`` as tuples."""
+    return (a[_PREV, 0], a[_PREV, 1], a[_PREV, 2], a[_PREV, 3]), (a[_IAE, 0], a[_IAE, 1], a[_IAE, 2], a[_IAE, 3])
 
 
 @njit(**_INLINE)

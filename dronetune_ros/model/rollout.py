@@ -97,7 +97,9 @@ def wanted(kinds=None) -> np.ndarray:
     unknown = sorted(set(kinds) - set(objectives.ROW_NAMES))
     if unknown:
         raise ValueError(f'unknown objective {unknown[0]!r}; known: {", ".join(objectives.ROW_NAMES)}')
-    return np.array([name == 'iae' or name in kinds for name in objectives.ROW_NAMES])
+    want = np.array([name in kinds for name in objectives.ROW_NAMES])
+    want[0] = want[1:].any()   # slot 0 (IAE, always computed) says whether any other kind is
+    return want
 
 
 def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None, ki=None,
