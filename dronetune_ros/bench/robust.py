@@ -29,11 +29,19 @@ def add_arguments(parser) -> None:
     parser.add_argument('--out', default='results', help='where the robust tuning writes its run (default: results)')
 
 
-def _rate(evaluator, batches, repeats: int, per: int) -> dict:
-    """Best episodes/s of ``evaluator`` over the batches of candidates flying ``per`` scenarios each."""
+def _rate(evaluator, batches, repeats: int) -> dict:
+    """Best episodes/s and simulated steps/s of ``evaluator`` (an InProcessEvaluator) over the batches.
+
+    A diverged episode stops early, so episodes/s depends on how many diverge; steps/s does not.
+    """
     best = best_time(batches, repeats, evaluator)
-    episodes = sum(len(X) for X in batches) * per
-    return {'episodes': episodes, 'seconds': best, 'episodes_per_s': episodes / best}
+    runs = [evaluator.evaluation.run(X[:, :8], X[:, 8:] if X.shape[1] == 12 else None, evaluator.integral_limit,
+                                     evaluator.integral_gate) for X in batches]
+    scenario = evaluator.scenario_set.base
+    episodes = sum(r.diverged.size for r in runs)
+    steps = sum(float(np.where(r.diverged, r.divergence_time / scenario.dt, scenario.steps).sum()) for r in runs)
+    return {'episodes': episodes, 'seconds': best, 'episodes_per_s': episodes / best, 'steps_per_s': steps / best,
+            'diverged_share': float(np.mean([r.diverged.mean() for r in runs]))}
 
 
 def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int = 3) -> dict:
@@ -61,10 +69,11 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
         robust(random[0]), paper(random[0][:, :8])   # compile or load the kernels, untimed
         figures = {}
         for name, X in (('random', random), ('conventional', steady)):
-            one = _rate(paper, [x[:, :8] for x in X], repeats, 1)
-            many = _rate(robust, X, repeats, per)
+            one = _rate(paper, [x[:, :8] for x in X], repeats)
+            many = _rate(robust, X, repeats)
             figures[name] = {'one_scenario': one, f'{per}_scenarios': many,
-                             'ratio': many['episodes_per_s'] / one['episodes_per_s']}
+                             'ratio': many['episodes_per_s'] / one['episodes_per_s'],
+                             'steps_ratio': many['steps_per_s'] / one['steps_per_s']}
         start = time.perf_counter()
         tuning = Tuning(settings)
         outcome = tuning.run()
@@ -87,10 +96,13 @@ def _print_table(r: dict) -> None:
     per = r['scenarios']
     print(f"bench robust: {r['experiment']}, {r['candidates_per_batch']} candidates per batch, {r['batches']} batches, "
           f"best of {r['repeats']}, one core")
-    print(f"{'candidates':<14} {'1 scenario (ep/s)':>18} {f'{per} scenarios (ep/s)':>20} {'ratio':>7}")
+    print(f"{'candidates':<14} {'1 scenario':>22} {f'{per} scenarios':>22} {'ratio':>7} {'steps ratio':>12}")
+    print(f"{'':<14} {'ep/s (diverged)':>22} {'ep/s (diverged)':>22}")
     for name, row in r['evaluation'].items():
-        print(f"{name:<14} {row['one_scenario']['episodes_per_s']:>18.0f} "
-              f"{row[f'{per}_scenarios']['episodes_per_s']:>20.0f} {row['ratio']:>7.2f}")
+        one, many = row['one_scenario'], row[f'{per}_scenarios']
+        print(f"{name:<14} {one['episodes_per_s']:>14.0f} ({100 * one['diverged_share']:>3.0f} %) "
+              f"{many['episodes_per_s']:>14.0f} ({100 * many['diverged_share']:>3.0f} %) {row['ratio']:>7.2f} "
+              f"{row['steps_ratio']:>12.2f}")
     t = r['tuning']
     print(f"\nrobust tuning: {t['generations']} generations x {t['candidates'] // t['generations']} candidates x {per} "
           f"scenarios = {t['episodes']} episodes in {t['seconds_run_loop']:.2f} s ({t['seconds_evaluating']:.2f} s "

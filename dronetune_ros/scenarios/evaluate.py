@@ -53,12 +53,14 @@ def statistics(values) -> dict:
 @dataclass(frozen=True)
 class SetResult:
     """Per candidate c and scenario j: ``metrics`` [C, S, ROWS, 4] (every kind and the envelope
-    rows), ``saturation`` [C, S], ``diverged`` [C, S] and ``success`` [C, S]."""
+    rows), ``saturation`` [C, S], ``diverged`` [C, S], ``divergence_time`` [C, S] (s; NaN if
+    not diverged) and ``success`` [C, S]."""
 
     scenario_set: ScenarioSet
     metrics: np.ndarray
     saturation: np.ndarray
     diverged: np.ndarray
+    divergence_time: np.ndarray
     success: np.ndarray
 
     def objectives(self, kind: str = 'iae') -> np.ndarray:
@@ -112,11 +114,11 @@ class SetEvaluation:
                         kinds=self.kinds)
             s = len(arrays)
             parts.append((r.metrics.reshape(c, s, *r.metrics.shape[1:]), r.saturation.reshape(c, s),
-                          r.diverged.reshape(c, s)))
-        metrics, saturation, diverged = (np.concatenate(p, axis=1) for p in zip(*parts))
+                          r.diverged.reshape(c, s), r.divergence_time.reshape(c, s)))
+        metrics, saturation, diverged, divergence_time = (np.concatenate(p, axis=1) for p in zip(*parts))
         success = np.zeros_like(diverged)
         if self.kinds is None:
             ok = self.scenario_set.success
             success = (~diverged & (metrics[:, :, MAX_ERROR] <= ok.envelope).all(axis=2)
                        & (metrics[:, :, FINAL_ERROR] <= ok.band).all(axis=2))
-        return SetResult(self.scenario_set, metrics, saturation, diverged, success)
+        return SetResult(self.scenario_set, metrics, saturation, diverged, divergence_time, success)

@@ -195,6 +195,11 @@ class ScenarioSet:
     def is_nominal(self) -> bool:
         return not self.block
 
+    @property
+    def name(self) -> str:
+        """Where the set comes from: a file, ``nominal``, or ``scenarios``."""
+        return self.source.removesuffix(': scenarios')
+
     def __len__(self) -> int:
         return self.n
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 from ..model import OBJECTIVE_NAMES
 from ..stability import gain_set_margins, loop_conditions
@@ -41,10 +42,10 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae') -> tu
 
 def table(summaries: list, scenario_set: ScenarioSet) -> str:
     """A Markdown table of the summaries: success, cost statistics, saturation, phase margins."""
-    kind = summaries[0]['objective']
-    lines = [f'{summaries[0]["episodes"]} episodes of {scenario_set.source} per gain set; cost = weighted '
-             f'{kind} (phi + theta + psi + z); phase margin (deg) per axis at delay '
-             f'{summaries[0]["margins"]["conditions"]["delay_steps"]} steps.', '',
+    kind, delay = summaries[0]['objective'], summaries[0]['margins']['conditions']['delay_steps']
+    lines = [f'{summaries[0]["episodes"]} episodes of {scenario_set.name} per gain set; cost = weighted '
+             f'{kind} (phi + theta + psi + z); phase margin (deg) per axis at a delay of {delay} '
+             f'step{"" if delay == 1 else "s"}.', '',
              '| gains | success | diverged | cost mean | p50 | p95 | worst | saturation | PM phi | theta | psi | z |',
              '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for s in summaries:
@@ -63,7 +64,7 @@ def boxplots(summaries: list, results: list, kind: str = 'iae'):
     cost = Figure(figsize=(1.6 + 1.4 * len(labels), 4))
     ax = cost.subplots()
     ax.boxplot([r.cost(kind)[0] for r in results], showfliers=True)
-    ax.set_xticks(range(1, len(labels) + 1), [_short(label) for label in labels])
+    ax.set_xticks(range(1, len(labels) + 1), [_short(label) for label in labels], fontsize=8, rotation=10)
     ax.set(ylabel=f'cost ({kind}, weighted sum)', yscale='log',
            title=f'{results[0].metrics.shape[1]} scenarios per gain set')
     ax.grid(alpha=0.3)
@@ -71,7 +72,7 @@ def boxplots(summaries: list, results: list, kind: str = 'iae'):
     axes = Figure(figsize=(10, 6))
     for a, (name, ax) in enumerate(zip(OBJECTIVE_NAMES, axes.subplots(2, 2).ravel())):
         ax.boxplot([r.objectives(kind)[0, :, a] for r in results])
-        ax.set_xticks(range(1, len(labels) + 1), [_short(label) for label in labels], fontsize=7)
+        ax.set_xticks(range(1, len(labels) + 1), [_short(label) for label in labels], fontsize=7, rotation=10)
         ax.set(title=f'F_{name} ({"m" if name == "z" else "rad"})', yscale='log')
         ax.grid(alpha=0.3)
     axes.tight_layout()
@@ -79,6 +80,7 @@ def boxplots(summaries: list, results: list, kind: str = 'iae'):
 
 
 def _short(label: str) -> str:
-    parts = label.replace('\\', '/').split('/')
-    return '/'.join(parts[-2:]) if len(parts) > 2 else label
+    """A gain set's label on a plot: a run's directory for its best_gains.yaml, else the file's stem."""
+    path = Path(label)
+    return path.parent.name if path.name == 'best_gains.yaml' and path.parent.name else path.stem
 
