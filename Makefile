@@ -23,3 +23,4 @@ bench: bootstrap
 	$(BIN)/dronetune bench sim
 	$(BIN)/dronetune bench moo
 	$(BIN)/dronetune bench ros
+	$(BIN)/dronetune bench robust

@@ -6,7 +6,7 @@ of ``config/robust.yaml`` (wind, noise, delay, rotor limits and lag, uncertain p
 the same candidates: random gains in the box (some diverge early, as in a tuning's first
 generations) and the conventional gains (none diverge). Then the whole robust tuning of
 ``config/robust.yaml`` (50 x 30 candidates x 32 scenarios = 48,000 episodes) in process on one
-core, its results written to ``--out``.
+core (best of ``--repeats`` runs), its results written to ``--out``.
 """
 from __future__ import annotations
 
@@ -74,10 +74,13 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
             figures[name] = {'one_scenario': one, f'{per}_scenarios': many,
                              'ratio': many['episodes_per_s'] / one['episodes_per_s'],
                              'steps_ratio': many['steps_per_s'] / one['steps_per_s']}
-        start = time.perf_counter()
-        tuning = Tuning(settings)
-        outcome = tuning.run()
-        wall = time.perf_counter() - start
+        runs = []
+        for _ in range(repeats):   # the whole tuning, best of the repeats (each run is the same)
+            start = time.perf_counter()
+            tuning = Tuning(settings)
+            outcome = tuning.run()
+            runs.append((tuning.seconds['run'], tuning.seconds['evaluation'], time.perf_counter() - start))
+        run_s, evaluation_s, wall = min(runs)
     finally:
         numba.set_num_threads(before)
     generations, evaluations = settings.budget
@@ -85,8 +88,8 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
         'experiment': str(experiment), 'scenarios': per, 'candidates_per_batch': CANDIDATES, 'seed': seed,
         'batches': batches, 'repeats': repeats, 'evaluation': figures,
         'tuning': {'generations': generations, 'candidates': evaluations, 'episodes': evaluations * per,
-                   'seconds_run_loop': tuning.seconds['run'], 'seconds_evaluating': tuning.seconds['evaluation'],
-                   'seconds_wall': wall, 'episodes_per_s': evaluations * per / tuning.seconds['evaluation'],
+                   'seconds_run_loop': run_s, 'seconds_evaluating': evaluation_s, 'seconds_wall': wall,
+                   'seconds_run_loop_all': [r[0] for r in runs], 'episodes_per_s': evaluations * per / evaluation_s,
                    'run_dir': str(outcome.run_dir), 'cost': outcome.cost,
                    'reference_cost': outcome.summary['reference_cost']},
     }
@@ -106,7 +109,8 @@ def _print_table(r: dict) -> None:
     t = r['tuning']
     print(f"\nrobust tuning: {t['generations']} generations x {t['candidates'] // t['generations']} candidates x {per} "
           f"scenarios = {t['episodes']} episodes in {t['seconds_run_loop']:.2f} s ({t['seconds_evaluating']:.2f} s "
-          f"evaluating, {t['episodes_per_s']:.0f} episodes/s; {t['seconds_wall']:.2f} s with set-up and results)")
+          f"evaluating, {t['episodes_per_s']:.0f} episodes/s; {t['seconds_wall']:.2f} s with set-up and results; "
+          f"all runs {', '.join(f'{v:.2f}' for v in t['seconds_run_loop_all'])} s)")
     print(f"chosen cost {t['cost']:.4g} (conventional {t['reference_cost']:.4g}); results in {t['run_dir']}")
 
 

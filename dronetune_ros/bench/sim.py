@@ -46,16 +46,20 @@ def _peak_rss_mb(drones: int) -> float:
 
 
 def best_time(batches, repeats: int, evaluate=None) -> float:
-    """Best wall time over ``repeats`` of evaluating every batch in turn (default: ``rollout``)."""
+    """Wall time of evaluating every batch (default: ``rollout``), each batch's best of ``repeats``.
+
+    Taking the best per batch, not per pass, keeps a burst of another process on the shared
+    CPUs (or on the other hyperthread) out of the figure.
+    """
     if evaluate is None:
         from ..model import rollout as evaluate
-    best = float('inf')
+    best = [float('inf')] * len(batches)
     for _ in range(repeats):
-        start = time.perf_counter()
-        for gains in batches:
+        for b, gains in enumerate(batches):
+            start = time.perf_counter()
             evaluate(gains)
-        best = min(best, time.perf_counter() - start)
-    return best
+            best[b] = min(best[b], time.perf_counter() - start)
+    return sum(best)
 
 
 def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:

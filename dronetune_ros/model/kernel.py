@@ -285,24 +285,30 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     s = _row12(x0, j)
     P, R, W, N = plant[j], ref[j], wind[j], noise[j]
     dm, da = delays[j, 0], delays[j, 1]
-    g_i, ki_i, wu_i = gains[c], ki[c], windup[c]
+    g_i, ki_i, wu_i = _row8(gains, c), _row4(ki, c), _row8(windup, c)
     a = acc[i]
     prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
     hover = (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
-    history = np.empty((dm + 1, 12))   # true states of the last dm steps (measurement delay)
+    # Ring buffers of the true states of the last dm steps and the commands of the last da steps;
+    # at step k the slot (k + 1) mod (n + 1) holds what is due now and then takes the newest entry.
+    history = np.empty((dm + 1, 12))
     history[0] = x0[j]
-    queue = np.empty((da + 1, 4))      # commands of the last da steps (actuation delay)
+    queue = np.empty((da + 1, 4))
+    h_slot, q_slot = 1 % (dm + 1), 0
     traced = trace_s.shape[0] > 0
     if traced:
         trace_s[i, 0] = x0[j]
     alive, k = True, 0
+    last = s   # the state one step ago: the usual one-step delay needs no buffer
     while alive and k < steps:
         if dm == 0:
             seen = s
+        elif dm == 1:
+            seen = last
         elif k >= dm:
-            seen = _row12(history, (k - dm) % (dm + 1))
+            seen = _row12(history, h_slot)
         else:
             seen = _row12(x0, j)
         ref_k = _row4(R, k)
@@ -311,14 +317,17 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
             act = u
         else:
             for q in range(4):
-                queue[k % (da + 1), q] = u[q]
-            act = _row4(queue, (k - da) % (da + 1)) if k >= da else hover
+                queue[q_slot, q] = u[q]
+            q_slot = q_slot + 1 if q_slot < da else 0
+            act = _row4(queue, q_slot) if k >= da else hover
+        last = s
         s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
         alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
                                                  a, prev, iae)
-        if dm > 0:
+        if dm > 1:
             for q in range(12):
-                history[(k + 1) % (dm + 1), q] = s[q]
+                history[h_slot, q] = s[q]
+            h_slot = h_slot + 1 if h_slot < dm else 0
         if traced:
             for q in range(4):
                 trace_u[i, k, q] = u[q]
@@ -368,7 +377,8 @@ def batch_control(measured, refs, per, gains, ki, windup, integ, P, dt, commands
     """The controller node's step: commands[N, 4] from measurements[N, 12]; drone i flies gains[i // per]."""
     for i in range(measured.shape[0]):
         c = i // per
-        u, ig = control(_row12(measured, i), gains[c], ki[c], windup[c], _row4(integ, i), _row4(refs, i), P, dt)
+        u, ig = control(_row12(measured, i), _row8(gains, c), _row4(ki, c), _row8(windup, c), _row4(integ, i),
+                        _row4(refs, i), P, dt)
         for q in range(4):
             commands[i, q] = u[q]
             integ[i, q] = ig[q]
