@@ -35,6 +35,8 @@ def test_a_set_without_disturbances_reproduces_today_s_numbers_exactly():
         for j in range(len(s)):
             np.testing.assert_array_equal(r.objectives('iae')[:, j], today.objectives)
     assert ScenarioSet.nominal().arrays().labels == ('nominal',)
+    short = ScenarioSet.nominal(scenario=Scenario(duration=0.5))   # the default final window fits the episode
+    assert short.success.final_window == 0.5 and InProcessEvaluator(scenarios=short)(CONVENTIONAL_GAINS).shape == (1, 4)
     assert InProcessEvaluator()(CONVENTIONAL_GAINS)[0].sum() == today.cost[-1] == 0.39309815289721106
 
 

@@ -305,7 +305,8 @@ class ScenarioSet:
                 raise _fail(f'{src}.{key}', 'must be 4 numbers > 0 (phi, theta, psi in rad, z in m)', value)
             return tuple(_number(f'{src}.{key}[{i}]', v, '> 0') for i, v in enumerate(value))
 
-        window = _number(f'{src}.final_window', values.get('final_window', DEFAULT_FINAL_WINDOW), '> 0')
+        window = _number(f'{src}.final_window', values.get('final_window', min(DEFAULT_FINAL_WINDOW, base.duration)),
+                         '> 0')
         if window > base.duration:
             raise _fail(f'{src}.final_window', f'must be within the episode (duration {base.duration} s)', window)
         return Success(four('envelope', (base.max_tilt, base.max_tilt, base.max_yaw_error, base.max_distance)),
