@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from .sim import best_time
+from .sim import best_times
 
 CANDIDATES = 50
 
@@ -29,19 +29,23 @@ def add_arguments(parser) -> None:
     parser.add_argument('--out', default='results', help='where the robust tuning writes its run (default: results)')
 
 
-def _rate(evaluator, batches, repeats: int) -> dict:
-    """Best episodes/s and simulated steps/s of ``evaluator`` (an InProcessEvaluator) over the batches.
+def _rates(evaluators, batches, repeats: int) -> list:
+    """Episodes/s and simulated steps/s of InProcessEvaluators over the same batches, measured in turns.
 
     A diverged episode stops early, so episodes/s depends on how many diverge; steps/s does not.
     """
-    best = best_time(batches, repeats, evaluator)
-    runs = [evaluator.evaluation.run(X[:, :8], X[:, 8:] if X.shape[1] == 12 else None, evaluator.integral_limit,
-                                     evaluator.integral_gate) for X in batches]
-    scenario = evaluator.scenario_set.base
-    episodes = sum(r.diverged.size for r in runs)
-    steps = sum(float(np.where(r.diverged, r.divergence_time / scenario.dt, scenario.steps).sum()) for r in runs)
-    return {'episodes': episodes, 'seconds': best, 'episodes_per_s': episodes / best, 'steps_per_s': steps / best,
-            'diverged_share': float(np.mean([r.diverged.mean() for r in runs]))}
+    inputs = [tuple(X[:, :8] if e.scenario_set.is_nominal else X for e in evaluators) for X in batches]
+    out = []
+    for e, seconds in enumerate(best_times(inputs, repeats, evaluators)):
+        ev = evaluators[e]
+        runs = [ev.evaluation.run(x[e][:, :8], x[e][:, 8:] if x[e].shape[1] == 12 else None, ev.integral_limit,
+                                  ev.integral_gate) for x in inputs]
+        scenario = ev.scenario_set.base
+        episodes = sum(r.diverged.size for r in runs)
+        steps = sum(float(np.where(r.diverged, r.divergence_time / scenario.dt, scenario.steps).sum()) for r in runs)
+        out.append({'episodes': episodes, 'seconds': seconds, 'episodes_per_s': episodes / seconds,
+                    'steps_per_s': steps / seconds, 'diverged_share': float(np.mean([r.diverged.mean() for r in runs]))})
+    return out
 
 
 def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int = 3) -> dict:
@@ -69,8 +73,7 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
         robust(random[0]), paper(random[0][:, :8])   # compile or load the kernels, untimed
         figures = {}
         for name, X in (('random', random), ('conventional', steady)):
-            one = _rate(paper, [x[:, :8] for x in X], repeats)
-            many = _rate(robust, X, repeats)
+            one, many = _rates([paper, robust], X, repeats)
             figures[name] = {'one_scenario': one, f'{per}_scenarios': many,
                              'ratio': many['episodes_per_s'] / one['episodes_per_s'],
                              'steps_ratio': many['steps_per_s'] / one['steps_per_s']}

@@ -46,20 +46,27 @@ def _peak_rss_mb(drones: int) -> float:
 
 
 def best_time(batches, repeats: int, evaluate=None) -> float:
-    """Wall time of evaluating every batch (default: ``rollout``), each batch's best of ``repeats``.
-
-    Taking the best per batch, not per pass, keeps a burst of another process on the shared
-    CPUs (or on the other hyperthread) out of the figure.
-    """
+    """Wall time of evaluating every batch (default: ``rollout``), each batch's best of ``repeats``."""
     if evaluate is None:
         from ..model import rollout as evaluate
-    best = [float('inf')] * len(batches)
+    return best_times(batches, repeats, [evaluate])[0]
+
+
+def best_times(batches, repeats: int, evaluators) -> list:
+    """Per evaluator, the wall time of every batch, each batch's best of ``repeats``.
+
+    The evaluators take turns on each batch and the best is per batch, not per pass, so that a
+    burst of another process on the shared CPUs (or the other hyperthread) hits them alike and
+    stays out of the figures. An evaluator gets a batch, or its item i when batches are tuples.
+    """
+    best = [[float('inf')] * len(batches) for _ in evaluators]
     for _ in range(repeats):
-        for b, gains in enumerate(batches):
-            start = time.perf_counter()
-            evaluate(gains)
-            best[b] = min(best[b], time.perf_counter() - start)
-    return sum(best)
+        for b, batch in enumerate(batches):
+            for e, evaluate in enumerate(evaluators):
+                start = time.perf_counter()
+                evaluate(batch[e] if isinstance(batch, tuple) else batch)
+                best[e][b] = min(best[e][b], time.perf_counter() - start)
+    return [sum(times) for times in best]
 
 
 def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
