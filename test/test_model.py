@@ -310,12 +310,12 @@ def test_fused_rollout_equals_stepwise_pair_bitwise_with_every_disturbance():
     arrays = disturbed_arrays()
     gains = np.vstack([random_gains(5, seed=9), CONVENTIONAL_GAINS])
     ki, limit = np.random.default_rng(10).uniform(0.0, 2.0, (len(gains), 4)), [0.5, 0.5, 0.5, 2.0]
-    fused = rollout(gains, ki=ki, integral_limit=limit, traces=True, scenarios=arrays)
+    fused = rollout(gains, ki=ki, integral_limit=limit, traces=True, scenarios=arrays, kinds='all')
     assert fused.objectives.shape == (len(gains) * len(arrays), 4)
     assert fused.diverged.any() and not fused.diverged.all()
     assert (fused.saturation > 0).any() and np.isfinite(fused.metrics).all()
     assert_lockstep_equals_fused(
-        BatchSimulator(None, None, len(gains), scenarios=arrays),
+        BatchSimulator(None, None, len(gains), scenarios=arrays, kinds='all'),
         BatchController(arrays.params, arrays.scenario, gains, ki=ki, integral_limit=limit, repeat=len(arrays)), fused)
 
 
@@ -334,7 +334,7 @@ def test_every_objective_kind_matches_its_definition_on_the_traces():
     refs[300:, 2] = 0.5    # yaw step at 3 s
     arrays = one_scenario(scenario=scenario, references=refs)
     gains = np.vstack([CONVENTIONAL_GAINS, [8.0, 1.0, 8.0, 1.0, 8.0, 1.0, 3.0, 1.0]])
-    r = rollout(gains, scenarios=arrays, traces=True)
+    r = rollout(gains, scenarios=arrays, traces=True, kinds='all')
     assert not r.diverged.any()
     t = np.arange(steps + 1)
     for i in range(len(gains)):
@@ -366,7 +366,7 @@ def test_every_objective_kind_matches_its_definition_on_the_traces():
 
 
 def test_diverged_drones_get_every_kind_s_penalty_and_unwanted_kinds_are_not_computed():
-    r = rollout(np.vstack([CONVENTIONAL_GAINS, np.full(8, 1e200)]))
+    r = rollout(np.vstack([CONVENTIONAL_GAINS, np.full(8, 1e200)]), kinds='all')
     frac = 2.0 - r.divergence_time[1] / Scenario().duration
     L = np.array([1.4, 1.4, 2 * np.pi, 50.0])
     np.testing.assert_allclose(r.kind('iae')[1], L * frac)
@@ -376,6 +376,7 @@ def test_diverged_drones_get_every_kind_s_penalty_and_unwanted_kinds_are_not_com
     assert (r.metrics[1] > r.metrics[0]).all()
     only = rollout(CONVENTIONAL_GAINS, kinds=('ise',))
     assert np.isnan(only.kind('itae')).all() and np.isfinite(only.kind('ise')).all()
+    assert np.isnan(rollout(CONVENTIONAL_GAINS).kind('ise')).all()   # by default IAE alone, as a tuning needs
     np.testing.assert_array_equal(only.kind('ise'), r.kind('ise')[:1])
     np.testing.assert_array_equal(only.objectives, r.objectives[:1])  # IAE always comes along
 
@@ -440,7 +441,7 @@ def test_the_integral_clamp_bounds_the_integrators_and_tames_the_windup():
     gains, ki, limit = CONVENTIONAL_GAINS, [0.0, 0.0, 0.0, 2.0], [1.0, 1.0, 1.0, 1.0]
     free = {}
     for clamp in (None, limit):
-        sim = BatchSimulator(params, scenario, 1)
+        sim = BatchSimulator(params, scenario, 1, kinds='all')
         ctl = BatchController(params, scenario, gains, ki=ki, integral_limit=clamp)
         worst = 0.0
         while not sim.done:
@@ -495,7 +496,8 @@ def test_conditional_integration_holds_an_integrator_while_its_axis_moves():
     gains, ki = CONVENTIONAL_GAINS, [0.0, 0.0, 0.0, 1.5]
     runs = {}
     for gate in (None, [0.5, 0.5, 0.5, 0.2]):
-        sim, ctl = BatchSimulator(PAPER, Scenario(), 1), BatchController(PAPER, Scenario(), gains, ki, integral_gate=gate)
+        sim = BatchSimulator(PAPER, Scenario(), 1, kinds=('overshoot',))
+        ctl = BatchController(PAPER, Scenario(), gains, ki, integral_gate=gate)
         held = True
         while not sim.done:
             before = ctl.integ[0, 3]
@@ -508,7 +510,7 @@ def test_conditional_integration_holds_an_integrator_while_its_axis_moves():
         assert held
         runs[gate is None] = sim.result()
     assert runs[False].kind('overshoot')[0, 3] < 0.5 * runs[True].kind('overshoot')[0, 3]
-    gated = rollout(gains, ki=ki, integral_gate=[0.5, 0.5, 0.5, 0.2])
+    gated = rollout(gains, ki=ki, integral_gate=[0.5, 0.5, 0.5, 0.2], kinds=('overshoot',))
     np.testing.assert_array_equal(gated.objectives, runs[False].objectives)
     with pytest.raises(ValueError, match='integral_gate must be 4 numbers > 0'):
         rollout(gains, ki=ki, integral_gate=[0.5, 0.5, 0.0, 0.2])

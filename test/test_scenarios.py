@@ -187,9 +187,9 @@ def test_fused_equals_lockstep_bitwise_over_a_drawn_set():
     arrays = s.arrays()
     gains = np.vstack([random_gains(3, seed=14), CONVENTIONAL_GAINS])
     ki = np.random.default_rng(15).uniform(0.0, 1.0, (4, 4))
-    fused = rollout(gains, ki=ki, integral_limit=[1.0, 1.0, 1.0, 3.0], scenarios=arrays, traces=True)
+    fused = rollout(gains, ki=ki, integral_limit=[1.0, 1.0, 1.0, 3.0], scenarios=arrays, traces=True, kinds='all')
     assert_lockstep_equals_fused(
-        BatchSimulator(None, None, 4, scenarios=arrays),
+        BatchSimulator(None, None, 4, scenarios=arrays, kinds='all'),
         BatchController(s.params, s.base, gains, ki, integral_limit=[1.0, 1.0, 1.0, 3.0], repeat=len(s)), fused)
 
 

@@ -90,10 +90,12 @@ class RolloutResult:
         return self.metrics[:, objectives.KINDS.index(name)]
 
 
-def wanted(kinds=None) -> np.ndarray:
-    """The kernel's mask of metric rows to compute: ``kinds`` (names of ``objectives.ROW_NAMES``), or all."""
-    if kinds is None:
+def wanted(kinds=('iae',)) -> np.ndarray:
+    """The kernel's mask of metric rows to compute: ``kinds`` (names of ``objectives.ROW_NAMES``) or ``'all'``."""
+    if isinstance(kinds, str) and kinds == 'all':
         return np.ones(objectives.ROWS, dtype=np.bool_)
+    if isinstance(kinds, str):
+        kinds = (kinds,)
     unknown = sorted(set(kinds) - set(objectives.ROW_NAMES))
     if unknown:
         raise ValueError(f'unknown objective {unknown[0]!r}; known: {", ".join(objectives.ROW_NAMES)}')
@@ -104,7 +106,7 @@ def wanted(kinds=None) -> np.ndarray:
 
 def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None, ki=None,
             traces: bool = False, *, scenarios: ScenarioArrays | None = None, integral_limit=None,
-            integral_gate=None, kinds=None) -> RolloutResult:
+            integral_gate=None, kinds=('iae',)) -> RolloutResult:
     """Simulate one episode for every row of ``gains`` [C, 8] (GAIN_NAMES order) in every scenario.
 
     ``ki`` [C, 4] or [4] are the integral gains (ki_phi, ki_theta, ki_psi, ki_z), zero by default;
@@ -112,7 +114,8 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
     the angles, m/s for z) stops an axis's integrator while its rate is larger (anti-windup); none
     by default.
     ``scenarios`` (from a ``ScenarioSet``) replaces ``params`` and ``scenario`` by S scenarios:
-    the result has C * S rows, candidate-major. ``kinds`` limits the metrics computed (IAE always).
+    the result has C * S rows, candidate-major. ``kinds`` are the objective kinds computed besides
+    IAE (``'all'``: every kind and the envelope rows); the others come out NaN in ``metrics``.
     """
     if scenarios is None:
         scenarios = ScenarioArrays.nominal(params or QuadrotorParams(), scenario or Scenario())
@@ -159,11 +162,11 @@ class BatchSimulator:
     see (the state of the measurement delay ago plus sensor noise), ``references`` [N, 4] the
     setpoints of the current step; ``states`` are the true states. Runs the same kernel
     functions as :func:`rollout`, so a :class:`BatchController` fed with ``measurements`` and
-    ``references`` reproduces ``rollout`` bitwise.
+    ``references`` reproduces ``rollout`` bitwise (``kinds`` as there).
     """
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, n: int, *, scenarios: ScenarioArrays | None = None,
-                 kinds=None):
+                 kinds=('iae',)):
         if int(n) != n or n < 1:
             raise ValueError(f'batch size must be an integer >= 1, got {n!r}')
         self.arrays = scenarios if scenarios is not None else ScenarioArrays.nominal(params, scenario)

@@ -111,7 +111,7 @@ class SetEvaluation:
         parts = []
         for arrays in self.arrays():
             r = rollout(gains, ki=ki, integral_limit=integral_limit, integral_gate=integral_gate, scenarios=arrays,
-                        kinds=self.kinds)
+                        kinds='all' if self.kinds is None else self.kinds)
             s = len(arrays)
             parts.append((r.metrics.reshape(c, s, *r.metrics.shape[1:]), r.saturation.reshape(c, s),
                           r.diverged.reshape(c, s), r.divergence_time.reshape(c, s)))
