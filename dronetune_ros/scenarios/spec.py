@@ -220,7 +220,7 @@ class ScenarioSet:
 
     # -- validation ---------------------------------------------------------------------------------
     def _validate(self) -> None:
-        src, block, base = self.source, self.block, self.base
+        src, block = self.source, self.block
         for key in block:
             if key not in SCENARIO_KEYS and key not in SET_KEYS:
                 raise ValueError(f'{src}: unknown key {key!r} (known: {", ".join(SET_KEYS + tuple(SCENARIO_KEYS))})')
