@@ -208,7 +208,8 @@ class ScenarioSet:
         block = dict(self.block)
         if n is not None:
             if 'explicit' in block:
-                raise ValueError(f'{self.source}: --n applies to drawn sets, this one lists explicit scenarios')
+                raise ValueError(f'{self.source}: a number of scenarios applies to drawn sets; this one lists '
+                                 'explicit scenarios')
             block['n_scenarios'] = n
         if seed is not None:
             block['seed'] = seed
