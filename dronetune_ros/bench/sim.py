@@ -45,16 +45,28 @@ def _peak_rss_mb(drones: int) -> float:
     return float(proc.stdout.split()[-1])
 
 
-def _best_time(batches, repeats: int) -> float:
-    """Best wall time over ``repeats`` of rolling out every batch in turn."""
-    from ..model import rollout
-    best = float('inf')
+def best_time(batches, repeats: int, evaluate=None) -> float:
+    """Wall time of evaluating every batch (default: ``rollout``), each batch's best of ``repeats``."""
+    if evaluate is None:
+        from ..model import rollout as evaluate
+    return best_times(batches, repeats, [evaluate])[0]
+
+
+def best_times(batches, repeats: int, evaluators) -> list:
+    """Per evaluator, the wall time of every batch, each batch's best of ``repeats``.
+
+    The evaluators take turns on each batch and the best is per batch, not per pass, so that a
+    burst of another process on the shared CPUs (or the other hyperthread) hits them alike and
+    stays out of the figures. An evaluator gets a batch, or its item i when batches are tuples.
+    """
+    best = [[float('inf')] * len(batches) for _ in evaluators]
     for _ in range(repeats):
-        start = time.perf_counter()
-        for gains in batches:
-            rollout(gains)
-        best = min(best, time.perf_counter() - start)
-    return best
+        for b, batch in enumerate(batches):
+            for e, evaluate in enumerate(evaluators):
+                start = time.perf_counter()
+                evaluate(batch[e] if isinstance(batch, tuple) else batch)
+                best[e][b] = min(best[e][b], time.perf_counter() - start)
+    return [sum(times) for times in best]
 
 
 def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
@@ -75,7 +87,7 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
             numba.set_num_threads(threads)
             rollout(gains[BATCH_SIZES[0]][0])  # JIT (or cache load) and thread start-up, untimed
             for n in BATCH_SIZES:
-                seconds[n, threads] = _best_time(gains[n], repeats)
+                seconds[n, threads] = best_time(gains[n], repeats)
     finally:
         numba.set_num_threads(before)
     diverged = np.mean([rollout(g).diverged.mean() for n in BATCH_SIZES for g in gains[n]])
