@@ -180,7 +180,7 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     if count > 1 and optimiser.get('run_id'):
         raise ValueError(f"optimiser: 'run_id' names one run; with {count} runs leave it empty")
     return [TuningSettings.from_parameters({**optimiser, 'output_dir': str(out), 'seed': seed + i}, params, scenario,
-                                           namespace) for i in range(count)]
+                                           namespace=namespace) for i in range(count)]
 
 
 def check_namespace(namespace: str | None) -> str:

@@ -41,12 +41,12 @@ class OptimiserNode(Node):
         reject_unknown(self)
         check_optimiser(record)
         self.record = record
-        first = TuningSettings.from_parameters(record, self.params, self.scenario, self.get_namespace())
+        first = TuningSettings.from_parameters(record, self.params, self.scenario, namespace=self.get_namespace())
         if record['runs'] > 1 and record['run_id']:
             raise ValueError(f"parameter 'run_id' ({record['run_id']!r}) names one run; with runs = {record['runs']} "
                              'leave it empty (each run is named after its seed)')
         self.settings = [first] + [TuningSettings.from_parameters({**record, 'seed': first.seed + i}, self.params,
-                                                                  self.scenario, self.get_namespace())
+                                                                  self.scenario, namespace=self.get_namespace())
                                    for i in range(1, record['runs'])]
         self.generations = max(s.budget[0] for s in self.settings)
         self.budget = sum(s.budget[1] for s in self.settings)
