@@ -4,20 +4,20 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from . import moo, plots, tables
+from . import aggregate, moo, plots
 from .markdown import render
 from .results import Results
 
 
 def make_tables(res: Results) -> dict:
     """Every table, by name, in report order."""
-    trajectories = tables.trajectory_table(res)
+    trajectories = aggregate.trajectory_table(res)
     runs = moo.moo_runs_table(res)
     knee = moo.knee_table(res)
-    built = [tables.gain_table(res), tables.final_cost_table(res), tables.convergence_table(res), trajectories,
-             tables.response_table(trajectories), tables.runtime_table(res), tables.repeatability_table(res),
-             tables.population_table(res), tables.emigration_table(res), tables.c1c2_table(res),
-             tables.inertia_table(res), moo.coverage_table(res), moo.hypervolume_table(res), runs,
+    built = [aggregate.gain_table(res), aggregate.final_cost_table(res), aggregate.convergence_table(res), trajectories,
+             aggregate.response_table(trajectories), aggregate.runtime_table(res), aggregate.repeatability_table(res),
+             aggregate.population_table(res), aggregate.emigration_table(res), aggregate.c1c2_table(res),
+             aggregate.inertia_table(res), moo.coverage_table(res), moo.hypervolume_table(res), runs,
              moo.moo_seeds_table(runs), moo.coverage_seeds_table(res), moo.ranksum_table(runs),
              moo.fronts_table(res), knee, moo.knee_response_table(res, knee)]
     return {t.name: t for t in built}
