@@ -3,6 +3,41 @@
 Gains follow GAIN_NAMES order; costs are the aggregated cost (sum of the four tracking errors).
 """
 
+#: Parameter values for simulation (Table II), SI units.
+TABLE_II = {'mass': 0.468, 'gravity': 9.81, 'arm_length': 0.225, 'inertia': (4.856e-3, 4.856e-3, 8.801e-3),
+            'drag': (0.25, 0.25, 0.25)}
+
+#: Scenario of Section V: start at z0 = -1 with all three Euler angles at -0.7 rad, reference all zero
+#: (GAIN_NAMES-independent: (phi_d, theta_d, psi_d, z_d)), every objective weighted 1.
+SCENARIO = {'initial_position': (0.0, 0.0, -1.0), 'initial_attitude': (-0.7, -0.7, -0.7),
+            'reference': (0.0, 0.0, 0.0, 0.0), 'weights': (1.0, 1.0, 1.0, 1.0)}
+
+#: PD tuning comparison (Table III): search bounds and the conventional (Luukkonen) gains, GAIN_NAMES order.
+GAIN_MIN = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+GAIN_MAX = (20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0)
+GAINS_CONVENTIONAL = (6.0, 1.75, 6.0, 1.75, 6.0, 1.75, 1.5, 2.5)
+
+#: The algorithm settings the paper states (eqs. 10-12, Section V-B), by our registry names; a setting
+#: absent here is not in the paper. Eq. 10 is given for MOBBO and eq. 11 for MOPSO; both describe the
+#: aggregation runs too. The paper's I_t = 30 is read as 30 evaluated generations.
+ALGORITHM_SETTINGS = {
+    'aggregate_bbo': {'population_size': 50, 'iterations': 30, 'elites': 2, 'emigration': 'linear',
+                      'weights': (1.0, 1.0, 1.0, 1.0)},
+    'aggregate_pso': {'population_size': 50, 'iterations': 30, 'w': 0.5, 'w_damping': 0.99, 'c1': 2.0, 'c2': 2.0,
+                      'weights': (1.0, 1.0, 1.0, 1.0)},
+    'vebbo': {'population_size': 50, 'iterations': 30, 'elites': 2, 'emigration': 'linear'},
+    'nsbbo': {'population_size': 50, 'iterations': 30, 'elites': 2, 'emigration': 'linear'},
+    'vepso': {'population_size': 50, 'iterations': 30, 'w': 0.5, 'w_damping': 0.99, 'c1': 2.0, 'c2': 2.0,
+              'grids': 7, 'inflation': 0.1, 'leader_pressure': 2.0, 'deletion_pressure': 2.0, 'mutation_rate': 0.1},
+    'nspso': {'population_size': 50, 'iterations': 30, 'w': 0.5, 'w_damping': 0.99, 'c1': 2.0, 'c2': 2.0,
+              'grids': 7, 'inflation': 0.1, 'leader_pressure': 2.0, 'deletion_pressure': 2.0, 'mutation_rate': 0.1},
+}
+#: The sequential-vs-parallel run (Section V-C): population 32, 30 iterations, linear emigration.
+TIMING_RUN = {'population_size': 32, 'iterations': 30, 'emigration': 'linear'}
+
+#: Trials behind Table III's mean gains and the mean trajectories of Figs. 3-7.
+TRIALS = 5
+
 #: PD tuning comparison: mean gains over 5 trials after 30 iterations.
 GAINS_PSO = (14.015, 10.0, 2.7624, 10.0, 6.4304, 10.0, 3.0, 2.7755)
 GAINS_BBO = (19.7704, 9.6322, 3.04, 9.6105, 1.49, 9.9945, 2.8141, 2.89)
