@@ -3,7 +3,8 @@
 A :class:`Run` is one optimiser run (algorithm, settings, seed); experiments that need the same run
 share it (the default BBO run with seed 0 serves the convergence figure, the repeatability table,
 the population-size row 50, the linear-emigration column...). Seeds are deterministic: trial i
-uses seed i.
+uses seed i. Random search (:data:`BASELINE`) runs at every budget an aggregated table uses, with the
+same seeds, so each figure has the baseline any tuning must beat beside it.
 """
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from dataclasses import dataclass
 #: Aggregate (single-objective) algorithms by short name, and the multi-objective ones.
 AGGREGATE = {'bbo': 'aggregate_bbo', 'pso': 'aggregate_pso'}
 MOO = ('vebbo', 'nsbbo', 'vepso', 'nspso')
+#: The baseline: uniform random search in the same box, at the same budget, seeded with the conventional gains.
+BASELINE = 'random_search'
 #: The paper's sensitivity grids.
 POPULATION_SIZES = (10, 25, 50, 60, 80, 100)
 EMIGRATIONS = ('linear', 'sinusoidal')
@@ -50,7 +53,7 @@ class Plan:
     repeats: int = 10            # repeatability, sensitivity tables, multi-objective seeds
     population_repeats: int = 10  # runs per population size
     timing_population: int = 32
-    timing_repeats: int = 3       # the timing run's best of this many, per thread count
+    timing_pairs: int = 100       # seeds of the timing run, each timed sequential and parallel (tens of seconds)
 
     @classmethod
     def full(cls) -> Plan:
@@ -58,7 +61,8 @@ class Plan:
 
     @classmethod
     def quick(cls) -> Plan:
-        return cls(population=10, iterations=5, trials=3, repeats=3, population_repeats=2, timing_population=8)
+        return cls(population=10, iterations=5, trials=3, repeats=3, population_repeats=2, timing_population=8,
+                   timing_pairs=3)
 
     def run(self, algorithm: str, seed: int, **settings) -> Run:
         settings.setdefault('population_size', self.population)
@@ -77,6 +81,15 @@ class Plan:
 
     def population_runs(self, name: str, size: int) -> list[Run]:
         return [self.aggregate(name, i, population_size=size) for i in range(self.population_repeats)]
+
+    def baseline_runs(self, population_size: int | None = None, seeds: int | None = None) -> list[Run]:
+        """Random search with seeds 0..seeds-1 (default: ``repeats``) at population x iterations
+        (default: the plan's population)."""
+        size = population_size or self.population
+        return [self.run(BASELINE, i, population_size=size) for i in range(self.repeats if seeds is None else seeds)]
+
+    def baseline_population_runs(self, size: int) -> list[Run]:
+        return self.baseline_runs(size, self.population_repeats)
 
     def emigration_runs(self, function: str) -> list[Run]:
         if function == 'linear':  # the default: the same runs as the repeatability table
@@ -97,9 +110,9 @@ class Plan:
         """Seeds 0..repeats-1; seed 0 is the paper-style single run."""
         return [self.run(algorithm, i) for i in range(self.repeats)]
 
-    def timing_run(self) -> Run:
-        """The paper's sequential-vs-parallel BBO: population 32, 30 iterations, linear emigration."""
-        return self.aggregate('bbo', 0, population_size=self.timing_population)
+    def timing_runs(self) -> list[Run]:
+        """The paper's sequential-vs-parallel BBO (population 32, 30 iterations, linear emigration), one per pair."""
+        return [self.aggregate('bbo', i, population_size=self.timing_population) for i in range(self.timing_pairs)]
 
     def runs(self) -> list[Run]:
         """Every distinct optimiser run, in a fixed order (the timing run is separate)."""
@@ -116,8 +129,11 @@ class Plan:
             wanted += self.inertia_runs(w)
         for algorithm in MOO:
             wanted += self.moo_runs(algorithm)
+        wanted += self.baseline_runs() + self.baseline_runs(seeds=self.trials)
+        for size in POPULATION_SIZES:
+            wanted += self.baseline_population_runs(size)
         return list(dict.fromkeys(wanted))
 
     def episodes(self) -> int:
-        """Episodes the plan simulates, timing runs (sequential and parallel, repeated) included."""
-        return sum(r.budget for r in self.runs()) + 2 * self.timing_repeats * self.timing_run().budget
+        """Episodes the plan simulates, timing runs (each sequential and parallel) included."""
+        return sum(r.budget for r in self.runs()) + 2 * sum(r.budget for r in self.timing_runs())

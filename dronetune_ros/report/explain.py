@@ -4,14 +4,12 @@ Each function returns the lines for one table; every line names the numbers it r
 """
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
 from ..model import GAIN_LOWER, GAIN_NAMES, GAIN_UPPER
 from . import paper
-from .claims import OVERSHOOT_RESOLUTION, TIME_RESOLUTION
-from .experiments import MOO
+from .experiments import BASELINE, MOO
+from .verdict import OVERSHOOT_RESOLUTION, TIME_RESOLUTION
 
 #: Relative differences below this are agreement.
 AGREE = 0.02
@@ -42,12 +40,16 @@ def on_bound(gains) -> list[str]:
             if min(x - lo, lo + s - x) <= AT_BOUND * s]
 
 
-def final_cost(final) -> list[str]:
+def _order(costs: dict) -> str:
+    return ' < '.join(k for k in sorted(costs, key=costs.get))
+
+
+def final_cost(final, matched: float) -> list[str]:
     conv = final.row(controller='conventional')
     d = conv['mean'] / conv['paper'] - 1
-    lines = [f'Conventional PD {conv["mean"]:.4f} vs {conv["paper"]:.4f} ({_pct(d)}): '
-             + ('the same plant, scenario and T-normalised cost.' if abs(d) <= AGREE
-                else 'the plant or the cost already differ at the hand-tuned gains.')]
+    lines = [f'Conventional PD {conv["mean"]:.4f} vs {conv["paper"]:.4f} ({_pct(d)}): the cost is an integral divided '
+             f'by T, and T = {matched:.2f} s is where the conventional cost equals {conv["paper"]} (cost against T); '
+             'the match is what fixes T, not evidence that the plants agree.']
     for a in ('bbo', 'pso'):
         row = final.row(controller=a)
         d = row['mean'] / row['paper'] - 1
@@ -55,14 +57,36 @@ def final_cost(final) -> list[str]:
         if abs(d) <= AGREE:
             why = 'agrees.'
         elif abs(s / row['paper'] - 1) > MODEL_GAP:
-            why = (f'our model scores the paper\'s own mean {a.upper()} gains at {s:.3f}, not {row["paper"]:.4f} '
-                   f'({"worse" if s > conv["mean"] else "better"} than the conventional {conv["mean"]:.4f}): the models '
-                   'agree at the conventional gains but not where the paper\'s optimisers ended, so tuned cost levels '
-                   'are not comparable — orderings are.')
+            why = (f'our model scores the paper\'s own mean {a.upper()} gains at {s:.4f}, not {row["paper"]:.4f} '
+                   f'({"worse" if s > conv["mean"] else "better"} than the conventional {conv["mean"]:.4f}): the paper\'s '
+                   'tuned costs are not reproducible from its own gains here, so neither its tuned levels nor its '
+                   'orderings are comparable with ours.')
         else:
-            why = f'the paper\'s gains score {s:.3f} in our model too, so the gap is the search.'
+            why = f'the paper\'s gains score {s:.4f} in our model too, so the gap is the search.'
         lines.append(f'{a.upper()} {row["mean"]:.4f} vs {row["paper"]:.4f} ({_pct(d)}): {why}')
+    theirs = {'conventional': conv['paper'], 'PSO': final.row(controller='pso')['paper'],
+              'BBO': final.row(controller='bbo')['paper']}
+    scored = {'conventional': conv['mean'], 'PSO': final.row(controller='pso')['paper_gains_in_our_model'],
+              'BBO': final.row(controller='bbo')['paper_gains_in_our_model']}
+    if _order(theirs) != _order(scored):
+        lines.append(f'Ordering: the paper reports {_order(theirs)}; its own gains in our model give {_order(scored)}.')
+    rs = final.row(controller=BASELINE)
+    lines.append(f'Random search with the same budget reaches {rs["mean"]:.4f} ± {rs["std"]:.2g}, '
+                 f'{1 - rs["mean"] / conv["mean"]:.0%} below the conventional PD and below the paper\'s tuned costs: '
+                 'beating the conventional gains says little about an algorithm.')
     return lines
+
+
+def duration(table, matched: float) -> list[str]:
+    """The raw integral saturates, so the cost is 1/T of it and any target cost picks its own T."""
+    T = np.array(table.column('duration_s'))
+    integral = np.array(table.column('conventional_integral'))
+    late = T >= 8.0
+    return [f'The conventional gains\' raw integral is {integral[late].min():.3f}-{integral[late].max():.3f} for every '
+            f'T of 8 s or more (the errors have died out), so the cost is about {integral[late].mean():.2f} / T: '
+            + ', '.join(f'{t:g} s: {integral[T == t][0] / t:.3f}' for t in (8.0, 10.0, 12.0) if t in T) + '.',
+            f'The paper gives no T; its conventional cost {paper.CONVENTIONAL_COST} is met at T = {matched:.2f} s, '
+            'which is why we run 10 s episodes. The match is a consequence of that choice.']
 
 
 def gains(table, final) -> list[str]:
@@ -96,22 +120,23 @@ def response(table) -> list[str]:
                if off else '.')]
 
 
-def runtime(table, population: int) -> list[str]:
+def runtime(table, comparable: bool, why: str) -> list[str]:
     seq, par = table.row(mode='sequential'), table.row(mode='parallel')
-    ratio = table.row(mode='ratio sequential/parallel')['seconds']
-    paper_ratio = table.row(mode='ratio sequential/parallel')['paper_seconds']
-    cores = os.cpu_count() or 1
-    if par['load_average'] >= cores:
-        why = (f'the machine was busy (load average {par["load_average"]:.1f} on {cores} cores before the parallel '
-               'runs), so the extra threads found no free core')
+    ratio = table.row(mode='ratio sequential/parallel')
+    runs = seq['total_seconds'] / seq['median_run_seconds']
+    lines = [f'{"Comparable" if comparable else "Not comparable"}: {why}.',
+             f'Absolute seconds are never comparable: a compiled, batched RK4 model ({seq["median_run_seconds"]:.2g} s '
+             f'per run) against the paper\'s Simulink simulation of one individual at a time '
+             f'({seq["paper_seconds"]:.0f} s).']
+    if comparable:
+        lines.append(f'Speed-up {ratio["total_seconds"]:.2f}x on {par["threads"]:.0f} threads '
+                     f'({ratio["total_seconds"] / par["threads"]:.0%} efficiency) vs {ratio["paper_seconds"]:.2f}x on '
+                     f'4 physical cores ({ratio["paper_seconds"] / 4:.0%}): numba splits each generation\'s batch of '
+                     'episodes over the threads; the optimiser\'s own work between batches stays sequential.')
     else:
-        why = (f'numba splits each generation\'s batch of {population} episodes over the threads; the optimiser\'s '
-               'own work between batches stays sequential')
-    return [f'Sequential {seq["seconds"]:.2f} s vs {seq["paper_seconds"]:.0f} s '
-            f'({seq["paper_seconds"] / seq["seconds"]:.0f}x faster): a compiled, batched RK4 model against the paper\'s '
-            'Simulink simulation of one individual at a time.',
-            f'Speed-up {ratio:.2f}x on {par["threads"]:.0f} threads ({ratio / par["threads"]:.0%} efficiency) vs '
-            f'{paper_ratio:.2f}x on 4 physical cores ({paper_ratio / 4:.0%}): {why}.']
+        lines.append(f'Measured all the same: {ratio["total_seconds"]:.2f}x on {par["threads"]:.0f} threads over '
+                     f'~{runs:.0f} paired runs.')
+    return lines
 
 
 def repeatability(table, final_gains: dict, final) -> list[str]:
@@ -132,14 +157,18 @@ def repeatability(table, final_gains: dict, final) -> list[str]:
 
 
 def sensitivity(table, columns: dict, settings: int, final) -> list[str]:
-    """Level offset, and the spread across the settings (the first ``settings`` columns name a row), per column."""
+    """Level offset, and the spread across the settings (the first ``settings`` columns name a row), per column;
+    the random-search row is context, not a setting."""
     lines = []
+    settings_rows = [r for r in table.rows if r[0] != BASELINE]
     for label, (ours_col, paper_col) in columns.items():
-        ours, theirs = np.array(table.column(ours_col)), np.array(table.column(paper_col))
+        i, j = table.columns.index(ours_col), table.columns.index(paper_col)
+        ours = np.array([r[i] for r in settings_rows], dtype=float)
+        theirs = np.array([r[j] for r in settings_rows], dtype=float)
         offset = float(np.mean(ours / theirs - 1))
 
         def name(values):
-            return '/'.join(f'{v:g}' if isinstance(v, float) else str(v) for v in table.rows[int(values)][:settings])
+            return '/'.join(f'{v:g}' if isinstance(v, float) else str(v) for v in settings_rows[int(values)][:settings])
 
         lines.append(f'{label}: ours {_pct(offset)} on average'
                      + ('' if abs(offset) <= AGREE else f' ({_level(final)})')
@@ -181,3 +210,55 @@ def hypervolume(hv, seeds, final) -> list[str]:
                  + (': S, a mean of products, rewards points that drive one objective towards zero, not dominance.'
                     if by_s != by_hv else ': both metrics agree.'))
     return lines
+
+
+def paper_gains(table, arguments: list) -> list[str]:
+    """Where the paper's Table III and its figures cannot both hold under Luukkonen's law, from the poles
+    and the simulated responses of its own gains; ``arguments`` are :func:`paper_gains.bound_argument` results."""
+    lines = []
+    for row in table.rows:
+        r = dict(zip(table.columns, row))
+        if not r['gains'].startswith('paper_'):
+            continue
+        who, axis = r['gains'][6:].upper(), r['axis']
+        unit = 'm' if axis == 'z' else 'rad'
+        poles = (f'{r["slow_pole"]:.3g} ± {r["pole_imag"]:.2g}j' if r['pole_imag'] > 1e-9
+                 else f'{r["slow_pole"]:.3g} and {r["fast_pole"]:.3g}')
+        off = []
+        for key, tol, u in (('overshoot', OVERSHOOT_RESOLUTION, unit), ('rise_time_s', TIME_RESOLUTION, 's'),
+                            ('settling_time_s', TIME_RESOLUTION, 's')):
+            quoted, simulated = r[f'paper_{key}'], r[key]
+            if quoted != quoted:
+                continue
+            if not abs(simulated - quoted) <= tol:   # NaN (never settles) counts as a disagreement
+                shown = 'never within the episode' if simulated != simulated else f'{simulated:.2f} {u}'
+                off.append(f'{key.replace("_s", "").replace("_", " ")} {shown} (linear: '
+                           f'{_linear(r, key, u)}) vs the figure\'s {quoted} {u}')
+        if off:
+            lines.append(f'{who} {axis}: kp {r["kp"]:.3g}, kd {r["kd"]:.3g} put the poles at {poles} 1/s '
+                         f'(damping {r["damping"]:.2f}, time constant {r["time_constant_s"]:.2g} s); simulated: '
+                         + '; '.join(off) + '.')
+    for a in arguments:
+        lines.append(f'Even allowing for Table III being a mean over {a["trials"]} trials: {a["who"]}\'s mean '
+                     f'kd_{a["axis"]} = {a["kd"]:g} is the upper bound, so every trial had it; then some trial had '
+                     f'kp_{a["axis"]} <= {a["kp"]:g}, whose slow pole is at {a["slow_pole"]:.3g} 1/s or slower, and with '
+                     f'kd = {a["kd"]:g} every admissible kp is overdamped, so no trial\'s error changes sign: that trial '
+                     f'alone keeps the {a["trials"]}-trial mean {a["axis"]} error at {a["at"]:g} s above '
+                     f'{a["mean_error_at_least"]:.3f} rad (linearised), against a 2 % band of {a["band"]:.3f} rad.')
+    if lines:
+        lines.append('So under Luukkonen\'s law the paper\'s gain table and its response figures cannot both be right: '
+                     'the figures were not produced by these gains with this law (another law, gain scaling or '
+                     'model, or other gains). The paper\'s tuned costs and responses are therefore not a target '
+                     'this model can reproduce; we compare our runs with the paper\'s claims, not with its levels.')
+    return lines
+
+
+def _linear(r: dict, key: str, unit: str) -> str:
+    value = r[f'linear_{key}']
+    return 'never' if value != value else f'{value:.2f} {unit if key == "overshoot" else "s"}'
+
+
+def baselines(table) -> list[str]:
+    row = table.row(experiment='repeatability')
+    return [f'Random search at the budget of the paper\'s runs ({row["budget"]:,} episodes) reaches '
+            f'{row["median"]:.4f} (median of {row["seeds"]:.0f} seeds); tuned: {row["tuned"]}.']

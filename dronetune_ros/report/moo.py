@@ -7,13 +7,14 @@ from itertools import combinations, permutations
 import numpy as np
 from scipy.stats import mannwhitneyu
 
-from ..metrics import coverage_matrix, hypervolume, normalized_hypervolume
+from ..metrics import coverage, coverage_matrix, hypervolume, nondominated, normalized_hypervolume
 from ..model import CONVENTIONAL_GAINS, GAIN_NAMES, OBJECTIVE_NAMES, STATE_NAMES
 from ..optim.selection import knee_point
 from . import paper
-from .experiments import MOO
+from .experiments import BASELINE, MOO
 from .results import Results
 from .table import Table
+from .verdict import holm
 
 #: Per-seed metrics compared across algorithms: +1 larger is better, -1 smaller is better, 0 neither.
 METRICS = {'normalized_hv': -1, 'hypervolume': +1, 'pareto_points': 0, 'total_dominated': -1}
@@ -28,6 +29,14 @@ def reference_point(res: Results) -> np.ndarray:
 
 def _fronts(res: Results, seed: int) -> dict:
     return {a: res.front(res.plan.moo_runs(a)[seed])[1] for a in MOO}
+
+
+def baseline_front(res: Results, seed: int) -> np.ndarray:
+    """The non-dominated points of all the evaluations of the random-search run with this seed."""
+    F = np.asarray(res.runs[res.plan.baseline_runs()[seed]].F_evaluated, dtype=float)
+    return F[nondominated(F)]
+
+
 
 
 def _coverage_cells(fronts: dict) -> dict:
@@ -78,7 +87,11 @@ def moo_runs_table(res: Results) -> Table:
         for a, F in fronts.items():
             k, n = cells[('others', a)]
             rows.append([a, seed, float(normalized_hypervolume(F)), float(hypervolume(F, ref)), len(F), k / n])
-    return Table('moo_runs', 'Multi-objective metrics per seed',
+        F = baseline_front(res, seed)
+        rows.append([BASELINE, seed, float(normalized_hypervolume(F)), float(hypervolume(F, ref)), len(F),
+                     coverage(np.vstack(list(fronts.values())), F)])
+    return Table('moo_runs', 'Multi-objective metrics per seed (random search: the front of all its evaluations, '
+                 'dominated share against the four algorithms)',
                  ['algorithm', 'seed', *METRICS], rows, {'hypervolume': '.3e'})
 
 
@@ -90,7 +103,7 @@ def _samples(runs: Table, algorithm: str, metric: str) -> np.ndarray:
 def moo_seeds_table(runs: Table) -> Table:
     """Median, quartiles and IQR of each metric over the seeds."""
     rows = []
-    for a in MOO:
+    for a in (*MOO, BASELINE):
         for metric in METRICS:
             q1, med, q3 = np.percentile(_samples(runs, a, metric), [25, 50, 75])
             rows.append([a, metric, med, q1, q3, q3 - q1])
@@ -111,28 +124,37 @@ def coverage_seeds_table(res: Results) -> Table:
 
 
 def ranksum_table(runs: Table) -> Table:
-    """Two-sided Mann-Whitney U test between each pair of algorithms on each metric."""
+    """Two-sided Mann-Whitney U test between each pair of algorithms (random search included) on each metric,
+    Holm-corrected over the table; ``better_holm`` names the better one where p_holm < 0.05."""
     rows = []
     for metric, sense in METRICS.items():
-        for a, b in combinations(MOO, 2):
+        for a, b in combinations((*MOO, BASELINE), 2):
             x, y = _samples(runs, a, metric), _samples(runs, b, metric)
             test = mannwhitneyu(x, y, alternative='two-sided')
-            gap = sense * (np.median(x) - np.median(y))
-            better = '–' if sense == 0 else 'none' if test.pvalue >= 0.05 or gap == 0 else a if gap > 0 else b
-            rows.append([metric, a, b, float(np.median(x)), float(np.median(y)), float(test.statistic),
-                         float(test.pvalue), better])
-    return Table('moo_ranksum', 'Rank-sum (Mann-Whitney U, two-sided) tests between algorithms',
-                 ['metric', 'a', 'b', 'median_a', 'median_b', 'U', 'p_value', 'better_at_5pct'], rows,
-                 {'U': '.1f', 'p_value': '.3g'})
+            p = 1.0 if np.isnan(test.pvalue) else float(test.pvalue)
+            rows.append([metric, a, b, float(np.median(x)), float(np.median(y)), float(test.statistic), p])
+    adjusted = holm([r[-1] for r in rows])
+    for r, p_holm in zip(rows, adjusted):
+        sense = METRICS[r[0]]
+        gap = sense * (r[3] - r[4])
+        r += [float(p_holm), '–' if sense == 0 else 'none' if p_holm >= 0.05 or gap == 0 else r[1] if gap > 0 else r[2]]
+    return Table('moo_ranksum', 'Rank-sum (Mann-Whitney U, two-sided) tests between algorithms, Holm over the table',
+                 ['metric', 'a', 'b', 'median_a', 'median_b', 'U', 'p_value', 'p_holm', 'better_holm'], rows,
+                 {'U': '.1f', 'p_value': '.3g', 'p_holm': '.3g'})
 
 
 def fronts_table(res: Results) -> Table:
-    """Seed-0 fronts of every algorithm (gains and objectives), the data behind the Pareto plots."""
+    """Seed-0 fronts of every algorithm and of random search (gains and objectives), the data behind the front plots."""
     rows = []
     for a in MOO:
         X, F = res.front(res.plan.moo_runs(a)[0])
         rows += [[a, *x, *f] for x, f in zip(X, F)]
-    return Table('fronts', 'Pareto fronts, seed 0', ['algorithm', *GAIN_NAMES, *OBJECTIVE_NAMES], rows)
+    result = res.runs[res.plan.baseline_runs()[0]]
+    X, F = np.asarray(result.X_evaluated, dtype=float), np.asarray(result.F_evaluated, dtype=float)
+    keep = nondominated(F)
+    rows += [[BASELINE, *x, *f] for x, f in zip(X[keep], F[keep])]
+    return Table('fronts', 'Pareto fronts, seed 0 (random search: the front of all its evaluations)',
+                 ['algorithm', *GAIN_NAMES, *OBJECTIVE_NAMES], rows)
 
 
 def knee_table(res: Results) -> Table:

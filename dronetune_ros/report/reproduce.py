@@ -1,6 +1,7 @@
 """``dronetune reproduce``: rerun the paper's experiments, write REPORT.md with every table (CSV) and figure (PNG)."""
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -32,6 +33,7 @@ def run(args) -> int:
 
     plan = Plan.quick() if args.quick else Plan.full()
     params, scenario = load_config(args.params_file)
+    load_at_start = os.getloadavg()
     start = time.perf_counter()
     largest = max(r.params['population_size'] for r in plan.runs())
     with open_problem(args.backend, params, scenario, batch_size=largest) as problem:
@@ -39,9 +41,12 @@ def run(args) -> int:
         lockstep = problem.evaluator.stats() if args.backend == 'ros' else None
     experiments = time.perf_counter() - start
     # Thread counts only act on the in-process model, so the timing experiment always runs there.
-    timing = time_threads(plan.timing_run(), DroneTuningProblem(params, scenario), plan.timing_repeats)
+    load_before_timing = os.getloadavg()
+    timing = time_threads(plan.timing_runs(), DroneTuningProblem(params, scenario))
     meta = {'backend': args.backend, 'plan': 'quick' if args.quick else 'full', 'runs': len(runs),
             'episodes': plan.episodes(), 'experiments_seconds': experiments,
+            'load average': f'{", ".join(f"{x:.2f}" for x in load_at_start)} at the start, '
+                            f'{", ".join(f"{x:.2f}" for x in load_before_timing)} before the timing runs (1, 5, 15 min)',
             'timing_seconds': time.perf_counter() - start - experiments, 'lockstep': lockstep, **describe()}
     res = Results(plan, runs, timing, params, scenario, meta)
     report = build(res, args.out)

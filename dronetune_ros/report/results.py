@@ -11,11 +11,16 @@ from .experiments import Plan, Run
 
 @dataclass(frozen=True)
 class Timing:
-    """Best wall time of the timing run with a number of numba threads, and the 1-min load average before it."""
+    """Wall times of the timing runs with a number of numba threads, and the CPU (in cores) that the
+    rest of the machine used meanwhile (NaN where the platform does not tell)."""
 
     threads: int
-    seconds: float
-    load: float
+    seconds: tuple
+    others_cores: float
+
+    @property
+    def total(self) -> float:
+        return float(sum(self.seconds))
 
 
 @dataclass

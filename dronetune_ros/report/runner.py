@@ -30,20 +30,43 @@ def execute(runs: list[Run], problem, progress=None) -> dict:
     return results
 
 
-def time_threads(run: Run, problem, repeats: int) -> dict:
-    """Best-of-``repeats`` wall time of ``run`` with one numba thread ('sequential') and with all ('parallel')."""
-    threads = numba.config.NUMBA_NUM_THREADS
-    timing = {}
+def cpu_seconds() -> tuple[float, float]:
+    """(busy CPU seconds of the whole machine since boot, CPU seconds of this process): NaN, own where unknown."""
+    own = os.times()
+    own = own.user + own.system
     try:
-        for mode, n in (('sequential', 1), ('parallel', threads)):
-            numba.set_num_threads(n)
-            load = os.getloadavg()[0]
-            seconds = []
-            for _ in range(repeats):
+        with open('/proc/stat') as fh:
+            ticks = [int(v) for v in fh.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return float('nan'), own
+    user, nice, system, _idle, _iowait, irq, softirq, steal = ticks
+    return (user + nice + system + irq + softirq + steal) / os.sysconf('SC_CLK_TCK'), own
+
+
+def time_threads(runs: list[Run], problem) -> dict:
+    """Wall time of every run with one numba thread ('sequential') and with all ('parallel').
+
+    The two modes alternate run by run (and which goes first alternates too), so a change of load
+    during the measurement falls on both alike. Each mode's :class:`Timing` records the CPU the rest
+    of the machine used while that mode ran, in cores.
+    """
+    threads = numba.config.NUMBA_NUM_THREADS
+    modes = (('sequential', 1), ('parallel', threads))
+    seconds = {mode: [] for mode, _ in modes}
+    others = {mode: [0.0, 0.0] for mode, _ in modes}   # CPU seconds of other processes, wall seconds
+    try:
+        for i, run in enumerate(runs):
+            for mode, n in (modes if i % 2 == 0 else modes[::-1]):
+                numba.set_num_threads(n)
+                busy, own = cpu_seconds()
                 start = time.perf_counter()
                 optimise(run, problem)
-                seconds.append(time.perf_counter() - start)
-            timing[mode] = Timing(n, min(seconds), load)
+                wall = time.perf_counter() - start
+                busy_after, own_after = cpu_seconds()
+                seconds[mode].append(wall)
+                others[mode][0] += max(0.0, (busy_after - busy) - (own_after - own))
+                others[mode][1] += wall
     finally:
         numba.set_num_threads(threads)
-    return timing
+    return {mode: Timing(n, tuple(seconds[mode]), others[mode][0] / others[mode][1] if others[mode][1] else 0.0)
+            for mode, n in modes}
