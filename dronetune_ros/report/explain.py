@@ -71,9 +71,11 @@ def final_cost(final, matched: float) -> list[str]:
     if _order(theirs) != _order(scored):
         lines.append(f'Ordering: the paper reports {_order(theirs)}; its own gains in our model give {_order(scored)}.')
     rs = final.row(controller=BASELINE)
+    tuned = [final.row(controller=a)['paper'] for a in ('pso', 'bbo')]
+    side = 'below' if rs['mean'] < min(tuned) else 'above' if rs['mean'] > max(tuned) else 'between'
     lines.append(f'Random search with the same budget reaches {rs["mean"]:.4f} ± {rs["std"]:.2g}, '
-                 f'{1 - rs["mean"] / conv["mean"]:.0%} below the conventional PD and below the paper\'s tuned costs: '
-                 'beating the conventional gains says little about an algorithm.')
+                 f'{1 - rs["mean"] / conv["mean"]:.0%} below the conventional PD and {side} the paper\'s tuned costs '
+                 f'({tuned[0]}, {tuned[1]}): beating the conventional gains says little about an algorithm.')
     return lines
 
 
