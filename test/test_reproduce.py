@@ -91,7 +91,7 @@ def test_trajectories_and_responses(out):
         assert r['overshoot'] >= 0 and 0 < r['rise_time_s'] <= r['settling_time_s'] <= 10
     runtime = {r['mode']: r for r in read(out, 'runtime')}
     assert runtime['sequential']['threads'] == 1 and runtime['sequential']['total_seconds'] > 0
-    assert runtime['sequential']['others_cores'] >= 0
+    assert runtime['sequential']['others_cores'] >= 0 and runtime['parallel']['runs'] == Plan.quick().timing_pairs
     assert runtime['ratio sequential/parallel']['paper_seconds'] == pytest.approx(1505 / 930)
     # The smoke plan's timing is far too short to stand beside the paper's: the report says so.
     assert 'not comparable' in (out / 'REPORT.md').read_text().lower()

@@ -135,17 +135,17 @@ def runtime_table(res: Results) -> Table:
     seq, par = res.timing['sequential'], res.timing['parallel']
     p = paper.RUNTIME_S
     n = len(seq.seconds)
-    rows = [['sequential', seq.threads, seq.total, float(np.median(seq.seconds)), p['sequential'], seq.others_cores],
-            ['parallel', par.threads, par.total, float(np.median(par.seconds)), p['parallel'], par.others_cores],
-            ['ratio sequential/parallel', nan, seq.total / par.total,
+    rows = [['sequential', seq.threads, n, seq.total, float(np.median(seq.seconds)), p['sequential'], seq.others_cores],
+            ['parallel', par.threads, n, par.total, float(np.median(par.seconds)), p['parallel'], par.others_cores],
+            ['ratio sequential/parallel', nan, n, seq.total / par.total,
              float(np.median(np.array(seq.seconds) / np.array(par.seconds))), p['sequential'] / p['parallel'], nan]]
     run = res.plan.timing_runs()[0]
     comparable, why = timing_comparable(res)
     return Table('runtime', f'Run time of BBO, population {run.params["population_size"]}, '
                  f'{run.params["iterations"]} iterations ({run.budget} episodes), {n} seeds timed in each mode '
                  f'({"comparable" if comparable else "not comparable"}: {why})',
-                 ['mode', 'threads', 'total_seconds', 'median_run_seconds', 'paper_seconds', 'others_cores'], rows,
-                 {'threads': '.0f', 'total_seconds': '.3g', 'median_run_seconds': '.3g', 'others_cores': '.2f'})
+                 ['mode', 'threads', 'runs', 'total_seconds', 'median_run_seconds', 'paper_seconds', 'others_cores'],
+                 rows, {'threads': '.0f', 'runs': '.0f', 'total_seconds': '.3g', 'median_run_seconds': '.3g', 'others_cores': '.2f'})
 
 
 def repeatability_table(res: Results) -> Table:

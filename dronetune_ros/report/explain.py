@@ -125,7 +125,6 @@ def response(table) -> list[str]:
 def runtime(table, comparable: bool, why: str) -> list[str]:
     seq, par = table.row(mode='sequential'), table.row(mode='parallel')
     ratio = table.row(mode='ratio sequential/parallel')
-    runs = seq['total_seconds'] / seq['median_run_seconds']
     lines = [f'{"Comparable" if comparable else "Not comparable"}: {why}.',
              f'Absolute seconds are never comparable: a compiled, batched RK4 model ({seq["median_run_seconds"]:.2g} s '
              f'per run) against the paper\'s Simulink simulation of one individual at a time '
@@ -137,7 +136,7 @@ def runtime(table, comparable: bool, why: str) -> list[str]:
                      'episodes over the threads; the optimiser\'s own work between batches stays sequential.')
     else:
         lines.append(f'Measured all the same: {ratio["total_seconds"]:.2f}x on {par["threads"]:.0f} threads over '
-                     f'~{runs:.0f} paired runs.')
+                     f'{seq["runs"]:.0f} paired runs.')
     return lines
 
 

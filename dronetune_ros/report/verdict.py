@@ -272,7 +272,7 @@ def single_run(claim: str, margin: float, per_seed, unit: str = '') -> Evidence:
 def all_of(claim: str, parts) -> Evidence:
     """A claim made of parts."""
     parts = tuple(parts)
-    return Evidence(claim, ALL, f'all of {len(parts)} parts', parts=parts,
+    return Evidence(claim, ALL, f'{len(parts)} parts', parts=parts,
                     seeds=_seeds_of(parts), statistic=f'{len(parts)} parts')
 
 
