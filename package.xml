@@ -19,6 +19,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- From PyPI through setup.py (no rosdep keys): numba, moocore, pymoo (>= 0.6.2), cmaes. -->
 
   <test_depend>python3-pytest</test_depend>
 

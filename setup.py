@@ -16,12 +16,13 @@ setup(
         ('share/' + PACKAGE + '/launch', glob('launch/*')),
     ],
     python_requires='>=3.10',
-    install_requires=['numpy', 'scipy', 'pyyaml', 'numba', 'moocore', 'matplotlib'],
+    # pymoo (>= 0.6.2: seeded Generators throughout) and cmaes are registry algorithms' run-time needs.
+    install_requires=['numpy', 'scipy', 'pyyaml', 'numba', 'moocore', 'matplotlib', 'pymoo>=0.6.2', 'cmaes'],
     extras_require={
         # The PyPI ROS 2 Jazzy wheels, for machines without a ROS install; a colcon build in a
         # real ROS workspace never pulls them.
         'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
-        'dev': ['pytest', 'pymoo', 'colcon-common-extensions'],
+        'dev': ['pytest', 'colcon-common-extensions'],
     },
     zip_safe=True,
     maintainer='dronetune_ros developers',

@@ -75,6 +75,8 @@ class Algorithm(ABC):
     """Base of every optimiser; subclasses declare ``name``, ``PARAMS`` and the three hooks."""
 
     name = 'algorithm'
+    #: "ours" (this project's), "pymoo" (wrapped from pymoo) or "baseline" (references to beat).
+    family = 'ours'
     PARAMS = {
         'population_size': Param(50, 'points evaluated per generation (the paper: 50)', low=2),
         'iterations': Param(30, 'generations, the initial one included (the paper: 30)', low=1),
@@ -271,15 +273,7 @@ class ScalarAlgorithm(Algorithm):
 
 
 class ParetoAlgorithm(Algorithm):
-    """Multi-objective: keeps a non-dominated archive (``self.archive``) whose front is the result."""
-
-    PARAMS = {'keep_improvements': Param(False, 'archive deletion spares, while it can, the members better than '
-                                                "the problem's reference point in every objective (for the drone: "
-                                                'better than the conventional gains in all four errors)')}
-
-    def _protected(self):
-        """The reference point the archive protects, or None."""
-        return self.reference_point if self.params['keep_improvements'] else None
+    """Multi-objective: ``self.archive`` (anything with X and F) holds the front that is the result."""
 
     def _progress(self) -> dict:
         info = {'front_size': len(self.archive.F)}

@@ -10,6 +10,7 @@ from .algorithm import ScalarAlgorithm
 
 class RandomSearch(ScalarAlgorithm):
     name = 'random_search'
+    family = 'baseline'
 
     def _init_state(self) -> None:
         pass
