@@ -1,16 +1,16 @@
-"""Optimisers: interface, validation, determinism, checkpoints, and quality floors on real runs."""
-import pickle
-
+"""Optimisers: interface, validation, determinism, checkpoint replay, and quality floors on real runs."""
 import numpy as np
 import pytest
 
-from dronetune_ros.metrics import hypervolume, nondominated
+from dronetune_ros.metrics import hypervolume, igd_plus, nondominated
 from dronetune_ros.optim import (ALGORITHMS, PARETO_ALGORITHMS, Problem, algorithm_parameters, make_algorithm,
                                  minimize)
 from dronetune_ros.optim.archive import Archive
-from dronetune_ros.optim.bbo import emigration_rates
+from dronetune_ros.optim.bbo import emigration_rates, polynomial_mutation
+from dronetune_ros.optim.reference_directions import reference_directions
 from dronetune_ros.optim.repository import GridRepository
-from dronetune_ros.optim.test_problems import DTLZ2, ZDT1, ZDT3, Sphere
+from dronetune_ros.optim.survival import truncate
+from dronetune_ros.optim.test_problems import DTLZ1, DTLZ2, ZDT1, ZDT3, ZDT4, Sphere
 
 SMALL = dict(population_size=12, iterations=6)
 # The documented options that lift the BBO family beyond the paper's operators (docs/algorithms.md).
@@ -29,7 +29,11 @@ def _same(a, b):
 
 
 def test_registry_names_and_ros_typed_defaults():
-    assert set(ALGORITHMS) == {'aggregate_bbo', 'aggregate_pso', 'vebbo', 'nsbbo', 'vepso', 'nspso', 'random_search'}
+    assert set(ALGORITHMS) == {'aggregate_bbo', 'aggregate_pso', 'vebbo', 'nsbbo', 'vepso', 'nspso', 'random_search',
+                               'nsga2', 'nsga3', 'moead', 'smsemoa', 'cmaes'}
+    assert {ALGORITHMS[n].family for n in ('nsga2', 'nsga3', 'moead', 'smsemoa')} == {'pymoo'}
+    assert {ALGORITHMS[n].family for n in ('random_search', 'cmaes')} == {'baseline'}
+    assert set(PARETO_ALGORITHMS) == {'vebbo', 'nsbbo', 'vepso', 'nspso', 'nsga2', 'nsga3', 'moead', 'smsemoa'}
     for name in ALGORITHMS:
         params = algorithm_parameters(name)
         assert params['population_size'] == 50 and params['iterations'] == 30
@@ -95,17 +99,23 @@ def test_same_seed_same_result_other_seed_other_result(name):
 
 
 @pytest.mark.parametrize('name', sorted(ALGORITHMS))
-def test_pickled_checkpoint_continues_exactly(name):
+def test_replay_of_logged_generations_continues_exactly(name):
+    """The checkpoint contract: a fresh setup asks the logged X bit for bit when told the logged F."""
     problem = _problem_for(name)
-    whole = minimize(problem, make_algorithm(name, **SMALL), seed=3)
-    algo = make_algorithm(name, **SMALL).setup(problem, seed=3)
-    for _ in range(3):
-        algo.tell(problem.evaluate(algo.ask()))
-    algo.ask()                                     # a checkpoint may even fall between ask and tell
-    algo = pickle.loads(pickle.dumps(algo))
+    seeds = np.full((1, problem.n_var), 0.5)
+    whole = make_algorithm(name, **SMALL).setup(problem, seed=3, initial=seeds)
+    log = []
+    while whole.has_next():
+        X = whole.ask()
+        log.append((X, problem.evaluate(X)))
+        whole.tell(log[-1][1])
+    algo = make_algorithm(name, **SMALL).setup(problem, seed=3, initial=seeds)
+    for X, F in log[:3]:
+        assert np.array_equal(algo.ask(), X)
+        algo.tell(F)
     while algo.has_next():
         algo.tell(problem.evaluate(algo.ask()))
-    assert _same(algo.result(), whole)
+    assert _same(algo.result(), whole.result())
 
 
 @pytest.mark.parametrize('name', sorted(ALGORITHMS))
@@ -240,3 +250,91 @@ def test_papers_plain_bbo_operators_stall_on_the_sphere():
     """Why the Gaussian option exists: copy migration and uniform redraws cannot refine."""
     result = minimize(Sphere(10), make_algorithm('aggregate_bbo', population_size=50, iterations=200), seed=1)
     assert result.cost > 1e-3
+
+
+# -- issue 12: the options beyond the paper, and the wrapped algorithms ----------------------------
+def _pymoo_hv(problem, F):
+    """Hypervolume in pymoo's convention: normalised by the true front's ideal and nadir, reference 1.1."""
+    return hypervolume((np.atleast_2d(F) - problem.ideal) / (problem.nadir - problem.ideal), 1.1)
+
+
+PLUS = dict(population_size=100, elites=100, archive_size=100, mutation_probability=0.1)
+
+
+def test_polynomial_mutation_refines_where_a_fixed_gaussian_step_cannot():
+    """ZDT4, 10,000 evaluations: one fixed 0.1 x range step neither explores nor refines enough."""
+    problem = ZDT4()
+    poly, gauss = (minimize(problem, make_algorithm('nsbbo', iterations=100, mutation=kind, **PLUS), seed=1)
+                   for kind in ('polynomial', 'gaussian'))
+    assert _pymoo_hv(problem, poly.f) >= 0.70 > 0.65 >= _pymoo_hv(problem, gauss.f)
+
+
+def test_polynomial_mutation_keeps_the_box_and_mixes_scales():
+    rng = np.random.default_rng(0)
+    Z = np.full((20000, 1), 0.9)
+    out = polynomial_mutation(Z, np.zeros(1), np.ones(1), 20.0, rng)
+    steps = np.abs(out - Z)
+    assert np.all((out >= 0) & (out <= 1))
+    assert np.median(steps) < 0.05 < 0.25 < steps.max()      # mostly small, with a heavy tail
+
+
+@pytest.mark.parametrize('problem, iterations, floor', [(DTLZ2(n_obj=5), 60, 1.10), (DTLZ1(), 100, 1.0)])
+def test_reference_direction_survival_where_crowding_fails(problem, iterations, floor):
+    """Beyond two objectives crowding distance loses convergence and spread (issue 12)."""
+    niching, crowding = (minimize(problem, make_algorithm('nsbbo', iterations=iterations, mutation='polynomial',
+                                                          survival=s, truncation=t, **PLUS), seed=1)
+                         for s, t in (('reference_directions', 'auto'), ('crowding', 'crowding')))
+    assert _pymoo_hv(problem, niching.f) >= floor > 0.5 > _pymoo_hv(problem, crowding.f)
+
+
+def test_truncations_keep_what_they_promise():
+    f1 = np.linspace(0, 1, 11)
+    F = np.column_stack([f1, 1 - f1])
+    F = np.vstack([F, [0.5, 0.5001]])                         # a near-duplicate adds no hypervolume
+    kept = truncate(F, 11, 'hypervolume')
+    assert 11 not in kept or 5 not in kept
+    assert {0, 10} <= set(truncate(F, 5, 'crowding'))         # crowding keeps the extremes
+    G = DTLZ2(n_obj=3).pareto_front()
+    kept = truncate(G, 15, 'reference_directions')
+    assert len(kept) == 15 == len(np.unique(kept))
+    spread = np.min(np.linalg.norm(G[kept][:, None] - G[kept][None], axis=2) + 9 * np.eye(15))
+    assert spread > 0.2                                       # one point per direction of the 15-lattice
+    assert np.array_equal(truncate(G, 15, 'auto'), truncate(G, 15, 'hypervolume'))
+    H = DTLZ2(n_obj=5).pareto_front()
+    assert np.array_equal(truncate(H, 30, 'auto'), truncate(H, 30, 'reference_directions'))
+
+
+def test_smpso_scheme_keeps_the_pso_repository_from_collapsing():
+    """ZDT4: the paper's grid repository shrinks to a few points and stalls far from the front."""
+    problem = ZDT4()
+    paper = minimize(problem, make_algorithm('nspso', population_size=100, iterations=100, repository_size=100),
+                     seed=1)
+    smpso = minimize(problem, make_algorithm('nspso', population_size=100, iterations=100, repository_size=100,
+                                             repository='archive', velocity='smpso', turbulence='polynomial'),
+                     seed=1)
+    front = (problem.pareto_front(),)
+    assert len(paper.f) < 10 and len(smpso.f) >= 50
+    assert igd_plus(smpso.f, *front) < 5.0 < 10.0 < igd_plus(paper.f, *front)
+
+
+def test_pymoo_nsga2_through_the_registry_reaches_its_floor():
+    problem = ZDT1()
+    result = minimize(problem, make_algorithm('nsga2', population_size=100, iterations=100), seed=1)
+    assert result.n_evals == 10_000 and hypervolume(result.f, 1.1) >= 0.80
+
+
+def test_reference_directions_exact_or_lattice():
+    assert reference_directions(2, 7).shape == (7, 2)
+    assert reference_directions(3, 91).shape == (91, 3)                      # the 12-division lattice
+    assert len(reference_directions(3, 100, 'at_least')) == 105
+    assert len(reference_directions(3, 100, 'at_most')) == 91
+    R = reference_directions(3, 20)                                          # no lattice has 20: energy
+    assert R.shape == (20, 3) and np.allclose(R.sum(axis=1), 1) and np.all(R >= 0)
+    with pytest.raises(ValueError, match='size'):
+        reference_directions(3, 10, 'roughly')
+
+
+def test_cmaes_beats_random_search_on_the_sphere():
+    cma, rs = (minimize(Sphere(10), make_algorithm(name, population_size=20, iterations=100), seed=1)
+               for name in ('cmaes', 'random_search'))
+    assert cma.cost < 1e-5 and rs.cost > 1.0

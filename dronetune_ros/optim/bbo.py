@@ -5,8 +5,10 @@ or ``(1 - cos(pi * linear)) / 2`` (sinusoidal, Simon 2013) and immigration ``1 -
 of island i immigrates with probability ``lambda_i`` from an island drawn with probability
 proportional to mu (itself included, as in Simon's code), ``z = b x_i + (1 - b) x_j`` (``blend`` b = 0
 is standard BBO, b > 0 blended BBO, Ma & Simon 2011). Each feature then mutates with
-``mutation_probability``: a uniform redraw in the box (Simon) or a Gaussian step of
-``mutation_scale`` times the range, clipped to the box. The previous generation's ``elites`` best
+``mutation_probability``: a uniform redraw in the box (Simon), a Gaussian step of
+``mutation_scale`` times the range, clipped to the box, or Deb's polynomial mutation with index
+``mutation_eta`` (the step's scale mixes: mostly about 1/eta of the range to the bounds, with a
+heavy tail up to the bounds, so one setting both explores and refines). The previous generation's ``elites`` best
 join the evaluated children and the best ``population_size`` survive.
 """
 from __future__ import annotations
@@ -22,6 +24,19 @@ def emigration_rates(n: int, curve: str) -> np.ndarray:
     return linear if curve == 'linear' else (1.0 - np.cos(np.pi * linear)) / 2.0
 
 
+def polynomial_mutation(Z: np.ndarray, xl, xu, eta: float, rng: np.random.Generator) -> np.ndarray:
+    """Deb & Goyal's bounded polynomial mutation of every entry of Z [n, d] (as in NSGA-II and pymoo)."""
+    span = np.where(xu > xl, xu - xl, 1.0)
+    low, high = (Z - xl) / span, (xu - Z) / span
+    u = rng.random(Z.shape)
+    power = 1.0 / (eta + 1.0)
+    left = u < 0.5
+    base = np.where(left, 2 * u + (1 - 2 * u) * (1 - low) ** (eta + 1),
+                    2 * (1 - u) + 2 * (u - 0.5) * (1 - high) ** (eta + 1))
+    step = np.where(left, base ** power - 1.0, 1.0 - base ** power)
+    return Z + step * span
+
+
 class BBOOperators:
     """Migration and mutation shared by the BBO family (a mixin of an Algorithm)."""
 
@@ -30,10 +45,11 @@ class BBOOperators:
         'emigration': Param('linear', 'emigration curve', choices=('linear', 'sinusoidal')),
         'blend': Param(0.0, 'migration blend b in z = b x_i + (1 - b) x_j; 0 is standard BBO', low=0.0, high=1.0),
         'mutation_probability': Param(0.01, 'per-feature mutation probability', low=0.0, high=1.0),
-        'mutation': Param('uniform', 'uniform redraw in the box, or a Gaussian step',
-                          choices=('uniform', 'gaussian')),
+        'mutation': Param('uniform', 'uniform redraw in the box, a Gaussian step, or polynomial mutation',
+                          choices=('uniform', 'gaussian', 'polynomial')),
         'mutation_scale': Param(0.1, 'Gaussian step standard deviation as a fraction of the range',
                                 low=0.0, low_open=True),
+        'mutation_eta': Param(20.0, 'polynomial mutation distribution index (larger: smaller steps)', low=0.0),
     }
 
     def _check_params(self) -> None:
@@ -50,10 +66,13 @@ class BBOOperators:
 
     def _mutate(self, Z: np.ndarray) -> np.ndarray:
         hit = self.rng.random(Z.shape) < self.params['mutation_probability']
-        if self.params['mutation'] == 'uniform':
+        kind = self.params['mutation']
+        if kind == 'uniform':
             new = self.uniform(len(Z))
-        else:
+        elif kind == 'gaussian':
             new = Z + self.params['mutation_scale'] * (self.xu - self.xl) * self.rng.standard_normal(Z.shape)
+        else:
+            new = polynomial_mutation(Z, self.xl, self.xu, self.params['mutation_eta'], self.rng)
         return np.clip(np.where(hit, new, Z), self.xl, self.xu)
 
     def _ranked_offspring(self, X: np.ndarray) -> np.ndarray:

@@ -30,13 +30,19 @@ class PSOOperators:
         self.X, self.V = X, np.zeros_like(X)
         self.w = self.params['w']
 
+    def _coefficients(self, n: int) -> tuple:
+        """(w, c1, c2, constriction, velocity limit as a fraction of the range) of this move."""
+        p = self.params
+        return self.w, p['c1'], p['c2'], 1.0, p['velocity_limit']
+
     def _move(self, best: np.ndarray, guide: np.ndarray) -> np.ndarray:
         """New positions from personal bests [n, d] and guides [n, d] (velocities updated in place)."""
         p = self.params
+        w, c1, c2, chi, limit = self._coefficients(len(self.X))
         r1, r2 = self.rng.random((2, *self.X.shape))
-        V = self.w * self.V + p['c1'] * r1 * (best - self.X) + p['c2'] * r2 * (guide - self.X)
-        if p['velocity_limit'] > 0:
-            vmax = p['velocity_limit'] * (self.xu - self.xl)
+        V = chi * (w * self.V + c1 * r1 * (best - self.X) + c2 * r2 * (guide - self.X))
+        if limit > 0:
+            vmax = limit * (self.xu - self.xl)
             V = np.clip(V, -vmax, vmax)
         X = self.X + V
         out = (X < self.xl) | (X > self.xu)
