@@ -20,7 +20,7 @@ COMMANDS = (
 )
 BENCHMARKS = (
     ('sim', 'dronetune_ros.bench.sim', 'episodes per second of the batched model'),
-    ('moo', 'dronetune_ros.bench.moo', "our multi-objective algorithms beside pymoo's NSGA-II"),
+    ('moo', 'dronetune_ros.bench.moo', "our algorithms beside pymoo's and the baselines at equal budgets"),
     ('ros', 'dronetune_ros.bench.ros', 'the paper run through three ROS processes vs in-process'),
 )
 
