@@ -127,6 +127,8 @@ def test_budget_history_and_seed_vectors(name):
     assert result.n_evals == 72 and len(result.history) == 6 and seen == result.history
     assert np.array_equal(result.X_evaluated[:2], seeds)
     assert np.all((result.X_evaluated >= problem.xl) & (result.X_evaluated <= problem.xu))
+    # the record of every evaluation is what was evaluated (VEPSO once updated its generation-0 F in place)
+    assert np.array_equal(result.F_evaluated, problem.evaluate(result.X_evaluated))
     assert [h['evaluations'] for h in result.history] == [12 * (g + 1) for g in range(6)]
     assert result.algorithm == name and result.seed == 1
     if name in PARETO_ALGORITHMS:

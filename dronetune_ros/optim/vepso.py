@@ -40,7 +40,7 @@ class VEPSO(MOPSOOperators, ParetoAlgorithm):
     def _tell(self, X, F) -> None:
         if self.P is None:
             self._start_swarm(X)
-            self.P, self.P_F = X.copy(), F
+            self.P, self.P_F = X.copy(), F.copy()
         else:
             self._settle(X)
             new, old = self._own(F), self._own(self.P_F)
