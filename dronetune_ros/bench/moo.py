@@ -18,8 +18,9 @@ Figures per (problem, algorithm, budget), median and IQR over the seeds:
   censored budget;
 - the front of an aggregation run (random search, CMA-ES) is the non-dominated set of all its
   evaluations, however large (generous to it: our fronts hold at most ``--population`` points);
-- the algorithm's own CPU time (ask + tell, or pymoo's minimize less the evaluations) per 10,000
-  evaluations, and its ratio to NSGA-II's on the same problem and budget in the same run.
+- the algorithm's own CPU time (setup, ask and tell, or pymoo's minimize less the evaluations)
+  per 10,000 evaluations, and its ratio to NSGA-II's on the same problem and budget in the same
+  run (the reference-direction cache is cleared before every run, so each pays for its own).
 Plus ``aggregate_cost``: the best aggregated cost of the paper's aggregation runs on the drone
 at the paper's 50 x 30 (median over seeds).
 
@@ -69,7 +70,7 @@ def bench_options(name: str, n_var: int, population: int) -> dict:
 
     BBO family: plus-selection (elites = population), polynomial mutation with probability
     1/n_var, fronts thinned by ``auto`` truncation (hypervolume up to 3 objectives, reference
-    directions above); NSBBO's population survives by reference-direction niching. PSO family: SMPSO's archive,
+    directions above), NSBBO's population survival too. PSO family: SMPSO's archive,
     leaders, constricted velocity and polynomial turbulence, the same truncation. Every
     multi-objective algorithm: a front as large as the population and deletion that spares the
     members better than the reference point in every objective.
@@ -80,7 +81,7 @@ def bench_options(name: str, n_var: int, population: int) -> dict:
     if name in ('vebbo', 'nsbbo'):
         options.update(archive_size=population, truncation='auto')
     if name == 'nsbbo':
-        options['survival'] = 'reference_directions'
+        options['survival'] = 'auto'
     if name in ('vepso', 'nspso'):
         options.update(repository_size=population, repository='archive', velocity='smpso',
                        turbulence='polynomial', truncation='auto')
@@ -97,9 +98,10 @@ def _registry_run(prob, name, population, iterations, seed, paper):
     from ..metrics import nondominated
     from ..optim import make_algorithm
     options = {} if paper or family(name) != 'ours' else bench_options(name, prob.n_var, population)
+    start = time.process_time()
     algo = make_algorithm(name, population_size=population, iterations=iterations, **options)
     algo.setup(prob, seed=seed, initial=_initial(prob))
-    own = 0.0
+    own = time.process_time() - start
     while algo.has_next():
         start = time.process_time()
         X = algo.ask()
@@ -153,8 +155,10 @@ def _evaluations_to(F_evaluated: np.ndarray, target: float):
 def _run(task) -> dict:
     """One run: its figures (a worker process's job)."""
     from ..metrics import hypervolume, igd_plus
+    from ..optim.reference_directions import clear_cache
     key, name, population, iterations, seed, paper = task
     prob = problem(key)
+    clear_cache()                        # each run pays for its reference directions, as in a fresh process
     if name == 'moead_loopwise':
         front, F_all, own = _moead_loopwise(prob, population, iterations, seed)
     else:

@@ -43,3 +43,8 @@ def reference_directions(n_obj: int, n: int, size: str = 'exact') -> np.ndarray:
         raise ValueError(f'reference directions need n >= 1, n_obj >= 1 and size in {SIZES}, '
                          f'got n={n}, n_obj={n_obj}, size={size!r}')
     return _directions(int(n_obj), int(n), size).copy()
+
+
+def clear_cache() -> None:
+    """Forget the computed directions (a benchmark run then pays for its own, like a fresh process)."""
+    _directions.cache_clear()
