@@ -1,4 +1,4 @@
-"""Bounded non-dominated archive of the BBO family: every evaluated point is offered to it."""
+"""Bounded non-dominated archive (the BBO family's front, and the PSOs' with ``repository: archive``)."""
 from __future__ import annotations
 
 import numpy as np
