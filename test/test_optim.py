@@ -1,4 +1,6 @@
 """Optimisers: interface, validation, determinism, checkpoint replay, and quality floors on real runs."""
+import pickle
+
 import numpy as np
 import pytest
 
@@ -96,6 +98,22 @@ def test_same_seed_same_result_other_seed_other_result(name):
     a, b, c = (minimize(problem, make_algorithm(name, **SMALL), seed=s) for s in (7, 7, 8))
     assert _same(a, b)
     assert not np.array_equal(a.X_evaluated, c.X_evaluated)
+
+
+@pytest.mark.parametrize('name', sorted(ALGORITHMS))
+def test_pickled_checkpoint_continues_exactly(name):
+    """The optimiser node's checkpoint until the replay contract lands (pymoo's and cmaes' objects replay)."""
+    problem = _problem_for(name)
+    whole = minimize(problem, make_algorithm(name, **SMALL), seed=3)
+    assert make_algorithm(name, **SMALL).__class__ is type(pickle.loads(pickle.dumps(make_algorithm(name, **SMALL))))
+    algo = make_algorithm(name, **SMALL).setup(problem, seed=3)
+    for _ in range(3):
+        algo.tell(problem.evaluate(algo.ask()))
+    algo.ask()                                     # a checkpoint may even fall between ask and tell
+    algo = pickle.loads(pickle.dumps(algo))
+    while algo.has_next():
+        algo.tell(problem.evaluate(algo.ask()))
+    assert _same(algo.result(), whole)
 
 
 @pytest.mark.parametrize('name', sorted(ALGORITHMS))

@@ -5,22 +5,26 @@ then clipping). Generation 0 is the initial population like every algorithm's; t
 then starts at its best point with step ``sigma`` (Hansen's advice: about a quarter of the domain)
 and ``population_size`` samples per generation. When ``cmaes`` reports convergence
 (``should_stop``) the search restarts from the best point so far with the initial step, so the
-budget is always spent. ``cmaes`` draws from its own ``RandomState``, seeded from our generator.
+budget is always spent. ``cmaes`` draws from its own ``RandomState``, seeded from our generator;
+a pickled ``cmaes`` object does not continue exactly, so ``pickle`` replays (:mod:`.replay`).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .algorithm import Param, ScalarAlgorithm
+from .replay import ReplayPickling
 
 
-class CMAES(ScalarAlgorithm):
+class CMAES(ReplayPickling, ScalarAlgorithm):
     name = 'cmaes'
     family = 'baseline'
+    _foreign = ('_cma',)
     PARAMS = {'sigma': Param(0.25, 'initial step size as a fraction of each variable\'s range', low=0.0,
                              low_open=True)}
 
     def _init_state(self) -> None:
+        self._remember_origin()
         self._span = np.where(self.xu > self.xl, self.xu - self.xl, 1.0)
         self._cma = None
 

@@ -6,7 +6,8 @@ its sampling, repeated seed vectors kept), every later generation is pymoo's ``a
 ``tell(F)`` gives pymoo the objectives of exactly the points asked. pymoo (0.6.2 and later) draws
 every random number from the ``numpy.random.Generator`` seeded in ``setup``, whose seed we draw
 from our generator, so a run is a pure function of our seed, the seed vectors and the told
-objectives (checkpoints replay). The front is pymoo's: the non-dominated members of its
+objectives (checkpoints replay; ``pickle`` replays too, :mod:`.replay`, since pymoo's objects do
+not all pickle). The front is pymoo's: the non-dominated members of its
 population (``algorithm.opt``, repeated points once).
 
 NSGA-III gets the largest Das-Dennis lattice of at most ``population_size`` directions (Deb &
@@ -23,6 +24,7 @@ import numpy as np
 from ..metrics import nondominated
 from .algorithm import Algorithm, ParetoAlgorithm
 from .reference_directions import reference_directions
+from .replay import ReplayPickling
 
 
 class Front:
@@ -32,10 +34,11 @@ class Front:
         self.X, self.F = X, F
 
 
-class PymooAlgorithm(ParetoAlgorithm):
+class PymooAlgorithm(ReplayPickling, ParetoAlgorithm):
     """A pymoo multi-objective algorithm driven by ask/tell; subclasses build it in ``_build``."""
 
     family = 'pymoo'
+    _foreign = ('_problem', '_pymoo', '_infills')
 
     def _build(self, sampling: np.ndarray):
         """The pymoo algorithm, starting from the population ``sampling`` [n, d]."""
@@ -43,6 +46,7 @@ class PymooAlgorithm(ParetoAlgorithm):
 
     def _setup(self) -> None:
         from pymoo.core.problem import Problem as PymooProblem
+        self._remember_origin()
         seed = int(self.rng.integers(2 ** 63))
         self._problem = PymooProblem(n_var=self.n_var, n_obj=self.n_obj, xl=self.xl, xu=self.xu)
         from pymoo.core.duplicate import NoDuplicateElimination
