@@ -20,7 +20,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <!-- numba, moocore and rosbags have no rosdep keys: pip install them (setup.py install_requires) -->
+  <!-- From PyPI through setup.py (no rosdep keys): numba, moocore, pymoo (>= 0.6.2), cmaes, rosbags, control. -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -71,7 +71,7 @@ def configuration_table(res: Results) -> Table:
     add('control law', 'PD law', "Luukkonen's", None,
         'torque = I (kp e - kd rate) per angle; thrust = m (g + kp_z e_z - kd_z v_z) / (cos phi cos theta); '
         'the paper takes the conventional gains from Luukkonen but writes no law')
-    add('control law', 'sampling', f'every dt, command held', None, 'zero-order hold between control steps')
+    add('control law', 'sampling', 'every dt, command held', None, 'zero-order hold between control steps')
     for j, name in enumerate(GAIN_NAMES):
         add('gains (Table III)', f'{name} bounds', (GAIN_LOWER[j], GAIN_UPPER[j]),
             (paper.GAIN_MIN[j], paper.GAIN_MAX[j]))
