@@ -19,7 +19,7 @@ simulate: bootstrap
 	$(BIN)/dronetune simulate
 
 test: bootstrap
-	$(BIN)/python -m pytest -q -p no:cacheprovider
+	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2
 
 bench: bootstrap
 	$(BIN)/dronetune bench sim

@@ -23,7 +23,7 @@ setup(
         # The PyPI ROS 2 Jazzy wheels, for machines without a ROS install; a colcon build in a
         # real ROS workspace never pulls them.
         'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
-        'dev': ['pytest', 'colcon-common-extensions'],
+        'dev': ['pytest', 'pytest-xdist', 'colcon-common-extensions'],
     },
     zip_safe=True,
     maintainer='dronetune_ros developers',

@@ -9,8 +9,19 @@ import pytest
 
 if not os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip():  # empty is no choice: rmw reads SUBNET
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-# A domain per test run, so concurrent runs on this machine never cross-talk (ids 0-101 are safe).
-os.environ['ROS_DOMAIN_ID'] = str(int(os.environ.get('DRONETUNE_TEST_DOMAIN', 10 + os.getpid() % 90)))
+
+
+def _domain() -> int:
+    """A DDS domain of this test run's own, and of its xdist worker's own, so that concurrent runs on
+    this machine never cross-talk: ids 10-99 (safe on every platform), chosen by the run (xdist's run
+    id shared by its workers, else the pid) and the worker's number."""
+    worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
+    run = os.environ.get('PYTEST_XDIST_TESTRUNUID')
+    base = int(run[:8], 16) if run else os.getpid()
+    return 10 + (base * 8 + worker) % 90
+
+
+os.environ['ROS_DOMAIN_ID'] = str(int(os.environ.get('DRONETUNE_TEST_DOMAIN', _domain())))
 
 
 class Processes:
