@@ -12,6 +12,8 @@
     torque_coefficient: 1.140e-7   # b, N m s^2
     rotor_speed_min: 0.0       # rad/s
     rotor_speed_max: 1000.0    # rad/s
+    torque_input: euler        # euler: tau are generalised forces on the Euler angles (Luukkonen, the paper's);
+                               # body: torques about the body axes (Newton-Euler; docs/plants.md)
     # The paper's scenario: start 1 m below the reference, tilted -0.7 rad on every axis.
     dt: 0.01                   # s, control period (command held over each step)
     duration: 10.0             # s

@@ -19,12 +19,17 @@ def random_gains(n, seed=0):
     return np.random.default_rng(seed).uniform(0.0, 1.0, (n, 8)) * GAIN_UPPER
 
 
+def euler_to_body(eta):
+    """W(eta): Euler angle rates -> body rates, omega = W eta_d."""
+    phi, theta, _ = eta
+    return np.array([[1.0, 0.0, -np.sin(theta)],
+                     [0.0, np.cos(phi), np.cos(theta) * np.sin(phi)],
+                     [0.0, -np.sin(phi), np.cos(theta) * np.cos(phi)]])
+
+
 def jacobian(eta, inertia):
     """Luukkonen's J(eta) = W^T I W, built here independently of the kernel."""
-    phi, theta, _ = eta
-    W = np.array([[1.0, 0.0, -np.sin(theta)],
-                  [0.0, np.cos(phi), np.cos(theta) * np.sin(phi)],
-                  [0.0, -np.sin(phi), np.cos(theta) * np.cos(phi)]])
+    W = euler_to_body(eta)
     return W.T @ np.diag(inertia) @ W
 
 
@@ -65,6 +70,36 @@ def test_angular_dynamics_are_the_euler_lagrange_equations(params):
         coriolis = j_dot @ rate - 0.5 * grad
         accel = derivatives(s, u, params)[9:12]
         np.testing.assert_allclose(jacobian(eta, inertia) @ accel, u[1:] - coriolis, rtol=1e-7, atol=1e-11)
+
+
+@pytest.mark.parametrize('params', [PAPER, ASYMMETRIC], ids=['paper', 'asymmetric'])
+def test_body_torques_give_the_newton_euler_rigid_body(params):
+    """torque_input: body. omega = W eta_d, I omega_d + omega x I omega = tau, and eta_dd = W^-1 (omega_d - W_d eta_d)
+    (W_d by differences): the kernel's Euler-angle accelerations are the rigid body's."""
+    body, inertia, h = replace(params, torque_input='body'), np.diag(params.inertia), 1e-6
+    for s, u in random_states(20, seed=2):
+        eta, rate = s[6:9], s[9:12]
+        W = euler_to_body(eta)
+        omega = W @ rate
+        omega_dot = np.linalg.solve(inertia, u[1:] - np.cross(omega, inertia @ omega))
+        w_dot = (euler_to_body(eta + h * rate) - euler_to_body(eta - h * rate)) / (2 * h)
+        expected = np.linalg.solve(W, omega_dot - w_dot @ rate)
+        d = derivatives(s, u, body)
+        np.testing.assert_allclose(d[9:12], expected, rtol=1e-7, atol=1e-9)
+        np.testing.assert_array_equal(d[:9], derivatives(s, u, params)[:9])   # the linear part is the same
+
+
+def test_the_torque_conventions_agree_level_and_differ_tilted():
+    """At a level attitude W = I and the two conventions are one; the paper's tilted start tells them apart."""
+    level = Scenario(initial_attitude=(0.0, 0.0, 0.3), reference=(0.0, 0.0, 0.0, 0.0))
+    body = QuadrotorParams(torque_input='body')
+    np.testing.assert_array_equal(derivatives(np.zeros(12), [5.0, 0.01, -0.02, 0.03], body),
+                                  derivatives(np.zeros(12), [5.0, 0.01, -0.02, 0.03], PAPER))
+    np.testing.assert_allclose(rollout(CONVENTIONAL_GAINS, body, level).objectives,
+                               rollout(CONVENTIONAL_GAINS, PAPER, level).objectives, rtol=1e-3)
+    f_euler, f_body = rollout(CONVENTIONAL_GAINS).objectives[0], rollout(CONVENTIONAL_GAINS, body).objectives[0]
+    change = np.abs(f_body / f_euler - 1.0)
+    assert change[0] > 0.1 and change[2] > 0.1, change   # the issue's scouting: 15-23 % on F_phi and F_psi
 
 
 def test_linear_dynamics_are_rotated_thrust_gravity_and_drag():
@@ -163,7 +198,8 @@ def test_a_batch_gives_bitwise_the_single_drone_rollouts():
     (PAPER, Scenario(), [0.3, 0.2, 0.1, 0.4]),
     (QuadrotorParams(rotor_model=True), Scenario(), [0.3, 0.2, 0.1, 0.4]),
     (ASYMMETRIC, Scenario(substeps=3, reference=(0.1, -0.1, 0.2, 0.5)), None),
-], ids=['pd', 'pid', 'pid-rotors', 'substeps'])
+    (QuadrotorParams(rotor_model=True, torque_input='body'), Scenario(), [0.3, 0.2, 0.1, 0.4]),
+], ids=['pd', 'pid', 'pid-rotors', 'substeps', 'body-torques'])
 def test_fused_rollout_equals_stepwise_simulator_and_controller_bitwise(params, scenario, ki):
     gains = np.vstack([random_gains(15, seed=4), np.zeros(8)])  # zero gains drift away: a diverged drone
     fused = rollout(gains, params, scenario, ki=ki, traces=True)

@@ -32,7 +32,7 @@ def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, m
                      mixer.thrust_coefficient, mixer.torque_coefficient, mixer.arm_length, 1.0 if lag else 0.0,
                      math.exp(-substep / motor_time_constant) if lag else 0.0,
                      math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0,
-                     1.0 if torque_priority else 0.0])
+                     1.0 if torque_priority else 0.0, 1.0 if params.torque_input == 'body' else 0.0])
 
 
 def pack_limits(scenario: Scenario) -> np.ndarray:

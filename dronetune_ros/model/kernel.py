@@ -10,8 +10,8 @@ factors of 1) leaves every operation of the ideal model exactly as it was. Packe
 
 ``P``     mass, g, Ixx, Iyy, Izz, Ax, Ay, Az, l, k, b, w_min, w_max, rotor_on, Ax/m, Ay/m, Az/m,
           1/Ixx, 1/Iyy, 1/Izz, then the mixer's (nominal) k, b, l, motor_lag_on, the motor's
-          decay over one substep and over half of one, and torque_priority: the plant's true
-          values, or the controller's nominal ones
+          decay over one substep and over half of one, torque_priority, and torque_body (tau as
+          body torques: ``torque_input: body``): the plant's true values, or the controller's nominal ones
 ``ref``   phi_d, theta_d, psi_d, z_d (per step in a scenario's reference array)
 ``wind``  air velocity (x, y, z) in m/s, held over a control step
 ``noise`` what the sensors add to phi, theta, psi, dphi, dtheta, dpsi, z, vz at a step
@@ -28,8 +28,8 @@ _OPTS = dict(cache=True, error_model='numpy', nogil=True)
 _INLINE = dict(inline='always', **_OPTS)
 
 #: Length of a packed parameter vector and the indices past the physical block.
-NP = 27
-MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY, MOTOR_DECAY_HALF, TORQUE_PRIORITY = 20, 21, 22, 23, 24, 25, 26
+NP = 28
+MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY, MOTOR_DECAY_HALF, TORQUE_PRIORITY, TORQUE_BODY = range(20, 28)
 #: Noise channels, in the order of a noise row.
 NOISE_CHANNELS = ('phi', 'theta', 'psi', 'dphi', 'dtheta', 'dpsi', 'z', 'vz')
 #: A rotor command is cut on an axis when the limits change it by more than this share of the axis's authority.
@@ -43,7 +43,10 @@ def derivatives(s, u, P, wind):
     Drag acts on the velocity relative to the air, ``wind`` (x, y, z). Angular part:
     J(eta) eta_dd = tau - C(eta, eta_d) eta_d with Luukkonen's (2011) J = W^T I W and Coriolis
     matrix C, whose product C eta_d is multiplied out here (checked against
-    J_dot eta_d - 1/2 d/deta (eta_d^T J eta_d) in the tests).
+    J_dot eta_d - 1/2 d/deta (eta_d^T J eta_d) in the tests). With ``torque_input: euler`` (the
+    paper's, Luukkonen's) tau is that generalised force itself; with ``body`` tau is a torque on the
+    body axes, whose generalised force is W^T tau (virtual work: tau . omega = (W^T tau) . eta_d), so
+    the same equation is the Newton-Euler rigid body I omega_d + omega x I omega = tau.
     """
     ixx, iyy, izz = P[2], P[3], P[4]
     dphi, dth, dpsi = s[9], s[10], s[11]
@@ -63,9 +66,14 @@ def derivatives(s, u, P, wind):
     c2 = -2.0 * mm * dphi * dth + (kk + ixx) * dphi * ct_dpsi + qq * ct_dpsi * st_dpsi
     c3 = (mm * (2.0 * dphi * ct * ct_dpsi - dth * dth * st) + (kk - ixx) * dphi * dth * ct
           - 2.0 * qq * dth * ct * st_dpsi)
-    r1 = u[1] - c1
-    r2 = u[2] - c2
-    r3 = u[3] - c3
+    if P[TORQUE_BODY] != 0.0:
+        r1 = u[1] - c1
+        r2 = cp * u[2] - sp * u[3] - c2
+        r3 = sp * ct * u[2] + cp * ct * u[3] - st * u[1] - c3
+    else:
+        r1 = u[1] - c1
+        r2 = u[2] - c2
+        r3 = u[3] - c3
     # eta_dd = J^-1 r with J^-1 = W^-1 I^-1 W^-T (one division, by cos theta), where
     # W^-1 = [[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi / c_theta, c_phi / c_theta]].
     sec = 1.0 / ct
@@ -384,6 +392,33 @@ def batch_control(measured, refs, per, gains, ki, windup, integ, P, dt, commands
             integ[i, q] = ig[q]
 
 
+@njit(**_INLINE)
+def _delayed(u, queue, step, da, Pc):
+    """The command that reaches the rotors now: ``u`` itself, or the one ``da`` steps old from the
+    ring ``queue`` [da + 1, 4] (which takes ``u``); the nominal hover command before the first one."""
+    if da == 0:
+        return u
+    for q in range(4):
+        queue[step % (da + 1), q] = u[q]
+    return _row4(queue, (step - da) % (da + 1)) if step >= da else (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
+
+
+@njit(**_INLINE)
+def _score(i, s, u, cut, clipped, step, R, dm, lim, obj, want, states, history, acc, status):
+    """Store drone i's state after ``step`` (and in its delay history) and add it to its objectives."""
+    for q in range(12):
+        states[i, q] = s[q]
+        if dm > 0:
+            history[i, (step + 1) % (dm + 1), q] = s[q]
+    prev, iae = objectives.kept(acc[i])
+    alive, prev, iae = objectives.accumulate(s, _row4(R, step + 1), _row4(R, step), lim, step + 1, u, cut, clipped,
+                                             obj, want, acc[i], prev, iae)
+    objectives.keep(acc[i], prev, iae)
+    if not alive:
+        status[i, 0] = 0.0
+        status[i, 1] = step + 1
+
+
 @njit(**_OPTS)
 def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, lim, obj, want, dt, substeps,
                      history, queue, rotor_speeds, acc, status):
@@ -392,29 +427,36 @@ def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, 
         if status[i, 0] == 0.0:
             continue
         j = i % per
-        dm, da = delays[j, 0], delays[j, 1]
         u = _row4(commands, i)
-        if da == 0:
-            act = u
-        else:
-            for q in range(4):
-                queue[i, step % (da + 1), q] = u[q]
-            act = _row4(queue[i], (step - da) % (da + 1)) if step >= da else (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
+        act = _delayed(u, queue[i], step, delays[j, 1], Pc)
         s, w, cut, clipped = plant_step(_row12(states, i), act, plant[j], _row3(wind[j], step), dt, substeps,
                                         _row4(rotor_speeds, i))
-        for q in range(12):
-            states[i, q] = s[q]
-            if dm > 0:
-                history[i, (step + 1) % (dm + 1), q] = s[q]
         for q in range(4):
             rotor_speeds[i, q] = w[q]
-        prev, iae = objectives.kept(acc[i])
-        alive, prev, iae = objectives.accumulate(s, _row4(ref[j], step + 1), _row4(ref[j], step), lim, step + 1, u,
-                                                 cut, clipped, obj, want, acc[i], prev, iae)
-        objectives.keep(acc[i], prev, iae)
-        if not alive:
-            status[i, 0] = 0.0
-            status[i, 1] = step + 1
+        _score(i, s, u, cut, clipped, step, ref[j], delays[j, 0], lim, obj, want, states, history, acc, status)
+
+
+@njit(**_OPTS)
+def batch_delay(commands, step, per, Pc, delays, queue, status, acted):
+    """For a plant of its own (``plants/``): the commands [N, 4] of live drones as they reach the plant
+    after the actuation delay, into ``acted``."""
+    for i in range(commands.shape[0]):
+        if status[i, 0] != 0.0:
+            act = _delayed(_row4(commands, i), queue[i], step, delays[i % per, 1], Pc)
+            for q in range(4):
+                acted[i, q] = act[q]
+
+
+@njit(**_OPTS)
+def batch_score(states, new_states, commands, cut, clipped, step, per, ref, delays, lim, obj, want, history, acc,
+                status):
+    """For a plant of its own: take live drones' states [N, 12] after ``step`` (from ``new_states``), with the
+    commands demanded and what the limits cut ([N, 4], [N]), into the objectives and divergence checks."""
+    for i in range(states.shape[0]):
+        if status[i, 0] != 0.0:
+            j = i % per
+            _score(i, _row12(new_states, i), _row4(commands, i), _row4(cut, i), clipped[i], step, ref[j],
+                   delays[j, 0], lim, obj, want, states, history, acc, status)
 
 
 @njit(**_OPTS)

@@ -26,6 +26,8 @@ CONVENTIONAL_GAINS = np.array([6.0, 1.75, 6.0, 1.75, 6.0, 1.75, 1.5, 2.5])
 GAIN_LOWER = np.zeros(8)
 GAIN_UPPER = np.array([20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0])
 
+#: How the controller's torques act on the body (``QuadrotorParams.torque_input``).
+TORQUE_INPUTS = ('euler', 'body')
 #: ROS parameters that may stand in a ``/**`` block without being ours.
 _ROS_STANDARD_KEYS = frozenset({'use_sim_time'})
 #: Longest episode a scenario may ask for, and most control steps (a sane bound on a run's work).
@@ -84,7 +86,13 @@ def _vector(name: str, value, length: int, check=_finite) -> tuple:
 
 @dataclass(frozen=True)
 class QuadrotorParams:
-    """Rigid-body and actuator constants (SI units)."""
+    """Rigid-body and actuator constants (SI units).
+
+    ``torque_input`` says what the torques of a command are: ``euler`` (the paper's, after
+    Luukkonen) applies them as the generalised forces on the Euler angles; ``body`` as torques about
+    the body axes, the Newton-Euler rigid body that MuJoCo and RotorPy integrate. They differ once
+    the drone is tilted (W(eta) != I): 15-23 % on F_phi and F_psi at the paper's -0.7 rad start.
+    """
 
     mass: float = 0.468
     gravity: float = 9.81
@@ -96,6 +104,7 @@ class QuadrotorParams:
     torque_coefficient: float = 1.140e-7
     rotor_speed_min: float = 0.0
     rotor_speed_max: float = 1000.0
+    torque_input: str = 'euler'
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -113,6 +122,8 @@ class QuadrotorParams:
         if self.rotor_speed_max <= self.rotor_speed_min:
             raise ValueError(f'rotor_speed_max ({self.rotor_speed_max}) must exceed '
                              f'rotor_speed_min ({self.rotor_speed_min})')
+        if self.torque_input not in TORQUE_INPUTS:
+            raise ValueError(f'torque_input must be one of {", ".join(TORQUE_INPUTS)}, got {self.torque_input!r}')
 
 
 @dataclass(frozen=True)
@@ -268,7 +279,7 @@ def with_overrides(scenario: Scenario, **changes) -> Scenario:
 
 
 __all__ = [
-    'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES',
+    'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES', 'TORQUE_INPUTS',
     'CONVENTIONAL_GAINS', 'GAIN_LOWER', 'GAIN_UPPER', 'QuadrotorParams', 'Scenario',
     'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'read_param_file', 'default_params_file',
     'load_config', 'with_overrides',

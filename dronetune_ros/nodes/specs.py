@@ -39,6 +39,7 @@ MODEL_DESCRIPTIONS = {
     'torque_coefficient': 'rotor drag torque coefficient b, N m s^2',
     'rotor_speed_min': 'rotor speed lower limit, rad/s',
     'rotor_speed_max': 'rotor speed upper limit, rad/s',
+    'torque_input': 'what the torques act on: euler (generalised forces on the Euler angles, the paper\'s) or body',
     'dt': 'control period, s (the command is held over each step)',
     'duration': 'episode length, s (a whole number of steps)',
     'substeps': 'RK4 steps per control step',

@@ -68,6 +68,10 @@ def configuration_table(res: Results) -> Table:
         add('plant (Table II)', key, getattr(p, key), stated)
     add('plant', 'rotor_model', str(p.rotor_model).lower(), None,
         'thrust and torques act directly; rotor speeds and their limits are not modelled (the paper models none)')
+    add('plant', 'torque_input', p.torque_input, None,
+        "euler: the torques are Luukkonen's generalised forces on the Euler angles (the paper follows Luukkonen); "
+        'body: torques about the body axes, the Newton-Euler rigid body; 15-23 % apart on F_phi and F_psi at the '
+        "paper's start (docs/plants.md)")
     add('control law', 'PD law', "Luukkonen's", None,
         'torque = I (kp e - kd rate) per angle; thrust = m (g + kp_z e_z - kd_z v_z) / (cos phi cos theta); '
         'the paper takes the conventional gains from Luukkonen but writes no law')
