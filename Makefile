@@ -18,7 +18,9 @@ tune: bootstrap
 simulate: bootstrap
 	$(BIN)/dronetune simulate
 
-test: bootstrap
+# The suite also cross-checks the model against RotorPy and MuJoCo: the plants extra.
+test:
+	@scripts/bootstrap.sh plants
 	$(BIN)/python -m pytest -q -p no:cacheprovider -n 2
 
 bench: bootstrap

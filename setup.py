@@ -24,6 +24,9 @@ setup(
         # real ROS workspace never pulls them.
         'ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         'dev': ['pytest', 'pytest-xdist', 'colcon-common-extensions'],
+        # Independent plants for validation and tuning (dronetune_ros/plants, docs/plants.md); RotorPy
+        # without its torch-based batched extra.
+        'plants': ['rotorpy>=3.0', 'mujoco>=3.1'],
     },
     zip_safe=True,
     maintainer='dronetune_ros developers',
@@ -36,6 +39,12 @@ setup(
             'simulator = dronetune_ros.nodes.simulator:main',
             'controller = dronetune_ros.nodes.controller:main',
             'optimiser = dronetune_ros.nodes.optimiser:main',
+        ],
+        # Plants by name (dronetune_ros/plants/registry.py); a third party's package adds its own here.
+        'dronetune_ros.plants': [
+            'model = dronetune_ros.plants.model:ModelPlant',
+            'mujoco = dronetune_ros.plants.mujoco:MujocoPlant',
+            'rotorpy = dronetune_ros.plants.rotorpy:RotorPyPlant',
         ],
     },
 )

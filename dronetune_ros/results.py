@@ -193,6 +193,37 @@ def read_gains(path: str | Path) -> GainSet:
                    *windup)
 
 
+def read_gain_rows(path: str | Path) -> list:
+    """Every row of a run's ``front.csv`` (or ``evaluations.csv``) as a GainSet labelled ``path#row``.
+
+    Rows carry GAIN_NAMES columns, and KI_NAMES ones for a PID tuning, whose anti-windup is that of the
+    ``best_gains.yaml`` beside the file (the run's). Errors name the file and the column.
+    """
+    path = Path(path)
+    try:
+        columns = read_csv(path)
+    except (OSError, IndexError, UnicodeDecodeError) as err:
+        raise ValueError(f'{path}: cannot read gain sets ({err})') from None
+    missing = [name for name in GAIN_NAMES if name not in columns]
+    if missing:
+        raise ValueError(f'{path}: no {missing[0]} column (expected a front.csv of a run: {", ".join(GAIN_NAMES)}, ...)')
+    names = GAIN_NAMES + tuple(name for name in KI_NAMES if name in columns)
+    for name in names:
+        values = columns[name]
+        if values.dtype.kind != 'f' or not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise ValueError(f'{path}: column {name} must hold numbers >= 0')
+    beside = path.with_name('best_gains.yaml')
+    windup = read_gains(beside) if len(names) > len(GAIN_NAMES) and beside.exists() else None
+    rows = []
+    for r in range(len(columns[GAIN_NAMES[0]])):
+        ki = np.array([columns[n][r] if n in columns else 0.0 for n in KI_NAMES])
+        rows.append(GainSet(f'{path}#{r}', np.array([columns[n][r] for n in GAIN_NAMES]), ki,
+                            *((windup.integral_limit, windup.integral_gate) if windup else ())))
+    if not rows:
+        raise ValueError(f'{path}: no gain sets')
+    return rows
+
+
 #: Version of the checkpoint layout (``checkpoint.npz``), refused when it differs.
 CHECKPOINT_FORMAT = 1
 #: The files whose presence makes a directory hold a run worth keeping.

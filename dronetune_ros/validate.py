@@ -3,7 +3,10 @@
 Per gain set: success rate (no divergence, errors inside the set's envelope and final band),
 per-objective mean / p50 / p95 / worst, rotor saturation and per-axis stability margins; a table
 (or with ``--json`` one object per gain set, a list under ``"results"`` for several), and with
-``--out`` the JSON, the table and box plots.
+``--out`` the JSON, the table and box plots. With ``--plant P`` every gain set flies on the model
+and on plant P (``docs/plants.md``): the table puts their objectives side by side with the rank
+correlation over the gain sets, and the JSON has validate's keys for P's run plus ``"model"`` and
+``"difference"`` per gain set.
 """
 from __future__ import annotations
 
@@ -13,17 +16,23 @@ from pathlib import Path
 from .model.objectives import KINDS
 
 #: Where the episodes run. 'ros' (the simulator and controller nodes owning the set) comes with
-#: the ROS phase of issue 10, beside a ``--plant`` choice; both plug in at ``validate()``.
+#: the ROS phase of issue 10; it plugs in at ``validate()`` as ``--plant`` does.
 BACKENDS = ('inprocess',)
 
 
 def add_arguments(parser) -> None:
+    from .plants import names
     parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional',
-                        help='a controller gains file (a run\'s best_gains.yaml, PD or PID) or "conventional"; '
-                             'repeat for several gain sets')
-    parser.add_argument('--scenarios', required=True, metavar='FILE|nominal',
+                        help='a controller gains file (a run\'s best_gains.yaml, PD or PID), a run\'s front.csv (every '
+                             'row) or "conventional"; repeat for several gain sets')
+    parser.add_argument('--scenarios', default=None, metavar='FILE|nominal',
                         help='parameter file with a /** scenarios block (e.g. config/holdout.yaml), or "nominal" '
-                             '(the paper\'s scenario)')
+                             '(the base scenario alone); default: the --params-file\'s set, else nominal')
+    parser.add_argument('--params-file', default=None, metavar='FILE',
+                        help='parameter file of the model (/**, layered on config/quadrotor.yaml), an optional '
+                             'scenarios block, and the plants\' options (/**/simulator: <plant>: {...})')
+    parser.add_argument('--plant', choices=names(), default=None,
+                        help='also fly every gain set on this plant and compare it with the model')
     parser.add_argument('--n', type=int, default=None, help='number of scenarios drawn (default: the set\'s)')
     parser.add_argument('--seed', type=int, default=None, help='seed of the draws (default: the set\'s)')
     parser.add_argument('--objective', choices=KINDS, default='iae', help='the cost\'s objective kind (default iae)')
@@ -33,27 +42,65 @@ def add_arguments(parser) -> None:
 
 
 def gain_sets(specs) -> list:
-    """``conventional`` or gains files, as GainSets (a bad file raises ValueError naming it)."""
-    from .results import GainSet, read_gains
-    return [GainSet.conventional() if spec == 'conventional' else read_gains(spec) for spec in specs]
+    """``conventional``, gains files or a run's CSV of gain sets, as GainSets (a bad file raises ValueError naming it)."""
+    from .results import GainSet, read_gain_rows, read_gains
+    out = []
+    for spec in specs:
+        if spec == 'conventional':
+            out.append(GainSet.conventional())
+        elif str(spec).endswith('.csv'):
+            out += read_gain_rows(spec)
+        else:
+            out.append(read_gains(spec))
+    return out
+
+
+def scenario_set(args):
+    """The set the gain sets fly: ``--scenarios``, or the ``--params-file``'s (its scenarios block, else its base
+    scenario alone), or the paper's scenario."""
+    from .scenarios import ScenarioSet, load_scenario_set
+    if args.params_file is None:
+        return load_scenario_set(args.scenarios or 'nominal', args.n, args.seed)
+    if args.scenarios not in (None, 'nominal'):
+        raise ValueError(f'--scenarios {args.scenarios} and --params-file {args.params_file} both give the model: '
+                         'put the scenarios block in the --params-file')
+    from .model import read_param_file, split_config
+    from .model.params import default_params_file
+    model = read_param_file(args.params_file).get('/**', {})
+    if 'scenarios' in model and args.scenarios is None:
+        return load_scenario_set(args.params_file, args.n, args.seed)
+    model.pop('scenarios', None)
+    defaults = read_param_file(default_params_file()).get('/**', {}) if default_params_file().exists() else {}
+    if args.n not in (None, 1):
+        raise ValueError(f'the nominal set is one scenario, got --n {args.n}')
+    return ScenarioSet.nominal(*split_config({**defaults, **model}, source=args.params_file))
 
 
 def run(args) -> int:
-    from .scenarios import load_scenario_set
     from .scenarios.validation import boxplots, table, validate
-    scenario_set = load_scenario_set(args.scenarios, args.n, args.seed)   # a bad file stops here
+    chosen = scenario_set(args)   # a bad file stops here
     sets = gain_sets(args.gains)
-    summaries, results = validate(sets, scenario_set, args.objective)
-    document = summaries[0] if len(summaries) == 1 else {'results': summaries}
-    text = table(summaries, scenario_set)
+    if args.plant is not None:
+        from .plants import compare as comparison
+        from .plants.registry import plant_options
+        options = plant_options(args.params_file, args.plant) if args.params_file else {}
+        comparison.check_options(args.plant, comparison.options_table(args.plant), options)   # before any episode
+        full = comparison.compare(sets, chosen, args.plant, options, args.objective)
+        text, figures = comparison.table(full), None
+        document = full if len(sets) > 1 else {**full['results'][0], **{k: v for k, v in full.items() if k != 'results'}}
+    else:
+        summaries, results = validate(sets, chosen, args.objective)
+        document = summaries[0] if len(summaries) == 1 else {'results': summaries}
+        text, figures = table(summaries, chosen), (summaries, results)
     if args.out:
         from .results import RunFiles, atomic_write
         out = Path(args.out)
         files = RunFiles(out)
         files.write_json(out / 'validation.json', document)
         atomic_write(out / 'validation.md', text)
-        cost, objectives = boxplots(summaries, results, args.objective)
-        files.write_figure(out / 'cost.png', cost)
-        files.write_figure(out / 'objectives.png', objectives)
+        if figures:
+            cost, objectives = boxplots(*figures, args.objective)
+            files.write_figure(out / 'cost.png', cost)
+            files.write_figure(out / 'objectives.png', objectives)
     print(json.dumps(document) if args.json else text, end='\n' if args.json else '')
     return 0

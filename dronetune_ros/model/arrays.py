@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kernel
 from .kernel import NOISE_CHANNELS, NP
 from .params import QuadrotorParams, Scenario
 
@@ -33,6 +34,21 @@ def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, m
                      math.exp(-substep / motor_time_constant) if lag else 0.0,
                      math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0,
                      1.0 if torque_priority else 0.0, 1.0 if params.torque_input == 'body' else 0.0])
+
+
+def unpack_params(P: np.ndarray, substep: float) -> dict:
+    """The physical values of a packed vector (a scenario's true plant, for a simulator of its own):
+    mass, gravity, inertia, drag, arm_length, thrust/torque_coefficient, rotor_speed_min/max,
+    rotor_model, motor_time_constant (0: no lag; ``substep`` is the one it was packed for),
+    torque_priority and torque_input."""
+    P = [float(v) for v in P]
+    decay = P[kernel.MOTOR_DECAY]
+    return {'mass': P[0], 'gravity': P[1], 'inertia': tuple(P[2:5]), 'drag': tuple(P[5:8]), 'arm_length': P[8],
+            'thrust_coefficient': P[9], 'torque_coefficient': P[10], 'rotor_speed_min': P[11],
+            'rotor_speed_max': P[12], 'rotor_model': bool(P[13]),
+            'motor_time_constant': -substep / math.log(decay) if P[kernel.MOTOR_LAG] and decay > 0.0 else 0.0,
+            'torque_priority': bool(P[kernel.TORQUE_PRIORITY]),
+            'torque_input': 'body' if P[kernel.TORQUE_BODY] else 'euler'}
 
 
 def pack_limits(scenario: Scenario) -> np.ndarray:

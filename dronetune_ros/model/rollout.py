@@ -224,11 +224,7 @@ class BatchSimulator:
 
         Commands to diverged drones are ignored; after the last step the measurements stay.
         """
-        if self.done:
-            raise RuntimeError('episode is over; call reset()')
-        u = np.ascontiguousarray(commands, dtype=float)
-        if u.shape != (self.n_drones, 4):
-            raise ValueError(f'commands must have shape ({self.n_drones}, 4), got {u.shape}')
+        u = self._commands(commands)
         a, s = self.arrays, self.scenario
         kernel.batch_plant_step(self.states, u, self.step_index, self.per, a.controller, a.plant, a.references,
                                 a.wind, a.delays, a.limits, a.objective, self._want, s.dt, s.substeps, self._history,
@@ -237,6 +233,15 @@ class BatchSimulator:
         if not self.done:
             self._measure()
         return self.measurements
+
+    def _commands(self, commands) -> np.ndarray:
+        """The commands of a step as a contiguous [N, 4] float array, refused after the episode or misshapen."""
+        if self.done:
+            raise RuntimeError('episode is over; call reset()')
+        u = np.ascontiguousarray(commands, dtype=float)
+        if u.shape != (self.n_drones, 4):
+            raise ValueError(f'commands must have shape ({self.n_drones}, 4), got {u.shape}')
+        return u
 
     def _measure(self) -> None:
         a = self.arrays

@@ -91,10 +91,12 @@ class SetEvaluation:
     """Runs gain sets over ``scenario_set``; the scenarios' arrays are built once, on first use.
 
     ``kinds`` limits the objectives computed (None: all, and the success envelope with them).
+    ``rollout`` flies the episodes (``model.rollout``'s signature with ``scenarios=``): the model by
+    default, or another plant (``plants.plant_rollout`` with its name).
     """
 
-    def __init__(self, scenario_set: ScenarioSet, kinds=None, chunk: int = CHUNK):
-        self.scenario_set, self.chunk = scenario_set, int(chunk)
+    def __init__(self, scenario_set: ScenarioSet, kinds=None, chunk: int = CHUNK, rollout=rollout):
+        self.scenario_set, self.chunk, self._rollout = scenario_set, int(chunk), rollout
         self.kinds = None if kinds is None else tuple(kinds)
         self._arrays = None
 
@@ -110,8 +112,8 @@ class SetEvaluation:
         c = len(gains)
         parts = []
         for arrays in self.arrays():
-            r = rollout(gains, ki=ki, integral_limit=integral_limit, integral_gate=integral_gate, scenarios=arrays,
-                        kinds='all' if self.kinds is None else self.kinds)
+            r = self._rollout(gains, ki=ki, integral_limit=integral_limit, integral_gate=integral_gate,
+                              scenarios=arrays, kinds='all' if self.kinds is None else self.kinds)
             s = len(arrays)
             parts.append((r.metrics.reshape(c, s, *r.metrics.shape[1:]), r.saturation.reshape(c, s),
                           r.diverged.reshape(c, s), r.divergence_time.reshape(c, s)))

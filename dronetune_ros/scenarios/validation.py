@@ -21,14 +21,16 @@ def _plain(value):
     return value
 
 
-def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae') -> tuple:
+def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', rollout=None) -> tuple:
     """Every gain set (``results.GainSet``) in every scenario: (one summary per gain set, the SetResults).
+
+    ``rollout`` flies the episodes on another plant (see ``SetEvaluation``; default the model).
 
     A summary is ``{"gains": label, "episodes", "success_rate", "diverged", "objective", "cost":
     {mean, p50, p95, worst}, "objectives": {kind: {axis: {...}}}, "saturation": {...}, "margins":
     {axis: {...}}}``.
     """
-    evaluation = SetEvaluation(scenario_set)
+    evaluation = SetEvaluation(scenario_set) if rollout is None else SetEvaluation(scenario_set, rollout=rollout)
     conditions = loop_conditions(scenario_set)
     summaries, results = [], []
     for g in gain_sets:
