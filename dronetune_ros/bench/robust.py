@@ -80,7 +80,7 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
         runs = []
         for _ in range(repeats):   # the whole tuning, best of the repeats (each run is the same)
             start = time.perf_counter()
-            tuning = Tuning(settings)
+            tuning = Tuning(settings, overwrite=True)   # each repeat is the same run, written again
             outcome = tuning.run()
             runs.append((tuning.seconds['run'], tuning.seconds['evaluation'], time.perf_counter() - start))
         run_s, evaluation_s, wall = min(runs)
