@@ -28,3 +28,5 @@ bench: bootstrap
 	$(BIN)/dronetune bench moo
 	$(BIN)/dronetune bench ros
 	$(BIN)/dronetune bench robust
+	@scripts/bootstrap.sh plants
+	$(BIN)/dronetune bench plants

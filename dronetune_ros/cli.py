@@ -24,6 +24,7 @@ BENCHMARKS = (
     ('moo', 'dronetune_ros.bench.moo', "our algorithms beside pymoo's and the baselines at equal budgets"),
     ('ros', 'dronetune_ros.bench.ros', 'the paper run through three ROS processes vs in-process'),
     ('robust', 'dronetune_ros.bench.robust', 'robust evaluation speed vs one scenario, and the robust tuning'),
+    ('plants', 'dronetune_ros.bench.plants', "each plant's drone-seconds per second; gain sets on RotorPy with aero on"),
 )
 
 
