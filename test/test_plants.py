@@ -245,3 +245,19 @@ def test_validate_refuses_bad_plant_options_before_flying(tmp_path, capsys):
     code = cli.main(['validate', '--plant', 'mujoco', '--params-file', str(CHECK), '--scenarios',
                      str(ROOT / 'config' / 'holdout.yaml'), '--gains', 'conventional'])
     assert code == 2 and 'both give the model' in capsys.readouterr()[1]
+    front = tmp_path / 'front.csv'
+    front.write_text('kp_phi,kd_phi\n1.0,2.0\n')
+    code = cli.main(['validate', '--plant', 'mujoco', '--gains', str(front)])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == '' and f'{front}: no kp_theta column' in err
+
+
+def test_bench_plants_rescores_gains_on_rotorpy_with_its_physics_in_both_conventions():
+    from dronetune_ros.bench.plants import rescore
+    cases = rescore(['conventional'])
+    assert [(c['set'], c['torque_input']) for c in cases] == [('paper scenario', 'euler'), ('paper scenario', 'body')]
+    assert all(c['plant'] == 'rotorpy' and c['options']['aero'] and c['options']['motor_lag'] for c in cases)
+    models = [c['results'][0]['model']['cost']['mean'] for c in cases]
+    assert models[0] == rollout(CONVENTIONAL_GAINS).cost[0] and models[1] == rollout(
+        CONVENTIONAL_GAINS, QuadrotorParams(torque_input='body')).cost[0]
+    assert all(0.0 < abs(c['results'][0]['difference']['cost']) < 0.5 for c in cases)

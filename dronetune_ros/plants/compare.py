@@ -24,7 +24,7 @@ def compare(gain_sets, scenario_set, plant: str, options: dict | None = None, ob
     (the model's run) and ``"difference"`` (plant / model - 1 of the mean cost and of each axis's mean
     objective)."""
     model, _ = validate(gain_sets, scenario_set, objective)
-    flown, results = validate(gain_sets, scenario_set, objective, rollout=partial(plant_rollout, plant, options=options))
+    flown, _ = validate(gain_sets, scenario_set, objective, rollout=partial(plant_rollout, plant, options=options))
     rows = []
     for m, p in zip(model, flown):
         difference = {'cost': _relative(p['cost']['mean'], m['cost']['mean'])}

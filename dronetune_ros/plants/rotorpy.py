@@ -33,6 +33,11 @@ from .protocol import Option
 HUMMINGBIRD_AERO = {'c_Dx': 0.5e-2, 'c_Dy': 0.5e-2, 'c_Dz': 1e-2, 'k_h': 3.39e-3, 'tau_m': 0.005}
 
 
+def hover_speed(p: dict) -> float:
+    """The rotor speed that holds a drone of true parameters ``p`` (``unpack_params``) in the air, rad/s."""
+    return math.sqrt(p['mass'] * p['gravity'] / (4.0 * p['thrust_coefficient']))
+
+
 class RotorPyPlant(ExternalPlant):
     """RotorPy multirotors; a scenario's true mass, inertia, rotor constants and drag factors are its vehicle's."""
 
@@ -55,7 +60,11 @@ class RotorPyPlant(ExternalPlant):
 
     def _build(self) -> None:
         o = self.options
-        self._vehicles = [self._vehicle(self.true_params(j)) for j in range(self.per)]
+        plants = [self.true_params(j) for j in range(self.per)]
+        self._vehicles = [self._vehicle(p) for p in plants]
+        #: Per scenario: the rotor speed of a hover (within the limits), where the episode starts.
+        self._hover = [min(max(hover_speed(p), v.rotor_speed_min), v.rotor_speed_max)
+                       for p, v in zip(plants, self._vehicles)]
         self._body = np.array([self.true_params(j)['torque_input'] == 'body' for j in self.scenario_of])
         self._substeps = self.scenario.substeps
         self._integrator = {'method': 'RK45', 'rtol': o['rtol'], 'atol': o['atol']}
@@ -65,7 +74,7 @@ class RotorPyPlant(ExternalPlant):
     def _vehicle(self, p: dict) -> Multirotor:
         """A RotorPy multirotor with the paper's constants (a scenario's true ones) in the "+" layout."""
         o, l, k = self.options, p['arm_length'], p['thrust_coefficient']
-        hover = math.sqrt(p['mass'] * p['gravity'] / (4.0 * k))
+        hover = hover_speed(p)
         limits = (p['rotor_speed_min'], p['rotor_speed_max']) if p['rotor_model'] else (0.0, math.inf)
         nominal = self.arrays.params.drag
         factors = [d / n if n > 0 else 1.0 for d, n in zip(p['drag'], nominal)]
@@ -83,16 +92,13 @@ class RotorPyPlant(ExternalPlant):
             'tau_m': p['motor_time_constant'] or o['motor_time_constant'],
             'rotor_speed_min': limits[0], 'rotor_speed_max': limits[1], 'motor_noise_std': 0.0,
         }
-        vehicle = Multirotor(params, control_abstraction='cmd_ctbm', aero=bool(o['aero']))
-        vehicle.gravity_hover = hover
-        return vehicle
+        return Multirotor(params, control_abstraction='cmd_ctbm', aero=bool(o['aero']))
 
     def _start(self) -> None:
         p, v, q, w = frames.rigid_body(self.states)
         self._rotorpy = []
         for i, j in enumerate(self.scenario_of):
-            vehicle = self._vehicles[j]
-            hover = np.full(4, min(max(vehicle.gravity_hover, vehicle.rotor_speed_min), vehicle.rotor_speed_max))
+            hover = np.full(4, self._hover[j])
             self._rotorpy.append({'x': p[i], 'v': v[i], 'q': q[i], 'w': w[i], 'wind': np.zeros(3),
                                   'rotor_speeds': hover})
             self.rotor_speeds[i] = hover
@@ -111,7 +117,7 @@ class RotorPyPlant(ExternalPlant):
                 wanted = vehicle.get_cmd_motor_speeds(state, control)
                 speeds = np.clip(wanted, vehicle.rotor_speed_min, vehicle.rotor_speed_max)
                 if sub == 0:
-                    self._saturation(i, vehicle, control, wanted, speeds)
+                    self._saturation(i, vehicle, self._hover[i % self.per], control, wanted, speeds)
                 if not lag:
                     state['rotor_speeds'] = speeds   # the speed derivative (cmd - speed) / tau_m is then 0
                 state = vehicle.step(state, control, h)
@@ -122,14 +128,14 @@ class RotorPyPlant(ExternalPlant):
                                          [self.states[i, 8]])[0]
         return out
 
-    def _saturation(self, i, vehicle, control, wanted, speeds) -> None:
-        """Whether RotorPy's rotor limits cut drone i's command, and on which axes (phi, theta, psi, z)."""
+    def _saturation(self, i, vehicle, hover, control, wanted, speeds) -> None:
+        """Whether RotorPy's rotor limits cut drone i's command, and on which axes (phi, theta, psi, z): where
+        the clipped speeds' thrust and moments miss the demanded ones by more than a rounding error."""
         self.clipped[i] = bool(np.any(speeds != wanted))
         if not self.clipped[i]:
             self.cut[i] = 0.0
             return
         demanded = np.concatenate([[control['cmd_thrust']], control['cmd_moment']])
         given = vehicle.f_to_TM @ (vehicle.k_eta * speeds ** 2)
-        scale = vehicle.k_eta * max(vehicle.rotor_speed_max if math.isfinite(vehicle.rotor_speed_max) else
-                                    2.0 * vehicle.gravity_hover, 1.0) ** 2
-        self.cut[i] = (np.abs(given - demanded)[[1, 2, 3, 0]] > 1e-9 * scale).astype(float)
+        top = vehicle.rotor_speed_max if math.isfinite(vehicle.rotor_speed_max) else 2.0 * hover
+        self.cut[i] = (np.abs(given - demanded)[[1, 2, 3, 0]] > 1e-9 * vehicle.k_eta * top * top).astype(float)
