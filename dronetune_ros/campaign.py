@@ -15,17 +15,24 @@ import numpy as np
 from .run import Outcome, Tuning
 
 
+def _evaluation(s) -> tuple:
+    """What the evaluation of a run's candidates depends on (the same for every run of a campaign)."""
+    return (s.params, s.scenario, s.scenario_set.describe(), s.objective, s.aggregate, s.cvar_alpha, s.tune_integral,
+            s.integral_limit, s.integral_gate)
+
+
 class Campaign:
     """The runs ``tunings`` (sharing one model and scenario, and the same evaluator) side by side."""
 
     def __init__(self, tunings: list[Tuning]):
         if not tunings:
             raise ValueError('a campaign needs at least one run')
-        first = tunings[0].settings
+        first = _evaluation(tunings[0].settings)
         for tuning in tunings[1:]:
-            if (tuning.settings.params, tuning.settings.scenario) != (first.params, first.scenario):
-                raise ValueError(f'run {tuning.settings.run_id} simulates another model or scenario than '
-                                 f'{first.run_id}: a campaign evaluates all its runs in one batch')
+            if _evaluation(tuning.settings) != first:
+                raise ValueError(f'run {tuning.settings.run_id} is evaluated otherwise than {tunings[0].settings.run_id} '
+                                 '(model, scenarios, objective, aggregation or anti-windup): a campaign evaluates all '
+                                 'its runs in one batch')
         ids = [t.settings.run_id for t in tunings]
         if len(set(ids)) != len(ids):
             raise ValueError(f'two runs of the campaign share a run directory: {sorted(ids)}')

@@ -112,8 +112,11 @@ def parameter_file(blocks: dict, comment: str = '') -> str:
 
 
 def ros_value(value):
-    """A parameter value as ROS types it: tuples and arrays as lists of floats, numpy scalars as Python."""
+    """A parameter value as ROS types it: tuples and arrays of numbers as lists of floats (of strings or
+    booleans as lists of them), numpy scalars as Python."""
     if isinstance(value, (tuple, list, np.ndarray, array.array)):
+        if len(value) and all(isinstance(v, (str, bool, np.bool_)) for v in value):
+            return [v if isinstance(v, str) else bool(v) for v in value]
         return [float(v) for v in value]
     if isinstance(value, np.bool_):
         return bool(value)

@@ -176,11 +176,12 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     specs.check_block('optimiser', optimiser, specs.optimiser_table(algorithm), specs.check_optimiser)
     model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
+    scenarios = optimiser.get('scenarios', {})
     seed, count = optimiser.get('seed', specs.OPTIMISER['seed'].default), optimiser.get('runs', 1)
     if count > 1 and optimiser.get('run_id'):
         raise ValueError(f"optimiser: 'run_id' names one run; with {count} runs leave it empty")
     return [TuningSettings.from_parameters({**optimiser, 'output_dir': str(out), 'seed': seed + i}, params, scenario,
-                                           namespace=namespace) for i in range(count)]
+                                           scenarios=scenarios, namespace=namespace) for i in range(count)]
 
 
 def check_namespace(namespace: str | None) -> str:

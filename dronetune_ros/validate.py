@@ -12,9 +12,9 @@ from pathlib import Path
 
 from .model.objectives import KINDS
 
-#: Where the episodes run. 'ros' (the simulator and controller nodes owning the set) comes with
-#: the ROS phase of issue 10, beside a ``--plant`` choice; both plug in at ``validate()``.
-BACKENDS = ('inprocess',)
+#: Where the episodes run: in this process, or on a simulator node (owning the set and its
+#: disturbances) and a controller node started for the validation.
+BACKENDS = ('inprocess', 'ros')
 
 
 def add_arguments(parser) -> None:
@@ -43,7 +43,13 @@ def run(args) -> int:
     from .scenarios.validation import boxplots, table, validate
     scenario_set = load_scenario_set(args.scenarios, args.n, args.seed)   # a bad file stops here
     sets = gain_sets(args.gains)
-    summaries, results = validate(sets, scenario_set, args.objective)
+    if args.backend == 'ros':
+        from .nodes.ros_evaluator import ros_backend
+        with ros_backend(scenario_set.params, scenario_set.base, batch_size=1, scenario_set=scenario_set,
+                         objectives='all') as evaluation:
+            summaries, results = validate(sets, scenario_set, args.objective, evaluation)
+    else:
+        summaries, results = validate(sets, scenario_set, args.objective)
     document = summaries[0] if len(summaries) == 1 else {'results': summaries}
     text = table(summaries, scenario_set)
     if args.out:

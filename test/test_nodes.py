@@ -21,7 +21,7 @@ from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, mo
 
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, BatchController, QuadrotorParams,
                                  Scenario, rollout)
-from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack, unpack
+from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack, result_fields, unpack
 from dronetune_ros.nodes.processes import node_command
 from dronetune_ros.nodes.ros_evaluator import RosEvaluator, ros_backend
 from dronetune_ros.nodes.runtime import Spinner
@@ -70,6 +70,8 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
     while answered < scenario.steps:
         p.spin_until(lambda: states, what=f'state {answered}')
         (episode, step), x = unpack(states.pop(0), STATE, 3)
+        x, setpoints = x[:, :12], x[:, 12:]
+        assert np.array_equal(setpoints, np.tile(scenario.reference, (3, 1)))
         if step < answered:
             continue  # a state sent again while we were slow
         assert episode == started
@@ -82,10 +84,11 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
         answered, last = answered + 1, x
     p.spin_until(lambda: results, what='the episode result')
     header, values = unpack(results[-1], RESULT, 3)
+    metrics, _, diverged, _ = result_fields(values)
     expected = rollout(gains, params, scenario)
     assert header.tolist() == [started, simulator_id, me, gain_set]
-    assert np.array_equal(values[:, :4], expected.objectives)  # bit for bit, stale NaNs never applied
-    assert np.array_equal(values[:, 4], expected.diverged)
+    assert np.array_equal(metrics[:, 0], expected.objectives)  # bit for bit, stale NaNs never applied
+    assert np.array_equal(diverged, expected.diverged)
     p.spin_until(lambda: clocks and odoms, what='clock and odometry')
     assert clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec == (scenario.steps - 1) * 10_000_000
     position = odoms[-1].pose.pose.position
@@ -97,11 +100,11 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
     results.clear()
     p.spin_until(lambda: states, what='the first state of the second episode')
     (episode, step), x = unpack(states[0], STATE, 3)
-    commands.publish(pack(COMMAND, [episode, step, me, gain_set], law.compute(x)))
-    commands.publish(pack(COMMAND, [episode, step, me + 1, gain_set], law.compute(x)))
+    commands.publish(pack(COMMAND, [episode, step, me, gain_set], law.compute(x[:, :12])))
+    commands.publish(pack(COMMAND, [episode, step, me + 1, gain_set], law.compute(x[:, :12])))
     p.spin_until(lambda: results, what='the aborted episode')
     header, values = unpack(results[-1], RESULT)
-    assert header[0] == second and values.shape == (0, 5)
+    assert header[0] == second and values.shape == (0, RESULT.width)
 
 
 def test_controller_loads_best_gains_and_refuses_bad_ones_keeping_the_old(tmp_path, processes, probe):
@@ -137,7 +140,8 @@ def test_controller_loads_best_gains_and_refuses_bad_ones_keeping_the_old(tmp_pa
     p.spin_until(lambda: states.get_subscription_count() > 0, what='the controller to subscribe')
     x = np.repeat(scenario.initial_state()[None, :], 3, axis=0) + np.linspace(0.0, 0.1, 36).reshape(3, 12)
     # sent again until answered: the controller says nothing while it checks its namespace
-    p.spin_until(lambda: got or states.publish(pack(STATE, [9, 0], x)), what='a command')
+    batch = np.hstack([x, np.tile(scenario.reference, (3, 1))])  # measured states, then setpoints
+    p.spin_until(lambda: got or states.publish(pack(STATE, [9, 0], batch)), what='a command')
     header, command = unpack(got[0], COMMAND, 3)
     controller_id = p.call(get, GetParameters.Request(names=['instance_id'])).values[0].double_value
     assert header.tolist() == [9.0, 0.0, controller_id, 0.0]  # gains set by hand: gain set 0

@@ -5,24 +5,36 @@ import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
 
-from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, random_id, unpack
+from dronetune_ros.model import CONVENTIONAL_GAINS, rollout
+from dronetune_ros.nodes.messages import (COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, random_id, result_fields,
+                                          result_rows, unpack)
 
 
 def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
     box = Outbox(STATE, 3)
-    states = np.arange(36.0).reshape(3, 12)
+    states = np.arange(48.0).reshape(3, 16)
     box.header[:] = (7, 42)
     box.values[:] = states
     msg = box.msg
-    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [('drone', 3, 36), ('state', 12, 12)]
-    assert msg.layout.data_offset == 2 and len(msg.data) == 38
+    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [('drone', 3, 48),
+                                                                     ('measurement_setpoint', 16, 16)]
+    assert msg.layout.data_offset == 2 and len(msg.data) == 50
     header, values = unpack(msg, STATE, 3)
     assert header.tolist() == [7.0, 42.0] and np.array_equal(values, states)
 
 
 def test_results_with_no_rows_mean_an_aborted_episode():
-    header, values = unpack(pack(RESULT, [5, 6, 7, 8], np.empty((0, 5))), RESULT)
-    assert header.tolist() == [5.0, 6.0, 7.0, 8.0] and values.shape == (0, 5)
+    header, values = unpack(pack(RESULT, [5, 6, 7, 8], np.empty((0, RESULT.width))), RESULT)
+    assert header.tolist() == [5.0, 6.0, 7.0, 8.0] and values.shape == (0, RESULT.width)
+
+
+def test_results_carry_every_metric_of_a_rollout_and_read_back_exactly():
+    result = rollout(np.array([CONVENTIONAL_GAINS, CONVENTIONAL_GAINS * 3]), kinds='all')
+    header, values = unpack(pack(RESULT, [1, 2, 3, 4], result_rows(result)), RESULT, 2)
+    metrics, saturation, diverged, divergence_time = result_fields(values)
+    assert np.array_equal(metrics, result.metrics) and np.array_equal(saturation, result.saturation)
+    assert np.array_equal(diverged, result.diverged)
+    assert np.array_equal(divergence_time, result.divergence_time, equal_nan=True)
 
 
 def test_ids_are_exact_in_a_float64_header_and_do_not_repeat():

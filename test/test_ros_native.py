@@ -95,7 +95,7 @@ def test_the_population_is_published_as_poses_and_markers_of_the_models_states(t
     last = markers[-1].markers
     assert len(last) == 5 and {m.header.frame_id for m in last} == {'odom'}
     assert all(0.0 <= m.color.r <= 1.0 and m.color.a > 0 for m in last)
-    assert unpack(samples[-1], STATE, 5)[1].shape == (5, 12)
+    assert unpack(samples[-1], STATE, 5)[1].shape == (5, 16)
     assert not root_clocks  # in a namespace the tuning keeps its own clock
 
 
@@ -125,7 +125,8 @@ def test_record_writes_a_rosbag2_bag_of_each_generations_best_episode(tmp_path):
             if number == (scenario.steps + 1) + 10:  # generation 1, step 10
                 msg = reader.deserialize(raw, connection.msgtype)
                 assert list(msg.data[:2]) == [1.0, 10.0]
-                assert np.array_equal(msg.data[2:], want.states[1, 10])
+                assert np.array_equal(msg.data[2:14], want.states[1, 10])
+                assert np.array_equal(msg.data[14:], scenario.reference)
                 assert stamp == round(((scenario.steps + 1) + 10) * scenario.dt * 1e9)
                 break
         else:

@@ -108,11 +108,13 @@ def test_a_non_finite_state_never_enters_the_controller(tmp_path, processes, pro
     x = np.repeat(scenario.initial_state()[None, :], 2, axis=0)
     poisoned = x.copy()
     poisoned[1, 7] = math.nan
+    setpoints = np.tile(scenario.reference, (2, 1))
     law = BatchController(params, scenario, np.repeat(CONVENTIONAL_GAINS[None, :], 2, axis=0))  # never given the NaN
     for step, batch in enumerate((x, poisoned, x)):
         count = len(got)
         # Sent again until answered: the controller may ignore states while it checks its namespace.
-        p.spin_until(lambda: len(got) > count or states.publish(pack(STATE, [11, step], batch)), 30, f'command {step}')
+        message = pack(STATE, [11, step], np.hstack([batch, setpoints]))
+        p.spin_until(lambda: len(got) > count or states.publish(message), 30, f'command {step}')
         header, command = unpack(got[-1], COMMAND, 2)
         assert header[:2].tolist() == [11.0, float(step)]
         expected = law.compute(x)
@@ -182,14 +184,17 @@ def test_resume_from_the_data_only_checkpoint_is_bit_identical(tmp_path, process
 
 #: A valid new value for every writable parameter of every node (the test fails if a node has more).
 WRITABLE = {
-    'simulator': {'command_timeout': 2.0, 'realtime_factor': 1.0, 'visualization_rate': 5.0, 'use_sim_time': False},
-    'controller': {**{name: [7.0] for name in GAIN_NAMES + KI_NAMES}, 'gains_id': 5.0, 'use_sim_time': False},
+    'simulator': {'command_timeout': 2.0, 'realtime_factor': 1.0, 'visualization_rate': 5.0, 'objectives': 'all',
+                  'use_sim_time': False},
+    'controller': {**{name: [7.0] for name in GAIN_NAMES + KI_NAMES}, 'integral_limit': [1.0, 2.0, 3.0, 4.0],
+                   'integral_gate': [0.5, 0.5, 0.5, 0.2], 'gains_id': 5.0, 'use_sim_time': False},
     'optimiser': {'use_sim_time': False},
 }
 
 
 def _value(msg):
     return {ParameterType.PARAMETER_DOUBLE: lambda: msg.double_value, ParameterType.PARAMETER_BOOL: lambda: msg.bool_value,
+            ParameterType.PARAMETER_STRING: lambda: msg.string_value,
             ParameterType.PARAMETER_DOUBLE_ARRAY: lambda: list(msg.double_array_value)}[msg.type]()
 
 

@@ -1,10 +1,12 @@
 """The controller node: the batched PD/PID law between ``simulator/state`` and ``controller/command``.
 
-Each state ``[episode_id, step]`` + states [N, 12] is answered by a command
+Each state ``[episode_id, step]`` + [N, 16] (measured state and setpoints per drone) is answered by a command
 ``[episode_id, step, controller_id, gains_id]`` with (T, tau_phi, tau_theta, tau_psi) per drone. The
-gains are ROS parameters (double arrays: one value for every drone, or one per drone), checked in an
-on-set callback that refuses non-finite, negative or wrongly sized values with a reason and keeps
-the old gains. ``gains_id`` names the gain set (the optimiser sets it with every batch; a change of
+gains are ROS parameters (double arrays: one value for every candidate, or one per candidate of the
+batch; each candidate's gains fly the S drones of its scenarios), with the anti-windup
+(``integral_limit``, ``integral_gate``), checked in an on-set callback that refuses non-finite,
+negative or wrongly sized values with a reason and keeps the old gains. The law uses the nominal
+model only: a real controller does not know the true mass. ``gains_id`` names the gain set (the optimiser sets it with every batch; a change of
 gains without it sets it to 0). New gains take effect at the next episode's step 0, so an episode
 never mixes two gain sets.
 """
@@ -25,7 +27,7 @@ from .messages import COMMAND, STATE, Outbox, unpack
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
 from .simulator import LOCKSTEP_QOS
-from .specs import CONTROLLER, check_controller, gain_error
+from .specs import CONTROLLER, WINDUP_NAMES, check_controller, gain_error, windup_error
 
 #: Seconds without a state after which the node goes back to spinning its executor only.
 IDLE_AFTER = 0.5
@@ -38,20 +40,22 @@ class ControllerNode(Node):
     def __init__(self, argv=()):
         super().__init__('controller')
         prefer_command_line(self, argv)
-        self.params, self.scenario = declare_model(self)
+        self.params, self.scenario, scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, CONTROLLER)
         reject_unknown(self)
         check_controller(values)
-        self.batch_size = values['batch_size']
-        self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES))
-        self.law.compute(np.zeros((self.batch_size, 12)))  # compile or load the kernel now
+        self.batch_size, self.repeat = values['batch_size'], len(scenario_set)
+        self.n_drones = self.batch_size * self.repeat
+        self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
+                                   repeat=self.repeat, **self._windup())
+        self.law.compute(np.zeros((self.n_drones, 12)))  # compile or load the kernel now
         self.gains_id = self.get_parameter('gains_id').value
         self._pending = False  # gains set since the current episode began
         self.add_pre_set_parameters_callback(self._name_gain_set)
         self.add_on_set_parameters_callback(self._check_gains)
         self.add_post_set_parameters_callback(self._note_gains)
-        self._out = Outbox(COMMAND, self.batch_size)
+        self._out = Outbox(COMMAND, self.n_drones)
         self._pub = self.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
         self._sub = self.create_subscription(Float64MultiArray, 'simulator/state', self._on_state, LOCKSTEP_QOS)
         self.guard = NamespaceGuard(self, 'controller', 'controller/command')
@@ -60,8 +64,11 @@ class ControllerNode(Node):
         self._last_step = self.scenario.steps - 1
         self.established = False           # has answered a whole episode
         self.foreign_states = 0
-        self.get_logger().info(f'{self.batch_size} drones; gains of drone 0: '
+        self.get_logger().info(f'{self.batch_size} candidates x {self.repeat} scenarios; gains of candidate 0: '
                                + ', '.join(f'{n} {v:g}' for n, v in zip(GAIN_NAMES, self.law.gains[0])))
+
+    def _windup(self) -> dict:
+        return {name: self.get_parameter(name).value for name in WINDUP_NAMES}
 
     def _matrix(self, names) -> np.ndarray:
         return np.column_stack([np.broadcast_to(np.asarray(self.get_parameter(n).value, dtype=float),
@@ -71,7 +78,7 @@ class ControllerNode(Node):
     def _name_gain_set(parameters):
         """Gains set without a ``gains_id`` are a gain set of nobody's: their id is 0."""
         names = {p.name for p in parameters}
-        if names & set(GAIN_PARAMETERS) and 'gains_id' not in names:
+        if names & set(GAIN_PARAMETERS + WINDUP_NAMES) and 'gains_id' not in names:
             parameters = [*parameters, Parameter('gains_id', value=0.0)]
         return parameters
 
@@ -79,6 +86,8 @@ class ControllerNode(Node):
         for p in parameters:
             if p.name in GAIN_PARAMETERS:
                 reason = gain_error(p.name, p.value, self.batch_size)
+            elif p.name in WINDUP_NAMES:
+                reason = windup_error(p.name, p.value)
             elif p.name == 'gains_id':
                 ok = isinstance(p.value, float) and math.isfinite(p.value) and p.value >= 0 and p.value == int(p.value)
                 reason = None if ok else f'gains_id = {p.value!r}: must be a whole number >= 0'
@@ -90,13 +99,13 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     def _note_gains(self, parameters) -> None:
-        if any(p.name in GAIN_PARAMETERS or p.name == 'gains_id' for p in parameters):
+        if any(p.name in (*GAIN_PARAMETERS, *WINDUP_NAMES, 'gains_id') for p in parameters):
             self._pending = True
 
     def _start_episode(self) -> None:
         """Step 0: the gains set since the last episode take effect; integrators start from zero."""
         if self._pending:
-            self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES))
+            self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES), **self._windup())
             self.gains_id = self.get_parameter('gains_id').value
             self._pending = False
         else:
@@ -106,7 +115,7 @@ class ControllerNode(Node):
         if not self.guard.settled:
             return  # not a word before the namespace is known to be ours
         try:
-            header, states = unpack(msg, STATE, self.batch_size)
+            header, states = unpack(msg, STATE, self.n_drones)
         except ValueError as err:
             self.get_logger().warning(f'ignoring a state batch: {err}', throttle_duration_sec=5.0)
             return
@@ -119,7 +128,7 @@ class ControllerNode(Node):
                 self.get_logger().warning(f'ignoring states of episode {episode:.0f} (step {step:.0f}) whose start '
                                           'this controller did not see', throttle_duration_sec=5.0)
                 return
-            self._out.values[:] = self.law.compute(states)
+            self._out.values[:] = self.law.compute(states[:, :12], states[:, 12:])
             self._out.header[:] = (episode, step, self.instance_id, self.gains_id)
             self._last = (episode, step)
         self._pub.publish(self._out.msg)

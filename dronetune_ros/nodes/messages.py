@@ -3,12 +3,15 @@
 A batch message has two labelled dimensions, (rows, columns), and ``layout.data_offset`` header
 values in front of the row-major array:
 
-- states ``[episode_id, step]``;
+- states ``[episode_id, step]``: per drone what its controller may know, the measured state (12 values,
+  noise and delay of its scenario included) and the setpoints ``phi_d theta_d psi_d z_d`` of the step;
 - commands ``[episode_id, step, controller_id, gains_id]``: the state's pair echoed, the id of the
   controller process that computed them and the id of the gain set it used;
 - episode results ``[episode_id, simulator_id, controller_id, gains_id]``: who ran the episode with
-  which gains (the optimiser accepts a result only if all four are the ones it expects);
-- the optimiser's front ``[generation]``.
+  which gains (the optimiser accepts a result only if all four are the ones it expects); per drone
+  every metric row of ``model.objectives.ROW_NAMES`` (4 axes each; the kinds the simulator was not
+  asked for are NaN), the rotor-saturation share, the diverged flag and the divergence time (NaN);
+- the optimiser's front ``[generation]``: per point its gains (8, or 12 with the integral gains) and 4 objectives.
 
 Ids are random integers below 2**52 from :func:`random_id`, exact in a float64 header and
 unguessable for anyone who does not read the topics (see docs/ros.md, "Threat model and faults").
@@ -23,6 +26,8 @@ from typing import NamedTuple
 import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ..model.objectives import ROWS
+
 
 class Layout(NamedTuple):
     """Labels of the two dimensions, the row width and the header length of a batch message."""
@@ -33,10 +38,28 @@ class Layout(NamedTuple):
     header: int
 
 
-STATE = Layout('drone', 'state', 12, 2)
+STATE = Layout('drone', 'measurement_setpoint', 16, 2)   # 12 measured, 4 setpoints
 COMMAND = Layout('drone', 'command', 4, 4)
-RESULT = Layout('drone', 'objective', 5, 4)        # F_phi F_theta F_psi F_z diverged
-FRONT = Layout('point', 'gains_objectives', 12, 1)  # 8 gains, 4 objectives
+RESULT = Layout('drone', 'result', ROWS * 4 + 3, 4)       # metrics, saturation, diverged, divergence time
+
+
+def front_layout(n_var: int) -> Layout:
+    """The optimiser's front: ``n_var`` gains (8, or 12 with the integral gains), then 4 objectives."""
+    return Layout('point', 'gains_objectives', n_var + 4, 1)
+
+
+def result_rows(result) -> np.ndarray:
+    """A RolloutResult as RESULT rows [N, width]."""
+    n = len(result.diverged)
+    return np.column_stack([result.metrics.reshape(n, ROWS * 4), result.saturation, result.diverged,
+                            result.divergence_time])
+
+
+def result_fields(values: np.ndarray) -> tuple:
+    """RESULT rows [N, width] as (metrics [N, ROWS, 4], saturation [N], diverged [N], divergence_time [N])."""
+    values = np.asarray(values, dtype=float)
+    return (values[:, :ROWS * 4].reshape(-1, ROWS, 4), values[:, -3].copy(), values[:, -2] != 0.0,
+            values[:, -1].copy())
 
 
 def random_id() -> float:

@@ -21,7 +21,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ..campaign import Campaign
 from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds
-from .messages import FRONT, pack
+from .messages import front_layout, pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
 from .runtime import NamespaceGuard, Spinner, run_node
@@ -34,19 +34,21 @@ class OptimiserNode(Node):
     def __init__(self, argv=()):
         super().__init__('optimiser')
         prefer_command_line(self, argv)
-        self.params, self.scenario = declare_model(self)
+        self.params, self.scenario, self.scenario_set = declare_model(self)
         algorithm = declare(self, 'algorithm', OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description)
         table = optimiser_table(algorithm)
         record = {'algorithm': algorithm, **declare_table(self, {k: v for k, v in table.items() if k != 'algorithm'})}
         reject_unknown(self)
         check_optimiser(record)
         self.record = record
-        first = TuningSettings.from_parameters(record, self.params, self.scenario, namespace=self.get_namespace())
+        first = TuningSettings.from_parameters(record, self.params, self.scenario, scenarios=self.scenario_set.block,
+                                               namespace=self.get_namespace())
         if record['runs'] > 1 and record['run_id']:
             raise ValueError(f"parameter 'run_id' ({record['run_id']!r}) names one run; with runs = {record['runs']} "
                              'leave it empty (each run is named after its seed)')
         self.settings = [first] + [TuningSettings.from_parameters({**record, 'seed': first.seed + i}, self.params,
-                                                                  self.scenario, namespace=self.get_namespace())
+                                                                  self.scenario, scenarios=self.scenario_set.block,
+                                                                  namespace=self.get_namespace())
                                    for i in range(1, record['runs'])]
         self.generations = max(s.budget[0] for s in self.settings)
         self.budget = sum(s.budget[1] for s in self.settings)
@@ -69,8 +71,12 @@ class OptimiserNode(Node):
         log, rec = self.get_logger(), self.record
         evaluator = None
         if rec['backend'] == 'ros':
+            s = self.settings[0]
             evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'],
-                                     rec['simulator_node'], rec['controller_node'], worker_namespaces(rec['workers']))
+                                     rec['simulator_node'], rec['controller_node'], worker_namespaces(rec['workers']),
+                                     objective=s.objective, aggregate=s.aggregate, cvar_alpha=s.cvar_alpha,
+                                     integral_limit=s.integral_limit if s.tune_integral else None,
+                                     integral_gate=s.integral_gate if s.tune_integral else None)
         try:
             tunings = [Tuning(s, evaluator, rec['resume'], rec['overwrite'], record={**rec, 'seed': s.seed})
                        for s in self.settings]
@@ -80,7 +86,7 @@ class OptimiserNode(Node):
         campaign = Campaign(tunings)
         if evaluator is not None:
             try:
-                evaluator.connect(self.params, self.scenario)
+                evaluator.connect(self.params, self.scenario, scenario_set=self.scenario_set)
             except EpisodeError as err:
                 log.error(str(err))
                 return 1
@@ -135,7 +141,8 @@ class OptimiserNode(Node):
         result, s = tuning.algorithm.result(), tuning.settings
         sizes = np.diff([0] + [h['evaluations'] for h in result.history])
         gains = best_of_generations(result.X_evaluated, result.F_evaluated, sizes, s.scenario.weights)
-        path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace())
+        windup = (s.integral_limit, s.integral_gate) if s.tune_integral else (None, None)
+        path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace(), *windup)
         self.get_logger().info(f'recorded the best episode of each of {len(gains)} generations in {path}')
 
     def _on_generation(self, campaign: Campaign, entries: list) -> None:
@@ -143,7 +150,7 @@ class OptimiserNode(Node):
         first, info = entries[0]
         self._publish_progress(campaign, 'running', {k: v for k, v in info.items() if k in keys})
         X, F = first.front()
-        self._front_pub.publish(pack(FRONT, [info['generation']], np.hstack([X, F])))
+        self._front_pub.publish(pack(front_layout(X.shape[1]), [info['generation']], np.hstack([X, F])))
         for tuning, info in entries:
             shown = ', '.join(f'{k} {v:.6g}' for k, v in info.items() if k in keys)
             prefix = f'{tuning.settings.run_id}: ' if len(campaign.tunings) > 1 else ''

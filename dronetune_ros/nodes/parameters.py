@@ -15,7 +15,8 @@ from rclpy.parameter import Parameter
 from ..model import QuadrotorParams, Scenario, split_config
 from ..model.params import RclLoader
 from ..results import ros_value
-from .specs import MODEL, STANDARD_KEYS, TYPE_NAMES, Spec
+from ..scenarios import ScenarioSet, nest
+from .specs import MODEL, SCENARIO_PREFIX, STANDARD_KEYS, TYPE_NAMES, Spec
 
 #: ``--ros-args`` options that take a value (the value is not an argument of its own).
 _WITH_VALUE = {'-r', '--remap', '--params-file', '-e', '--enclave', '--log-level', '--log-config-file',
@@ -81,9 +82,20 @@ def declare_identity(node) -> float:
     return declare(node, 'instance_id', random_id(), 'random id of this process, in its lockstep message headers')
 
 
-def declare_model(node) -> tuple[QuadrotorParams, Scenario]:
-    """Declare the shared model keys (read-only) and validate them as the core does."""
-    return split_config(declare_table(node, MODEL), source=f'{node.get_name()} parameters')
+def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
+    """Declare the shared model keys and the scenario set (read-only) and validate them as the core does.
+
+    A ``scenarios:`` mapping of a parameter file reaches the node as dotted parameters
+    (``scenarios.n_scenarios``, ``scenarios.success.band``, ...); each is declared with the value and
+    type it was given, and together they are the set (:class:`~dronetune_ros.scenarios.ScenarioSet`).
+    """
+    params, scenario = split_config(declare_table(node, MODEL), source=f'{node.get_name()} parameters')
+    descriptor = ParameterDescriptor(description='scenario set (see docs/robust.md)', read_only=True)
+    flat = {name: node.declare_parameter(name, override.value, descriptor).value  # the type it was given
+            for name, override in list(node._parameter_overrides.items()) if name.startswith(SCENARIO_PREFIX)}
+    block = nest({name: list(v) if not isinstance(v, (str, bool, int, float)) else v
+                  for name, v in flat.items()}).get('scenarios', {})
+    return params, scenario, ScenarioSet(block, params, scenario, source=f'{node.get_name()} parameters: scenarios')
 
 
 def reject_unknown(node) -> None:

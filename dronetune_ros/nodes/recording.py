@@ -4,7 +4,8 @@ and PlotJuggler.
 For every generation, the candidate with the lowest weighted cost is simulated again in process
 (``model.rollout`` with traces: the episode the ROS path ran, bit for bit) and its steps are written
 as the live system publishes them: ``simulator/state`` and ``controller/command`` (one-drone
-batches behind headers ``[generation, step]`` and ``[generation, step, 0, 0]``), ``simulator/odom``,
+batches behind headers ``[generation, step]`` and ``[generation, step, 0, 0]``; the state is the
+true state with the setpoints, in the base scenario of the run), ``simulator/odom``,
 ``simulator/poses`` and ``clock``, stamped in simulated time, the generations one after another.
 Messages are rclpy's own, serialised by rclpy; the bag is written by the ``rosbags`` library.
 """
@@ -37,8 +38,10 @@ def best_of_generations(X: np.ndarray, F: np.ndarray, sizes, weights) -> np.ndar
     return np.array([X[a + int(np.argmin(cost[a:b]))] for a, b in zip(bounds[:-1], bounds[1:])])
 
 
-def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = '/') -> Path:
-    """Write the episodes of ``gains`` [G, 8] (one per generation) as a bag directory at ``path``.
+def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = '/', integral_limit=None,
+              integral_gate=None) -> Path:
+    """Write the episodes of ``gains`` [G, 8 or 12] (one per generation; PD, then the integral gains with
+    their anti-windup) as a bag directory at ``path``.
 
     The bag is written beside ``path`` and renamed into place when complete; an older bag there is replaced.
     """
@@ -46,7 +49,10 @@ def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = 
     from rosbags.typesys import Stores, get_typestore
 
     path = Path(path)
-    traces = rollout(gains, params, scenario, traces=True).traces
+    gains = np.atleast_2d(gains)
+    ki = gains[:, 8:12] if gains.shape[1] == 12 else None
+    traces = rollout(gains[:, :8], params, scenario, ki, traces=True, integral_limit=integral_limit,
+                     integral_gate=integral_gate).traces
     steps, dt_ns = scenario.steps, round(scenario.dt * 1e9)
     prefix = namespace.rstrip('/') + '/'
     staging = path.with_name(f'.{path.name}.partial')
@@ -74,7 +80,7 @@ def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = 
                 fill_odometry(odom, states[k])
                 fill_poses(poses.poses, states[k:k + 1])
                 write('clock', clock, stamp)
-                write('state', pack(STATE, [generation, k], states[k:k + 1]), stamp)
+                write('state', pack(STATE, [generation, k], np.hstack([states[k], scenario.reference])[None, :]), stamp)
                 write('odom', odom, stamp)
                 write('poses', poses, stamp)
                 if k < steps:

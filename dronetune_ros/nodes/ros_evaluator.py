@@ -1,5 +1,9 @@
-"""The ROS evaluator: gains[N, 8] -> objectives[N, 4] through simulator and controller nodes.
+"""The ROS evaluator: gains[N, 8 or 12] -> objectives[N, 4] through simulator and controller nodes.
 
+It evaluates what :class:`~dronetune_ros.optim.drone.InProcessEvaluator` evaluates, with the same
+numbers: every candidate flies every scenario of the set (the simulator's batch is ``batch_size``
+candidates times S scenarios), each axis's ``objective`` aggregated over the scenarios; and
+:meth:`RosEvaluator.run` gives the whole per-scenario result, as ``SetEvaluation.run`` does.
 A generation is cut into batches of ``batch_size`` candidates (the last padded with copies of its
 last row) and the batches are run on a pool of workers, each one simulator/controller pair in a
 namespace of its own (by default just the pair in the optimiser's namespace), one episode per batch
@@ -33,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters, SetParametersAtomically
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -42,8 +46,11 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from ..model import GAIN_NAMES, KI_NAMES, QuadrotorParams, Scenario
+from ..model.objectives import KINDS
 from ..results import atomic_write, model_block, parameter_file, ros_value
-from .messages import RESULT, random_id, unpack
+from ..scenarios import ScenarioSet, flatten
+from ..scenarios.evaluate import SetResult, aggregate, check_aggregate
+from .messages import RESULT, random_id, result_fields, unpack
 from .processes import localhost_dds, lockstep_cpu, start_node, stop_all
 from .runtime import Spinner
 from .simulator import RESULT_QOS
@@ -137,6 +144,9 @@ class Worker:
                                              f'{prefix}{controller_node}/set_parameters_atomically')
         self._get = {'simulator': node.create_client(GetParameters, f'{prefix}{simulator_node}/get_parameters'),
                      'controller': node.create_client(GetParameters, f'{prefix}{controller_node}/get_parameters')}
+        self._list = {'simulator': node.create_client(ListParameters, f'{prefix}{simulator_node}/list_parameters'),
+                      'controller': node.create_client(ListParameters, f'{prefix}{controller_node}/list_parameters')}
+        self._set_simulator = node.create_client(SetParameters, f'{prefix}{simulator_node}/set_parameters')
         self.status_name = node.resolve_service_name(prefix + simulator_node)  # its status on /diagnostics
         self.results = {}
         self.status = (0.0, '', {})  # (monotonic time, message, values) of the simulator's last status
@@ -146,13 +156,29 @@ class Worker:
         self.lockstep_seconds = 0.0
 
     # -- connection -------------------------------------------------------------------------------
-    def connect(self, model: dict, check=None) -> None:
-        """Wait for the pair's services, check they run ``model``, learn the batch size and their ids."""
+    def connect(self, model: dict, objectives: str, check=None) -> None:
+        """Wait for the pair's services, check they run ``model`` (the model block and the scenario set's
+        parameters, no more and no fewer), have the simulator compute the metric kinds ``objectives``,
+        learn the batch size and the two nodes' ids."""
         deadline = time.monotonic() + self.startup_timeout
-        for client in (self._reset, self._abort, self._set_gains, *self._get.values()):
+        for client in (self._reset, self._abort, self._set_gains, self._set_simulator, *self._get.values(),
+                       *self._list.values()):
             self.waiting.service(client, deadline, 'connecting', check)
         self._model = model
         sim, ctrl = self._checked('simulator', deadline), self._checked('controller', deadline)
+        for node, client in self._list.items():
+            names = set(self.waiting.call(client, ListParameters.Request(prefixes=['scenarios']), deadline,
+                                          f'{node} parameters').result.names)
+            ours = {k for k in model if k.startswith('scenarios.')}
+            if names != ours:
+                extra = sorted(names ^ ours)[0]
+                raise ValueError(f'the {node} node of {self.name} and the optimiser differ in their scenario sets '
+                                 f'({extra!r} only in {"the " + node if extra in names else "the optimiser"}): '
+                                 'give all nodes the same /** block')
+        request = SetParameters.Request(parameters=[Parameter('objectives', value=objectives).to_parameter_msg()])
+        reply = self.waiting.call(self._set_simulator, request, deadline, 'setting the simulator\'s objectives')
+        if not reply.results[0].successful:
+            raise ValueError(f'the simulator of {self.name} refused objectives {objectives!r}: {reply.results[0].reason}')
         if sim['batch_size'] != ctrl['batch_size']:
             raise ValueError(f"batch_size differs in {self.name}: simulator {sim['batch_size']}, "
                              f"controller {ctrl['batch_size']}")
@@ -187,12 +213,13 @@ class Worker:
         return True
 
     # -- episodes ---------------------------------------------------------------------------------
-    def episode(self, gains: np.ndarray) -> np.ndarray:
-        """Objectives [batch_size, 4] of one episode with ``gains`` [batch_size, 8] (EpisodeError if none)."""
+    def episode(self, gains: np.ndarray, windup) -> np.ndarray:
+        """RESULT rows [batch_size x S, width] of one episode with ``gains`` [batch_size, 12] (PD, then
+        integral gains) and the anti-windup ``windup`` (limit, gate); EpisodeError if none."""
         waiting = self.waiting
         deadline = time.monotonic() + self.startup_timeout
         gains_id = random_id()
-        self.send_gains(gains, gains_id, deadline)
+        self.send_gains(gains, windup, gains_id, deadline)
         with waiting.lock:
             self.results.clear()
         episode = self._start(deadline)
@@ -220,7 +247,7 @@ class Worker:
                 f'{expected[2]:.0f}: another node answers in namespace {self.name!r}')
         self.lockstep_seconds += time.monotonic() - started
         self.episodes += 1
-        return values[:, :4]
+        return values
 
     def abort_running(self) -> None:
         """Ask the simulator to end an episode still running (one this worker gave up on)."""
@@ -236,10 +263,10 @@ class Worker:
             return self.status[1].split(': ', 1)[-1]
         return 'no reason given (see the simulator log)'
 
-    def send_gains(self, gains: np.ndarray, gains_id: float, deadline: float) -> None:
-        """All gains of the batch (the integral ones zero) and their id, in one atomic set."""
-        columns = {name: gains[:, j] for j, name in enumerate(GAIN_NAMES)}
-        columns.update({name: np.zeros(1) for name in KI_NAMES})
+    def send_gains(self, gains: np.ndarray, windup, gains_id: float, deadline: float) -> None:
+        """Every gain of the batch [batch_size, 12], the anti-windup and their id, in one atomic set."""
+        columns = {name: gains[:, j] for j, name in enumerate(GAIN_NAMES + KI_NAMES)}
+        columns.update(zip(('integral_limit', 'integral_gate'), windup))
         request = SetParametersAtomically.Request(parameters=[
             *(Parameter(name, value=[float(v) for v in values]).to_parameter_msg() for name, values in columns.items()),
             Parameter('gains_id', value=gains_id).to_parameter_msg()])
@@ -275,52 +302,84 @@ class Worker:
             self.waiting.lock.notify_all()
 
 
+def _windup(integral_limit, integral_gate) -> tuple:
+    """The controller's anti-windup parameters: 4 values each, infinite for none."""
+    return tuple([float('inf')] * 4 if w is None else [float(v) for v in w] for w in (integral_limit, integral_gate))
+
+
 class RosEvaluator:
     """Evaluates gain sets by running episodes on a pool of simulator/controller pairs.
 
     ``node`` belongs to the caller (the optimiser node), whose executor spins in another thread;
-    ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own).
+    ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own). The
+    evaluation is :class:`~dronetune_ros.optim.drone.InProcessEvaluator`'s: ``objective`` per axis,
+    aggregated over the scenarios by ``aggregate`` (``cvar_alpha``), the integral gains clamped by
+    ``integral_limit``/``integral_gate`` (None: no anti-windup). ``objectives`` is what the simulator
+    computes (default: the objective's kind; ``'all'`` for :meth:`run` with success and every kind).
     """
 
     def __init__(self, node: Node, episode_timeout: float = 10.0, max_retries: int = 3,
                  startup_timeout: float = 30.0, simulator_node: str = 'simulator', controller_node: str = 'controller',
-                 workers=()):
+                 workers=(), *, objective: str = 'iae', aggregate: str = 'mean', cvar_alpha: float = 0.25,
+                 integral_limit=None, integral_gate=None, objectives: str | None = None):
         if not episode_timeout > 0 or not startup_timeout > 0:
             raise ValueError(f'episode_timeout and startup_timeout must be > 0, got {episode_timeout}, {startup_timeout}')
         if isinstance(max_retries, bool) or not isinstance(max_retries, int) or max_retries < 0:
             raise ValueError(f'max_retries must be an integer >= 0, got {max_retries!r}')
+        if objective not in KINDS:
+            raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {objective!r}')
+        check_aggregate(aggregate, cvar_alpha)
         names = list(workers) or ['']
         if len(set(names)) != len(names):
             raise ValueError(f'workers must be distinct namespaces, got {names}')
         self.node, self.max_retries = node, max_retries
+        self.objective, self.aggregate, self.cvar_alpha = objective, aggregate, cvar_alpha
+        self.objectives = objectives or objective
+        self.windup = (integral_limit, integral_gate)
         self.waiting = _Waiting(node)
         self.workers = [Worker(self.waiting, ns, episode_timeout, startup_timeout, simulator_node, controller_node)
                         for ns in names]
         self._by_status = {w.status_name: w for w in self.workers}
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_status, 10)
-        self.batch_size = self.steps = None
+        self.batch_size = self.steps = self.scenario_set = None
 
-    def connect(self, params: QuadrotorParams, scenario: Scenario, check=None) -> None:
-        """Connect every worker (see :meth:`Worker.connect`); they must share one batch size."""
-        model = model_block(params, scenario)
+    def connect(self, params: QuadrotorParams, scenario: Scenario, check=None,
+                scenario_set: ScenarioSet | None = None) -> None:
+        """Connect every worker (see :meth:`Worker.connect`) to run ``scenario_set`` (default: the one
+        scenario of ``params``/``scenario``); they must share one batch size."""
+        self.scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)
+        model = {**model_block(params, scenario), **flatten(self.scenario_set.describe())}
         for worker in self.workers:
-            worker.connect(model, check)
+            worker.connect(model, self.objectives, check)
         sizes = {w.name: w.batch_size for w in self.workers}
         if len(set(sizes.values())) != 1:
             raise ValueError(f'the workers have different batch sizes: {sizes}')
         self.batch_size, self.steps = self.workers[0].batch_size, scenario.steps
 
-    def __call__(self, gains) -> np.ndarray:
+    def __call__(self, X) -> np.ndarray:
+        """Objectives [N, 4] of candidates X [N, 8 or 12] (PD gains, then the integral gains)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        result = self.run(X[:, :8], X[:, 8:12] if X.shape[1] == 12 else None, *self.windup)
+        return aggregate(result.objectives(self.objective), self.aggregate, self.cvar_alpha)
+
+    def run(self, gains, ki=None, integral_limit=None, integral_gate=None) -> SetResult:
+        """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario of the set, with the
+        anti-windup (None: none), as ``scenarios.evaluate.SetEvaluation.run`` gives it in process."""
         if self.batch_size is None:
             raise RuntimeError('RosEvaluator: call connect() first')
-        gains = np.asarray(gains, dtype=float).reshape(-1, len(GAIN_NAMES))
-        n = self.batch_size
-        batches = [gains[a:a + n] for a in range(0, len(gains), n)]
+        gains = np.atleast_2d(np.asarray(gains, dtype=float)).reshape(-1, len(GAIN_NAMES))
+        ki = np.zeros((len(gains), 4)) if ki is None else np.atleast_2d(np.asarray(ki, dtype=float))
+        candidates, n, s = np.hstack([gains, ki]), self.batch_size, len(self.scenario_set)
+        batches = [candidates[a:a + n] for a in range(0, len(candidates), n)]
         padded = [np.vstack([b, np.repeat(b[-1:], n - len(b), axis=0)]) for b in batches]
-        results = self._dispatch(padded)
-        return np.vstack([r[:len(b)] for r, b in zip(results, batches)])
+        rows = np.vstack([r[:len(b) * s] for r, b in
+                          zip(self._dispatch(padded, _windup(integral_limit, integral_gate)), batches)])
+        metrics, saturation, diverged, divergence_time = result_fields(rows)
+        c = len(candidates)
+        return SetResult.of(self.scenario_set, metrics.reshape(c, s, *metrics.shape[1:]), saturation.reshape(c, s),
+                            diverged.reshape(c, s), divergence_time.reshape(c, s), self.objectives == 'all')
 
-    def _dispatch(self, batches: list) -> list:
+    def _dispatch(self, batches: list, windup) -> list:
         """Run every batch on some live worker, each worker one episode at a time; results in order."""
         todo = queue.Queue()
         for i in range(len(batches)):
@@ -336,7 +395,7 @@ class RosEvaluator:
                 except queue.Empty:
                     continue
                 try:
-                    results[i] = worker.episode(batches[i])
+                    results[i] = worker.episode(batches[i], windup)
                     worker.failures_in_a_row = 0
                 except EpisodeError as err:
                     worker.failed_attempts += 1
@@ -373,10 +432,11 @@ class RosEvaluator:
         return results
 
     def hand_over(self, gains) -> None:
-        """Leave every worker's controller holding one gain set (the run's chosen one) for every drone."""
+        """Leave every worker's controller holding one gain set (the run's chosen one, 8 or 12 gains)."""
+        gains = np.asarray(gains, dtype=float).ravel()
+        full = np.concatenate([gains, np.zeros(12 - len(gains))])[None, :]
         for worker in self.workers:
-            worker.send_gains(np.asarray(gains, dtype=float).reshape(1, -1), random_id(),
-                              time.monotonic() + worker.startup_timeout)
+            worker.send_gains(full, _windup(*self.windup), random_id(), time.monotonic() + worker.startup_timeout)
 
     def _on_status(self, msg) -> None:
         for status in msg.status:
@@ -397,20 +457,23 @@ class RosEvaluator:
 @contextmanager
 def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None = None, batch_size: int = 50,
                 namespace: str | None = None, episode_timeout: float = 10.0, max_retries: int = 3,
-                log_dir: str | Path | None = None, cpu: int | None = lockstep_cpu()):
+                log_dir: str | Path | None = None, cpu: int | None = lockstep_cpu(),
+                scenario_set: ScenarioSet | None = None, **options):
     """A connected :class:`RosEvaluator` over simulator and controller processes started for it.
 
-    For callers that are not ROS nodes (reports, scripts, tests): the two nodes are started with a
-    parameter file of ``params``/``scenario`` (both on ``cpu``, None: anywhere), in ``namespace``
-    (default: one of this process's own, so that nothing else in the domain answers), without
-    ``/clock``, and stopped by pid on exit.
+    For callers that are not ROS nodes (reports, validate, scripts, tests): the two nodes are started
+    with a parameter file of ``params``/``scenario`` and ``scenario_set`` (both on ``cpu``, None:
+    anywhere), in ``namespace`` (default: one of this process's own, so that nothing else in the
+    domain answers), without a clock, and stopped by pid on exit. ``options`` go to the evaluator
+    (``objective``, ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
     """
     params, scenario = params or QuadrotorParams(), scenario or Scenario()
+    scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)
     namespace = namespace or f'/dronetune_evaluator_{os.getpid()}'
     with tempfile.TemporaryDirectory(prefix='dronetune-ros-') as tmp:
         logs = Path(log_dir or tmp)
         config = atomic_write(Path(tmp) / 'parameters.yaml', parameter_file({
-            '/**': {**model_block(params, scenario), 'batch_size': int(batch_size)},
+            '/**': {**model_block(params, scenario), **scenario_set.describe(), 'batch_size': int(batch_size)},
             '/**/simulator': {'publish_clock': False}}))
         procs = [start_node(name, logs, [config], namespace, cpu=cpu) for name in ('simulator', 'controller')]
         localhost_dds()
@@ -426,8 +489,8 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
                 if not proc.running:
                     raise ValueError(proc.ending())
         try:
-            evaluator = RosEvaluator(node, episode_timeout, max_retries)
-            evaluator.connect(params, scenario, check)
+            evaluator = RosEvaluator(node, episode_timeout, max_retries, **options)
+            evaluator.connect(params, scenario, check, scenario_set)
             yield evaluator
         finally:
             spinner.stop()

@@ -1,10 +1,16 @@
 """The simulator node: a batch of quadrotors stepped in lockstep with the controller (design §5).
 
+The batch is ``batch_size`` candidates, each flying every scenario of the set (the ``scenarios``
+parameters; without them the one scenario of the model block): ``batch_size`` x S drones, drone
+``c S + j`` being candidate c in scenario j. The simulator owns the scenarios and their disturbances.
+
 ``simulator/reset`` (std_srvs/Trigger) starts an episode and answers with its id, a fresh random
-number; the node then publishes ``simulator/state`` ``[episode_id, step]`` + states, waits at most
+number; the node then publishes ``simulator/state`` ``[episode_id, step]`` + what each drone's
+controller may know (its measured state, noise and delay included, and its setpoints), waits at most
 ``command_timeout`` for the ``controller/command`` carrying the same pair, integrates one step, and
-so on; at the end it publishes ``simulator/episode_result`` (objectives and diverged flag per drone,
-no rows if the episode was aborted) behind ``[episode_id, simulator_id, controller_id, gains_id]``,
+so on; at the end it publishes ``simulator/episode_result`` (per drone every metric of the kinds
+``objectives`` asks for, saturation, divergence; no rows if the episode was aborted) behind
+``[episode_id, simulator_id, controller_id, gains_id]``,
 and idles. The first command of an episode fixes its controller and gain set: a command of the
 episode from another controller or with other gains aborts it, as does a second publisher on a
 lockstep topic. ``simulator/abort`` ends a running episode. The node's status (idle, running,
@@ -39,7 +45,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model import BatchSimulator
 from .messages import (COMMAND, RESULT, STATE, Outbox, cost_colours, fill_odometry, fill_poses, pack, random_id,
-                       unpack)
+                       result_rows, unpack)
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
 from .specs import SIMULATOR, check_simulator
@@ -65,7 +71,7 @@ class SimulatorNode(Node):
     def __init__(self, argv=()):
         super().__init__('simulator')
         prefer_command_line(self, argv)
-        self.params, self.scenario = declare_model(self)
+        self.params, self.scenario, self.scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, SIMULATOR)
         reject_unknown(self)
@@ -76,9 +82,14 @@ class SimulatorNode(Node):
         self.visualization_rate = values['visualization_rate']
         self.add_on_set_parameters_callback(self._check_set)
 
-        self.sim = BatchSimulator(self.params, self.scenario, self.batch_size)
-        self.sim.step(np.zeros((self.batch_size, 4)))  # compile or load the kernels now, not in episode 1
-        self._state = Outbox(STATE, self.batch_size)
+        self._arrays = self.scenario_set.arrays()
+        self.n_drones = self.batch_size * len(self._arrays)
+        if not self.inspect_drone < self.n_drones:
+            raise ValueError(f"parameter 'inspect_drone' must be in [0, {self.n_drones}), got {self.inspect_drone}")
+        self.objectives = values['objectives']
+        self.sim = self._simulator(self.objectives)
+        self.sim.step(np.zeros((self.n_drones, 4)))  # compile or load the kernels now, not in episode 1
+        self._state = Outbox(STATE, self.n_drones)
         self._state_pub = self.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         self._result_pub = self.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'simulator/odom', 10)
@@ -96,9 +107,9 @@ class SimulatorNode(Node):
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._odom = Odometry()
         self._odom.header.frame_id, self._odom.child_frame_id = 'odom', f'drone{self.inspect_drone}/base_link'
-        self._poses = PoseArray(poses=[Pose() for _ in range(self.batch_size)])
+        self._poses = PoseArray(poses=[Pose() for _ in range(self.n_drones)])
         self._poses.header.frame_id = 'odom'
-        self._markers = MarkerArray(markers=[self._marker(i) for i in range(self.batch_size)])
+        self._markers = MarkerArray(markers=[self._marker(i) for i in range(self.n_drones)])
         self._show_at = 0.0
         self._clock_msg = ClockMsg()
         self._dt_ns = round(self.scenario.dt * 1e9)
@@ -113,7 +124,8 @@ class SimulatorNode(Node):
         self._step_rate = 0.0
         self._serve_at = 0.0
         self.stale_commands = 0      # commands of other (episode, step) pairs, this episode
-        self.get_logger().info(f'{self.batch_size} drones, {self.scenario.steps} steps of {self.scenario.dt} s; '
+        self.get_logger().info(f'{self.batch_size} candidates x {len(self._arrays)} scenarios ({self.scenario_set.name}), '
+                               f'{self.scenario.steps} steps of {self.scenario.dt} s; '
                                f'waiting for {self.resolve_service_name("simulator/reset")}')
 
     # -- parameters ---------------------------------------------------------------------------------
@@ -191,7 +203,7 @@ class SimulatorNode(Node):
             self.stale_commands += 1
             return
         try:
-            header, commands = unpack(msg, COMMAND, self.batch_size)
+            header, commands = unpack(msg, COMMAND, self.n_drones)
         except ValueError as err:
             self.get_logger().warning(f'ignoring a malformed command: {err}', throttle_duration_sec=5.0)
             return
@@ -228,7 +240,8 @@ class SimulatorNode(Node):
 
     def _publish_state(self) -> None:
         self._state.header[:] = (self.episode, self.sim.step_index)
-        self._state.values[:] = self.sim.states
+        self._state.values[:, :12] = self.sim.measurements
+        self._state.values[:, 12:] = self.sim.references
         self._state_pub.publish(self._state.msg)
         if self._clock_pub is not None and self._clock_pub.get_subscription_count():
             self._clock_pub.publish(self._clock_msg)
@@ -239,6 +252,11 @@ class SimulatorNode(Node):
         if self.visualization_rate > 0 and time.monotonic() >= self._show_at:
             self._show_at = time.monotonic() + 1.0 / self.visualization_rate
             self._show()
+
+    def _simulator(self, objectives: str) -> BatchSimulator:
+        """The batch for the metric kinds ``objectives`` asks for (one kind, or ``all``)."""
+        return BatchSimulator(self.params, self.scenario, self.batch_size, scenarios=self._arrays,
+                              kinds='all' if objectives == 'all' else (objectives,))
 
     def _marker(self, i: int) -> Marker:
         """Drone i as a disc of the rotor span, in the odom frame."""
@@ -281,6 +299,9 @@ class SimulatorNode(Node):
         self.command_timeout = self.get_parameter('command_timeout').value
         self.realtime_factor = self.get_parameter('realtime_factor').value
         self.visualization_rate = self.get_parameter('visualization_rate').value
+        if self.get_parameter('objectives').value != self.objectives:
+            self.objectives = self.get_parameter('objectives').value
+            self.sim = self._simulator(self.objectives)
         self.sim.reset()
         self.stale_commands = 0
         self._driver = None
@@ -304,7 +325,7 @@ class SimulatorNode(Node):
             self._finish_aborted(episode, steps, self._abort_reason)
             return
         result = self.sim.result()
-        self._result_pub.publish(pack(RESULT, self._header(), np.column_stack([result.objectives, result.diverged])))
+        self._result_pub.publish(pack(RESULT, self._header(), result_rows(result)))
         seconds = time.monotonic() - start
         self._step_rate = steps / seconds if seconds > 0 else 0.0
         self.running = False
@@ -359,7 +380,8 @@ class SimulatorNode(Node):
             level, message = DiagnosticStatus.OK, f'idle ({self._last_outcome})'
         values = {'episode': f'{self.episode:.0f}', 'running': str(self.running).lower(),
                   'step': str(self.sim.step_index), 'steps': str(self.scenario.steps),
-                  'batch_size': str(self.batch_size), 'stale_commands': str(self.stale_commands),
+                  'batch_size': str(self.batch_size), 'scenarios': str(len(self._arrays)),
+                  'stale_commands': str(self.stale_commands),
                   'episodes_completed': str(self.completed), 'steps_per_s': f'{self._step_rate:.1f}',
                   'simulator_id': f'{self.instance_id:.0f}'}
         msg = DiagnosticArray()

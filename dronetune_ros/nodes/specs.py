@@ -13,6 +13,8 @@ from dataclasses import dataclass, fields
 from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
 from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS, split_config
 from ..results import ros_value
+from ..scenarios import ScenarioSet
+from ..run import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
 
 
 @dataclass(frozen=True)
@@ -50,24 +52,33 @@ MODEL_DESCRIPTIONS = {
     'max_yaw_error': 'divergence: yaw error beyond this, rad',
     'max_distance': 'divergence: distance from the reference beyond this, m',
 }
+#: Parameters under this prefix are the scenario set (a ``scenarios:`` mapping of the ``/**`` block).
+SCENARIO_PREFIX = 'scenarios.'
 #: The shared ``/**`` block every node declares (read-only).
 MODEL = {f.name: Spec(getattr(QuadrotorParams(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(QuadrotorParams)}
 MODEL.update({f.name: Spec(getattr(Scenario(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(Scenario)})
 
 SIMULATOR = {
-    'batch_size': Spec(50, 'drones simulated at once (one per candidate)', constraints='integer >= 1'),
+    'batch_size': Spec(50, 'candidates per episode (each flies every scenario of the set)', constraints='integer >= 1'),
     'command_timeout': Spec(1.0, 'seconds to wait for the command of a step before aborting the episode',
                             read_only=False, constraints='> 0'),
     'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible',
                             read_only=False, constraints='>= 0'),
     'publish_clock': Spec(True, 'publish the simulated time on clock (/clock in the root namespace, <ns>/clock in one)'),
     'inspect_drone': Spec(0, 'drone published on simulator/odom', constraints='0 <= inspect_drone < batch_size'),
+    'objectives': Spec('iae', "metric kinds each episode's result carries: one kind (iae, itae, ise, overshoot, "
+                              'settling_time, control_effort, rotor_saturation) or all (the optimiser sets it)',
+                       read_only=False, constraints='a kind or all'),
     'visualization_rate': Spec(20.0, 'most poses/markers/state samples per wall second (published only while '
                                      'someone subscribes); 0 turns them off', read_only=False, constraints='>= 0'),
 }
 
 CONTROLLER = {
-    'batch_size': Spec(50, "drones per state batch (the simulator's batch_size)", constraints='integer >= 1'),
+    'batch_size': Spec(50, "candidates per state batch (the simulator's batch_size)", constraints='integer >= 1'),
+    'integral_limit': Spec([float('inf')] * 4, 'anti-windup: limit of each integral term ki * integral (phi, theta, psi '
+                       'in rad/s^2, z in m/s^2); inf: none', read_only=False, constraints='4 numbers > 0'),
+    'integral_gate': Spec([float('inf')] * 4, 'conditional integration: an axis integrates only while its rate is '
+                      'below this (rad/s, m/s for z); inf: always', read_only=False, constraints='4 numbers > 0'),
     **{name: Spec([float(g)], f'PD gain {name}', read_only=False, constraints=_GAIN_RULE)
        for name, g in zip(GAIN_NAMES, CONVENTIONAL_GAINS)},
     **{name: Spec([0.0], f'integral gain {name} (0: PD)', read_only=False, constraints=_GAIN_RULE) for name in KI_NAMES},
@@ -85,6 +96,16 @@ OPTIMISER = {
     'upper_bounds': Spec(list(GAIN_UPPER), f'search box, upper ({_ORDER})'),
     'initial_gains': Spec(list(CONVENTIONAL_GAINS), f'gain sets seeding the first population, 8 values each ({_ORDER})'),
     'selection': Spec('knee', 'how the chosen gain set is picked from the front: knee, weighted'),
+    'objective': Spec('iae', "each axis's objective over an episode: iae (the paper's), itae, ise, overshoot, "
+                             'settling_time, control_effort, rotor_saturation'),
+    'aggregate': Spec('mean', 'how an objective is aggregated over the scenario set: mean, worst, cvar'),
+    'cvar_alpha': Spec(0.25, 'share of the worst scenarios cvar averages', constraints='0 < alpha <= 1'),
+    'tune_integral': Spec(False, 'tune the four integral gains too (12 variables; PID with anti-windup)'),
+    'integral_limit': Spec(list(DEFAULT_INTEGRAL_LIMIT), 'anti-windup of a PID tuning: limit of each integral '
+                                                        'term (rad/s^2, m/s^2 for z)', constraints='4 numbers > 0'),
+    'integral_gate': Spec(list(DEFAULT_INTEGRAL_GATE), 'conditional integration of a PID tuning: an axis integrates '
+                                                       'only while its rate is below this (rad/s, m/s for z)',
+                          constraints='4 numbers > 0'),
     'output_dir': Spec('results', 'results go to <output_dir>/<run_id>/'),
     'run_id': Spec('', 'run directory name (empty: <algorithm>_seed<seed>)'),
     'resume': Spec(False, "continue from the run directory's checkpoint (an error if there is none)"),
@@ -193,6 +214,18 @@ def worker_namespaces(workers: int) -> list:
     return [''] if workers <= 1 else [f'w{i}' for i in range(workers)]
 
 
+#: The controller's anti-windup parameters (4 values each, part of its gain set).
+WINDUP_NAMES = ('integral_limit', 'integral_gate')
+
+
+def windup_error(name: str, values) -> str | None:
+    """Why ``values`` cannot be the anti-windup ``name`` (4 numbers > 0, inf for none), or None."""
+    values = list(values)
+    if len(values) != 4 or not all(v > 0 for v in values):  # NaN fails v > 0
+        return f'{name} = {values!r}: must be 4 numbers > 0 (phi, theta, psi, z; inf for none)'
+    return None
+
+
 def check_batch_size(values: dict) -> None:
     n = values.get('batch_size', 50)
     if n < 1:
@@ -207,6 +240,9 @@ def check_simulator(values: dict) -> None:
         raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
     if not factor >= 0:
         raise ValueError(f"parameter 'realtime_factor' must be >= 0, got {factor}")
+    from ..model.objectives import KINDS
+    if values.get('objectives', 'iae') not in (*KINDS, 'all'):
+        raise ValueError(f"parameter 'objectives' must be one of {', '.join(KINDS)}, all; got {values['objectives']!r}")
     if not values.get('visualization_rate', 20.0) >= 0:
         raise ValueError(f"parameter 'visualization_rate' must be >= 0, got {values['visualization_rate']}")
     n, drone = values.get('batch_size', 50), values.get('inspect_drone', 0)
@@ -222,21 +258,26 @@ def check_controller(values: dict) -> None:
         reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)
         if reason:
             raise ValueError(f'parameter {name!r}: {reason}')
+    for name in WINDUP_NAMES:
+        reason = windup_error(name, values.get(name, CONTROLLER[name].default))
+        if reason:
+            raise ValueError(f'parameter {name!r}: {reason}')
 
 
 def check_block(node: str, values: dict, own: dict, check=None) -> None:
     """Refuse what the node would refuse at start: unknown keys, wrong types, bad model or own values."""
     known = {**MODEL, **own}
     for key, value in values.items():
-        if key in STANDARD_KEYS or key.startswith('qos_overrides.'):
+        if key in STANDARD_KEYS or key.startswith('qos_overrides.') or key == 'scenarios':
             continue
         if key not in known:
             raise ValueError(f'unknown parameter {key!r} for node {node} (known: {", ".join(sorted(known))})')
         reason = type_error(key, known[key].default, value)
         if reason:
             raise ValueError(f'{node}: {reason}')
-    split_config({k: v for k, v in values.items() if k in PHYSICAL_KEYS or k in SCENARIO_KEYS},
-                 source=f'{node} parameters')
+    params, scenario = split_config({k: v for k, v in values.items() if k in PHYSICAL_KEYS or k in SCENARIO_KEYS},
+                                    source=f'{node} parameters')
+    ScenarioSet(values.get('scenarios'), params, scenario, source=f'{node} parameters: scenarios')
     if check is not None:
         check(values)
 

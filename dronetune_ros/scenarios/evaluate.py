@@ -63,6 +63,18 @@ class SetResult:
     divergence_time: np.ndarray
     success: np.ndarray
 
+    @classmethod
+    def of(cls, scenario_set: ScenarioSet, metrics, saturation, diverged, divergence_time,
+           judged: bool) -> 'SetResult':
+        """The result of these arrays [C, S, ...], with success judged by the set's envelope and band when
+        ``judged`` (the envelope rows were computed), else no success anywhere."""
+        success = np.zeros_like(diverged)
+        if judged:
+            ok = scenario_set.success
+            success = (~diverged & (metrics[:, :, MAX_ERROR] <= ok.envelope).all(axis=2)
+                       & (metrics[:, :, FINAL_ERROR] <= ok.band).all(axis=2))
+        return cls(scenario_set, metrics, saturation, diverged, divergence_time, success)
+
     def objectives(self, kind: str = 'iae') -> np.ndarray:
         """[C, S, 4] of one objective kind."""
         if kind not in KINDS:
@@ -116,9 +128,4 @@ class SetEvaluation:
             parts.append((r.metrics.reshape(c, s, *r.metrics.shape[1:]), r.saturation.reshape(c, s),
                           r.diverged.reshape(c, s), r.divergence_time.reshape(c, s)))
         metrics, saturation, diverged, divergence_time = (np.concatenate(p, axis=1) for p in zip(*parts))
-        success = np.zeros_like(diverged)
-        if self.kinds is None:
-            ok = self.scenario_set.success
-            success = (~diverged & (metrics[:, :, MAX_ERROR] <= ok.envelope).all(axis=2)
-                       & (metrics[:, :, FINAL_ERROR] <= ok.band).all(axis=2))
-        return SetResult(self.scenario_set, metrics, saturation, diverged, divergence_time, success)
+        return SetResult.of(self.scenario_set, metrics, saturation, diverged, divergence_time, self.kinds is None)

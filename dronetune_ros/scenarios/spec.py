@@ -172,6 +172,18 @@ def nest(flat: dict) -> dict:
     return out
 
 
+def flatten(nested: dict, prefix: str = '') -> dict:
+    """Nested mappings as dotted parameter names: the inverse of :func:`nest`."""
+    out = {}
+    for key, value in nested.items():
+        name = f'{prefix}.{key}' if prefix else str(key)
+        if isinstance(value, dict):
+            out.update(flatten(value, name))
+        else:
+            out[name] = value
+    return out
+
+
 class ScenarioSet:
     """A validated scenario set over a nominal model and base scenario.
 

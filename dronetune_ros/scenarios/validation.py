@@ -21,14 +21,17 @@ def _plain(value):
     return value
 
 
-def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae') -> tuple:
+def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evaluation=None) -> tuple:
     """Every gain set (``results.GainSet``) in every scenario: (one summary per gain set, the SetResults).
+
+    ``evaluation`` runs the episodes (anything with ``SetEvaluation.run``'s signature and every metric:
+    the ROS evaluator with ``objectives='all'`` plugs in here); default: in process.
 
     A summary is ``{"gains": label, "episodes", "success_rate", "diverged", "objective", "cost":
     {mean, p50, p95, worst}, "objectives": {kind: {axis: {...}}}, "saturation": {...}, "margins":
     {axis: {...}}}``.
     """
-    evaluation = SetEvaluation(scenario_set)
+    evaluation = SetEvaluation(scenario_set) if evaluation is None else evaluation
     conditions = loop_conditions(scenario_set)
     summaries, results = [], []
     for g in gain_sets:
