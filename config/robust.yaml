@@ -2,7 +2,7 @@
 # tuned over 32 scenarios of wind, sensor noise, one step of delay and model uncertainty, PID
 # with anti-windup. Layered on config/quadrotor.yaml (which holds the nominal drone). Where each
 # figure comes from is said beside it; docs/robust.md explains the model.
-#   dronetune tune --backend inprocess --params-file config/robust.yaml   (phase 2: the nodes)
+#   dronetune tune --params-file config/robust.yaml          (through the nodes; --backend inprocess alone)
 #   dronetune validate --gains results/<run>/best_gains.yaml --gains conventional \
 #       --scenarios config/holdout.yaml
 /**:
