@@ -8,10 +8,7 @@ would alone; each run keeps its own files, checkpoint and resume.
 """
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
+from .optim.minimize import evaluate_together
 from .run import Outcome, Tuning
 
 
@@ -46,14 +43,10 @@ class Campaign:
     def step(self) -> list:
         """One generation of every unfinished run, evaluated together: (run, history entry) pairs."""
         active = [t for t in self.tunings if not t.done]
-        asks = [t.ask() for t in active]
-        start = time.perf_counter()
-        F = self.problem.evaluate(np.vstack(asks))
-        seconds = time.perf_counter() - start
-        bounds = np.cumsum([0, *map(len, asks)])
+        parts, seconds = evaluate_together(self.problem, [t.ask() for t in active])
+        total = sum(map(len, parts))
         # each run is charged its share of the evaluation time, by candidates
-        return [(t, t.tell(F[a:b], seconds * (b - a) / bounds[-1]))
-                for t, a, b in zip(active, bounds[:-1], bounds[1:])]
+        return [(t, t.tell(F, seconds * len(F) / total)) for t, F in zip(active, parts)]
 
     def run(self, on_generation=None, should_stop=None) -> list[Outcome] | None:
         """Step every run to the end of its budget and write its results; None if ``should_stop()``."""

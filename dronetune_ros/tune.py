@@ -264,12 +264,17 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
                                     **({'record': True} if record else {}), **({'runs': runs} if runs else {})})
             procs.append(optimiser)
             watcher = ProgressWatcher(ns, progress or (lambda values: None))
+            pairs_of = [procs[i:i + 2] for i in range(0, len(procs) - 1, 2)]
+            reported = set()
             while optimiser.running:
                 watcher.spin(0.2)
-                dead = [p for p in procs[:-1] if not p.running]
-                if dead:
-                    failure = dead[0].ending()
+                broken = [pair for pair in pairs_of if any(not p.running for p in pair)]
+                if broken and len(broken) == len(pairs_of):  # no pair left to run the episodes
+                    failure = next(p for p in broken[0] if not p.running).ending()
                     break
+                for p in (p for pair in broken for p in pair if not p.running and p not in reported):
+                    reported.add(p)  # the optimiser gives the pair up and the others go on
+                    print(f'dronetune: {p.ending()}; the other workers go on', file=sys.stderr)
         except KeyboardInterrupt:
             interrupted = True
         finally:

@@ -324,7 +324,8 @@ def test_tune_refuses_a_bad_experiment_before_starting_any_node(tmp_path, capsys
 
 def test_bench_ros_json_has_the_documented_keys(tmp_path, processes):
     exp = experiment(tmp_path, 'bench', 8, optimiser={'population_size': 4, 'iterations': 2})
-    bench = processes.python('-m', 'dronetune_ros.cli', 'bench', 'ros', '--json', '--params-file', str(exp))
+    bench = processes.python('-m', 'dronetune_ros.cli', 'bench', 'ros', '--json', '--params-file', str(exp),
+                             '--parts', 'paper,floor')
     out, err = bench.communicate(timeout=120)
     assert bench.returncode == 0, err
     figures = json.loads(out)
@@ -332,3 +333,4 @@ def test_bench_ros_json_has_the_documented_keys(tmp_path, processes):
     assert figures['ros_seconds_paper_run'] > 0 and figures['inprocess_seconds_paper_run'] > 0
     assert figures['lockstep_steps_per_s'] > 0 and 'ratio_ros_to_inprocess' in figures
     assert figures['max_abs_objective_diff'] == 0.0 and figures['same_front']
+    assert 0 < figures['floor_ms_per_step_50'] and set(figures['goals']) == {'paper_run_at_most_20_s'}

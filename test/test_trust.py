@@ -398,7 +398,7 @@ def test_a_killed_node_is_reported_as_killed(tmp_path, processes):
     os.kill(controller[0], signal.SIGKILL)
     _, err = tune.communicate(timeout=60)
     assert tune.returncode == 1
-    assert 'the controller node was killed by SIGKILL' in err, err
+    assert 'the controller node of /killed was killed by SIGKILL' in err, err
 
 
 # -- 12. interrupts ----------------------------------------------------------------------------------------

@@ -1,29 +1,54 @@
-"""``dronetune bench ros``: the paper run through three node processes beside the in-process backend.
+"""``dronetune bench ros``: the ROS path beside the in-process one, measured side by side in one run.
 
-Both runs are ``dronetune tune`` runs of ``config/paper.yaml`` (aggregation BBO, population 50,
-30 iterations, 10 s at 100 Hz: 1,500 episodes, 30,000 lockstep steps for batches of 50) into a
-temporary directory. ``*_seconds_paper_run`` is the optimiser's run loop (generation 0 to the last
-tell, checkpoints included), without process start-up; the wall times with start-up are beside.
-The two runs' objectives are compared candidate by candidate. While the ROS run goes, a probe in
-another thread asks each node for a parameter every 0.1 s and records how long the answers take
-(services must be answered within 100 ms at any time, episodes included).
+Parts (``--parts``, default all):
+
+- ``paper``: ``dronetune tune`` of ``config/paper.yaml`` (aggregation BBO, population 50, 30
+  iterations, 10 s at 100 Hz: 1,500 episodes, 30,000 lockstep steps for batches of 50) through the
+  three nodes and in process. ``*_seconds_paper_run`` is the optimiser's run loop (generation 0 to
+  the last tell, checkpoints included), without process start-up; the wall times with start-up are
+  beside. The two runs' objectives are compared candidate by candidate. While the ROS run goes, a
+  probe asks each node for a parameter every 0.1 s and records how long the answers take (services
+  must be answered within 100 ms at any time, episodes included).
+- ``floor``: a bare rclpy round trip of the same 50-drone messages between two processes on the
+  lockstep CPU (:mod:`.roundtrip`), the floor of ``lockstep_ms_per_step_50``.
+- ``reproduce``: the wall time of ``dronetune reproduce --quick`` on each backend (its runs advance
+  together: a lockstep episode carries every run's candidates), and whether the CSVs agree.
+- ``robust``: the robust tuning of ``config/robust.yaml`` (50 candidates x 32 scenarios, 30
+  generations: 48,000 episodes) in process and through the nodes with 1 and 2 simulator/controller
+  workers (batches of 50 and of 25 candidates), results compared.
 """
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 GOAL_SECONDS = 20.0
+PARTS = ('paper', 'floor', 'reproduce', 'robust')
+#: The goals of issues 8, 10 and 14, as (figure, comparison) over the figures.
+GOALS = {
+    'paper_run_at_most_20_s': lambda f: f['ros_seconds_paper_run'] <= GOAL_SECONDS,
+    'lockstep_50_at_most_0.2_ms_or_1.5x_floor': lambda f: (f['lockstep_ms_per_step_50'] <= 0.2
+                                                           or f['lockstep_ms_per_step_50'] <= 1.5 * f['floor_ms_per_step_50']),
+    'reproduce_quick_ros_at_most_2x_inprocess': lambda f: f['reproduce_quick_ros_seconds']
+                                                          <= 2 * f['reproduce_quick_inprocess_seconds'],
+    'robust_2_workers_at_most_0.6x_1_worker': lambda f: f['robust_seconds_workers_2'] <= 0.6 * f['robust_seconds_workers_1'],
+    'robust_ros_at_most_3x_inprocess': lambda f: f['robust_seconds_workers_1'] <= 3 * f['robust_seconds_inprocess'],
+}
 
 
 def add_arguments(parser) -> None:
     parser.add_argument('--json', action='store_true', help='print one JSON object')
-    parser.add_argument('--params-file', help='experiment file (default: config/paper.yaml)')
+    parser.add_argument('--parts', default=','.join(PARTS), help=f'comma-separated, of {", ".join(PARTS)} (default: all)')
+    parser.add_argument('--params-file', help='experiment file of the paper part (default: config/paper.yaml)')
     parser.add_argument('--lockstep-cpu', type=int, default=None,
                         help='CPU shared by the simulator and controller (default: the last one; -1: any)')
 
@@ -96,8 +121,8 @@ class LatencyProbe:
                     'max_ms': float(np.max(v)) if v else None} for n, v in self.ms.items()}
 
 
-def measure(experiment: Path, cpu: int | None) -> dict:
-    """Run the experiment on both backends and return the figures."""
+def paper(experiment: Path, cpu: int | None) -> dict:
+    """The paper run through the three nodes and in process."""
     from ..tune import tune
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-ros-') as tmp:
         runs, latency = {}, {}
@@ -115,7 +140,7 @@ def measure(experiment: Path, cpu: int | None) -> dict:
         F_ros, F_in = _objectives(ros.run_dir), _objectives(inproc.run_dir)
         same_front = (ros.run_dir / 'front.csv').read_text() == (inproc.run_dir / 'front.csv').read_text()
     lockstep = s_ros['evaluator']
-    return {
+    figures = {
         'ros_seconds_paper_run': s_ros['seconds']['run'],
         'inprocess_seconds_paper_run': s_in['seconds']['run'],
         'ratio_ros_to_inprocess': s_ros['seconds']['run'] / s_in['seconds']['run'],
@@ -123,6 +148,7 @@ def measure(experiment: Path, cpu: int | None) -> dict:
         'inprocess_wall_seconds': inproc.wall_seconds,
         'episodes': s_ros['evaluations'],
         'lockstep_episodes': lockstep['episodes'],
+        'lockstep_batch_size': lockstep['batch_size'],
         'lockstep_steps': lockstep['lockstep_steps'],
         'lockstep_seconds': lockstep['lockstep_seconds'],
         'lockstep_steps_per_s': lockstep['lockstep_steps_per_s'],
@@ -132,9 +158,90 @@ def measure(experiment: Path, cpu: int | None) -> dict:
         'same_front': same_front,
         'service_latency_ms': latency,
         'service_latency_max_ms': max((v['max_ms'] or 0.0) for v in latency.values()),
-        'goal_seconds': GOAL_SECONDS,
-        'meets_goal': s_ros['seconds']['run'] <= GOAL_SECONDS,
     }
+    if lockstep['batch_size'] == 50:
+        figures['lockstep_ms_per_step_50'] = figures['lockstep_ms_per_step']
+    return figures
+
+
+def floor(cpu: int | None) -> dict:
+    from .roundtrip import floor as round_trip
+    f = round_trip(50, 3000, cpu)
+    return {'floor_ms_per_step_50': f['floor_ms_per_step'], 'floor_ms_per_step_50_mean': f['floor_ms_per_step_mean']}
+
+
+def reproduce() -> dict:
+    """``dronetune reproduce --quick`` on both backends, as commands: wall seconds, and the CSVs compared."""
+    from ..nodes.processes import node_environment
+    seconds, dirs = {}, {}
+    with tempfile.TemporaryDirectory(prefix='dronetune-bench-reproduce-') as tmp:
+        for backend in ('ros', 'inprocess'):
+            dirs[backend] = Path(tmp) / backend
+            start = time.perf_counter()
+            run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--out',
+                                  str(dirs[backend]), '--backend', backend], capture_output=True, text=True,
+                                 env=node_environment())
+            seconds[backend] = time.perf_counter() - start
+            if run.returncode:
+                raise ValueError(f'reproduce --backend {backend} failed: {run.stderr.strip().splitlines()[-1:]}')
+        timed = {'runtime.csv', 'claims.csv', 'claim_parts.csv'}   # the thread-timing experiment and its claim
+        differ = sorted(p.name for p in dirs['inprocess'].glob('*.csv') if p.name not in timed
+                        and p.read_bytes() != (dirs['ros'] / p.name).read_bytes())
+    return {'reproduce_quick_ros_seconds': seconds['ros'], 'reproduce_quick_inprocess_seconds': seconds['inprocess'],
+            'reproduce_quick_ratio': seconds['ros'] / seconds['inprocess'], 'reproduce_quick_csvs_differing': differ}
+
+
+def robust() -> dict:
+    """config/robust.yaml in process and through the nodes with 1 and 2 workers."""
+    from ..model import read_param_file
+    from ..tune import config_file, tune
+    figures, tables = {}, {}
+    blocks = read_param_file(config_file('robust.yaml'))
+    with tempfile.TemporaryDirectory(prefix='dronetune-bench-robust-') as tmp:
+        for label, backend, workers in (('inprocess', 'inprocess', 1), ('workers_1', 'ros', 1),
+                                        ('workers_2', 'ros', 2)):
+            batch = -(-blocks['/**/optimiser']['population_size'] // workers)
+            experiment = Path(tmp) / f'{label}.yaml'
+            experiment.write_text(yaml.safe_dump({node: {'ros__parameters': values} for node, values in {
+                **blocks, '/**/simulator': {'batch_size': batch, 'publish_clock': False},
+                '/**/controller': {'batch_size': batch}}.items()}, sort_keys=False))
+            result = tune(experiment, backend, Path(tmp) / label, workers=workers)
+            if result.returncode:
+                raise ValueError(f'the robust run ({label}) failed: {result.failure or result.returncode}')
+            figures[f'robust_seconds_{label}'] = result.summary()['seconds']['run']
+            figures[f'robust_wall_seconds_{label}'] = result.wall_seconds
+            tables[label] = (result.run_dir / 'evaluations.csv').read_text()
+    figures['robust_episodes'] = blocks['/**/optimiser']['population_size'] * blocks['/**/optimiser']['iterations'] \
+        * blocks['/**']['scenarios']['n_scenarios']
+    figures['robust_same_evaluations'] = len(set(tables.values())) == 1
+    figures['robust_ratio_workers_2_to_1'] = figures['robust_seconds_workers_2'] / figures['robust_seconds_workers_1']
+    figures['robust_ratio_ros_to_inprocess'] = figures['robust_seconds_workers_1'] / figures['robust_seconds_inprocess']
+    return figures
+
+
+def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
+    """The figures of ``parts``, and which goals they meet."""
+    unknown = sorted(set(parts) - set(PARTS))
+    if unknown:
+        raise ValueError(f'unknown part {unknown[0]!r}; the parts are {", ".join(PARTS)}')
+    figures = {'load_average': os.getloadavg()}
+    if 'paper' in parts:
+        figures.update(paper(experiment, cpu))
+    if 'floor' in parts:
+        figures.update(floor(cpu))
+    if 'reproduce' in parts:
+        figures.update(reproduce())
+    if 'robust' in parts:
+        figures.update(robust())
+    figures['load_average_after'] = os.getloadavg()
+    goals = {}
+    for name, met in GOALS.items():
+        try:
+            goals[name] = bool(met(figures))
+        except KeyError:
+            pass  # a part not measured
+    figures['goals'] = goals
+    return figures
 
 
 def run(args) -> int:
@@ -142,20 +249,36 @@ def run(args) -> int:
     from ..tune import config_file
     experiment = Path(args.params_file) if args.params_file else config_file('paper.yaml')
     cpu = lockstep_cpu(args.lockstep_cpu)
-    figures = measure(experiment, cpu)
+    figures = measure(experiment, cpu, [p.strip() for p in args.parts.split(',') if p.strip()])
     if args.json:
         print(json.dumps(figures))
         return 0
     f = figures
-    print(f'paper run ({f["episodes"]} episodes, {f["lockstep_steps"]} lockstep steps in {f["lockstep_episodes"]} '
-          f'batches; simulator and controller on CPU {f["lockstep_cpu"] if f["lockstep_cpu"] is not None else "any"})')
-    print(f'  ROS, three processes  {f["ros_seconds_paper_run"]:7.2f} s   (wall with start-up {f["ros_wall_seconds"]:.1f} s; '
-          f'goal <= {GOAL_SECONDS:.0f} s: {"met" if f["meets_goal"] else "NOT met"})')
-    print(f'  in process            {f["inprocess_seconds_paper_run"]:7.2f} s   (wall {f["inprocess_wall_seconds"]:.1f} s)')
-    print(f'  ratio ROS / in process {f["ratio_ros_to_inprocess"]:6.1f}')
-    print(f'  lockstep              {f["lockstep_steps_per_s"]:7.0f} steps/s  ({f["lockstep_ms_per_step"]:.3f} ms per step)')
-    print(f'  same objectives: max |diff| {f["max_abs_objective_diff"]}; same front: {f["same_front"]}')
-    answers = ', '.join(f'{n} {v["answers"]} answers, median {v["p50_ms"] or 0:.1f} ms, worst {v["max_ms"] or 0:.1f} ms'
-                        for n, v in f['service_latency_ms'].items())
-    print(f'  get_parameters during the run: {answers} (goal: within 100 ms)')
+    print(f'load average {", ".join(f"{x:.2f}" for x in f["load_average"])} (1, 5, 15 min) at the start')
+    if 'ros_seconds_paper_run' in f:
+        print(f'paper run ({f["episodes"]} episodes, {f["lockstep_steps"]} lockstep steps in {f["lockstep_episodes"]} '
+              f'batches; simulator and controller on CPU {f["lockstep_cpu"] if f["lockstep_cpu"] is not None else "any"})')
+        print(f'  ROS, three processes  {f["ros_seconds_paper_run"]:7.2f} s   (wall with start-up '
+              f'{f["ros_wall_seconds"]:.1f} s)')
+        print(f'  in process            {f["inprocess_seconds_paper_run"]:7.2f} s   (wall {f["inprocess_wall_seconds"]:.1f} s)')
+        print(f'  ratio ROS / in process {f["ratio_ros_to_inprocess"]:6.1f}')
+        print(f'  lockstep              {f["lockstep_steps_per_s"]:7.0f} steps/s  ({f["lockstep_ms_per_step"]:.3f} ms per step)')
+        print(f'  same objectives: max |diff| {f["max_abs_objective_diff"]}; same front: {f["same_front"]}')
+        answers = ', '.join(f'{n} {v["answers"]} answers, median {v["p50_ms"] or 0:.1f} ms, worst {v["max_ms"] or 0:.1f} ms'
+                            for n, v in f['service_latency_ms'].items())
+        print(f'  get_parameters during the run: {answers} (goal: within 100 ms)')
+    if 'floor_ms_per_step_50' in f:
+        print(f'bare rclpy round trip of the 50-drone messages: {f["floor_ms_per_step_50"]:.3f} ms (median; mean '
+              f'{f["floor_ms_per_step_50_mean"]:.3f} ms)')
+    if 'reproduce_quick_ros_seconds' in f:
+        print(f'reproduce --quick: ROS {f["reproduce_quick_ros_seconds"]:.1f} s, in process '
+              f'{f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); CSVs that differ '
+              f'(timing aside): {", ".join(f["reproduce_quick_csvs_differing"]) or "none"}')
+    if 'robust_seconds_inprocess' in f:
+        print(f'robust tuning ({f["robust_episodes"]:,} episodes): in process {f["robust_seconds_inprocess"]:.1f} s, '
+              f'ROS 1 worker {f["robust_seconds_workers_1"]:.1f} s, 2 workers {f["robust_seconds_workers_2"]:.1f} s '
+              f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}; ROS / in process {f["robust_ratio_ros_to_inprocess"]:.2f}); '
+              f'same evaluations: {f["robust_same_evaluations"]}')
+    for name, met in f['goals'].items():
+        print(f'goal {name}: {"met" if met else "NOT met"}')
     return 0

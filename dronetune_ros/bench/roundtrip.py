@@ -69,7 +69,7 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
         pub = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         sub = node.create_subscription(Float64MultiArray, 'controller/command', lambda msg: None, LOCKSTEP_QOS)
         waiter, box = SubscriptionWaiter(node, sub), Outbox(STATE, n)
-        box.values[:] = np.random.default_rng(0).random((n, 12))
+        box.values[:] = np.random.default_rng(0).random((n, STATE.width))
         deadline = time.monotonic() + 30
         while pub.get_subscription_count() == 0 or node.count_publishers('controller/command') == 0:
             if time.monotonic() > deadline:

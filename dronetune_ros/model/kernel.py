@@ -372,16 +372,41 @@ def batch_measure(states, history, x0, step, per, delays, noise, measured):
             measured[i, q] = m[q]
 
 
+@njit(**_INLINE)
+def _setpoints(a, k):
+    """Columns 12-15 of an observation row: the setpoints."""
+    return (a[k, 12], a[k, 13], a[k, 14], a[k, 15])
+
+
 @njit(**_OPTS)
-def batch_control(measured, refs, per, gains, ki, windup, integ, P, dt, commands):
-    """The controller node's step: commands[N, 4] from measurements[N, 12]; drone i flies gains[i // per]."""
-    for i in range(measured.shape[0]):
+def batch_control(observed, per, gains, ki, windup, integ, P, dt, commands):
+    """The controller node's step: commands[N, 4] from observations[N, 16] (measured state, setpoints);
+    drone i flies gains[i // per]. A drone whose observation is not finite keeps its command and its
+    integrator (the sum of the values is not finite exactly when one of them is not, barring overflow)."""
+    for i in range(observed.shape[0]):
+        total = 0.0
+        for q in range(16):
+            total += observed[i, q]
+        if not math.isfinite(total):
+            continue
         c = i // per
-        u, ig = control(_row12(measured, i), _row8(gains, c), _row4(ki, c), _row8(windup, c), _row4(integ, i),
-                        _row4(refs, i), P, dt)
+        u, ig = control(_row12(observed, i), _row8(gains, c), _row4(ki, c), _row8(windup, c), _row4(integ, i),
+                        _setpoints(observed, i), P, dt)
         for q in range(4):
             commands[i, q] = u[q]
             integ[i, q] = ig[q]
+
+
+@njit(**_OPTS)
+def batch_observe(measured, refs, per, out):
+    """What each controller gets, into ``out`` [N, 16]: drone i's measurement and the setpoints
+    ``refs`` [S, 4] of its scenario i % per."""
+    for i in range(measured.shape[0]):
+        for q in range(12):
+            out[i, q] = measured[i, q]
+        j = i % per
+        for q in range(4):
+            out[i, 12 + q] = refs[j, q]
 
 
 @njit(**_OPTS)

@@ -219,6 +219,11 @@ class BatchSimulator:
         """Setpoints (phi_d, theta_d, psi_d, z_d) [N, 4] of the current step."""
         return np.tile(self.arrays.references[:, min(self.step_index, self.scenario.steps)], (self.n, 1))
 
+    def observe(self, out: np.ndarray) -> None:
+        """What the controllers get, into ``out`` [N, 16] without a copy: ``measurements``, then ``references``."""
+        kernel.batch_observe(self.measurements, self.arrays.references[:, min(self.step_index, self.scenario.steps)],
+                             self.per, out)
+
     def step(self, commands: np.ndarray) -> np.ndarray:
         """Hold commands [N, 4] for one control step; returns the next measurements [N, 12].
 
@@ -291,21 +296,25 @@ class BatchController:
         self.integ = np.zeros((self.n_drones, 4))
         self.last = np.zeros((self.n_drones, 4))
 
+    def command(self, observed: np.ndarray, out: np.ndarray) -> None:
+        """The controller node's step: commands into ``out`` [N, 4] from observations [N, 16] (measured
+        state, then setpoints) without a copy; a drone whose observation is not finite keeps its row of
+        ``out`` and its integrator."""
+        n = self.n_drones
+        if observed.shape != (n, 16) or out.shape != (n, 4):
+            raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
+                             f'{observed.shape} and {out.shape}')
+        kernel.batch_control(observed, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt,
+                             out)
+
     def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
         """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
         n = self.n_drones
-        s = np.ascontiguousarray(measurements, dtype=float)
+        s = np.asarray(measurements, dtype=float)
         if s.shape != (n, 12):
             raise ValueError(f'states must have shape ({n}, 12), got {s.shape}')
-        r = np.tile(self._ref, (n, 1)) if references is None else np.ascontiguousarray(references, dtype=float)
+        r = np.tile(self._ref, (n, 1)) if references is None else np.asarray(references, dtype=float)
         if r.shape != (n, 4):
             raise ValueError(f'references must have shape ({n}, 4), got {r.shape}')
-        bad = ~(np.isfinite(s).all(axis=1) & np.isfinite(r).all(axis=1))
-        held = self.integ[bad]
-        out = np.empty((n, 4))
-        kernel.batch_control(s, r, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt, out)
-        if bad.any():
-            self.integ[bad] = held
-            out[bad] = self.last[bad]
-        self.last = out.copy()
-        return out
+        self.command(np.hstack([s, r]), self.last)
+        return self.last.copy()

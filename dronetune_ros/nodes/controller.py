@@ -49,7 +49,7 @@ class ControllerNode(Node):
         self.n_drones = self.batch_size * self.repeat
         self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
                                    repeat=self.repeat, **self._windup())
-        self.law.compute(np.zeros((self.n_drones, 12)))  # compile or load the kernel now
+        self.law.command(np.zeros((self.n_drones, 16)), np.zeros((self.n_drones, 4)))  # compile or load the kernel now
         self.gains_id = self.get_parameter('gains_id').value
         self._pending = False  # gains set since the current episode began
         self.add_pre_set_parameters_callback(self._name_gain_set)
@@ -103,13 +103,14 @@ class ControllerNode(Node):
             self._pending = True
 
     def _start_episode(self) -> None:
-        """Step 0: the gains set since the last episode take effect; integrators start from zero."""
+        """Step 0: the gains set since the last episode take effect; integrators and commands start from zero."""
         if self._pending:
             self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES), **self._windup())
             self.gains_id = self.get_parameter('gains_id').value
             self._pending = False
         else:
             self.law.reset()
+        self._out.values[:] = 0.0
 
     def _on_state(self, msg) -> None:
         if not self.guard.settled:
@@ -128,7 +129,7 @@ class ControllerNode(Node):
                 self.get_logger().warning(f'ignoring states of episode {episode:.0f} (step {step:.0f}) whose start '
                                           'this controller did not see', throttle_duration_sec=5.0)
                 return
-            self._out.values[:] = self.law.compute(states[:, :12], states[:, 12:])
+            self.law.command(states, self._out.values)  # a drone with a non-finite state keeps its command
             self._out.header[:] = (episode, step, self.instance_id, self.gains_id)
             self._last = (episode, step)
         self._pub.publish(self._out.msg)

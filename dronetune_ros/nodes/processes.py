@@ -92,8 +92,8 @@ def worker_cpus(workers: int) -> list:
 class NodeProcess:
     """One node process writing to ``log_path``, optionally bound to one CPU, ended with its parent."""
 
-    def __init__(self, node: str, command: list, log_path: Path, cpu: int | None = None):
-        self.node, self.log_path = node, Path(log_path)
+    def __init__(self, node: str, command: list, log_path: Path, cpu: int | None = None, namespace: str | None = None):
+        self.node, self.log_path, self.namespace = node, Path(log_path), namespace
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, 'wb') as log:
             self.popen = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
@@ -144,10 +144,10 @@ class NodeProcess:
 
     def ending(self) -> str:
         """How the process ended, in words: killed by a signal, or its exit status and last error."""
-        code = self.returncode
+        code, node = self.returncode, self.node + (f' node of {self.namespace}' if self.namespace else ' node')
         if code is not None and code < 0:
-            return f'the {self.node} node was killed by {signal.Signals(-code).name}'
-        return f'the {self.node} node exited ({code}): {self.last_error()}'
+            return f'the {node} was killed by {signal.Signals(-code).name}'
+        return f'the {node} exited ({code}): {self.last_error()}'
 
 
 def start_node(node: str, log_dir, params_files=(), namespace: str | None = None,
@@ -161,7 +161,7 @@ def start_node(node: str, log_dir, params_files=(), namespace: str | None = None
     if overrides:
         files.append(atomic_write(Path(log_dir) / f'{node}.overrides.yaml',
                                   parameter_file({f'/**/{node}': overrides})))
-    return NodeProcess(node, node_command(node, files, namespace), Path(log_dir) / f'{node}.log', cpu)
+    return NodeProcess(node, node_command(node, files, namespace), Path(log_dir) / f'{node}.log', cpu, namespace)
 
 
 def stop_all(processes, timeout: float = 10.0) -> None:

@@ -404,6 +404,8 @@ class RosEvaluator:
                     if worker.failures_in_a_row > self.max_retries:
                         failures.append(f'{err}; giving up after {worker.failures_in_a_row} attempts '
                                         f'(max_retries {self.max_retries}) on {worker.name}')
+                        if len(live) > 1:
+                            self.node.get_logger().warning(f'{failures[-1]}; the other workers go on')
                         return
                     self.node.get_logger().warning(f'{err}; retry {worker.failures_in_a_row} of {self.max_retries} '
                                                    f'once {worker.name} answers')

@@ -240,8 +240,7 @@ class SimulatorNode(Node):
 
     def _publish_state(self) -> None:
         self._state.header[:] = (self.episode, self.sim.step_index)
-        self._state.values[:, :12] = self.sim.measurements
-        self._state.values[:, 12:] = self.sim.references
+        self.sim.observe(self._state.values)
         self._state_pub.publish(self._state.msg)
         if self._clock_pub is not None and self._clock_pub.get_subscription_count():
             self._clock_pub.publish(self._clock_msg)

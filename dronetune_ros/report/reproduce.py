@@ -7,6 +7,9 @@ import time
 
 from .backend import BACKENDS
 
+#: Most candidates in one lockstep episode of a ROS reproduction (5,000 drones per message are known to work).
+MAX_BATCH = 5000
+
 
 def add_arguments(parser) -> None:
     parser.add_argument('--out', default='reproduction', help='output directory (default: ./reproduction)')
@@ -35,8 +38,10 @@ def run(args) -> int:
     params, scenario = load_config(args.params_file)
     load_at_start = os.getloadavg()
     start = time.perf_counter()
-    largest = max(r.params['population_size'] for r in plan.runs())
-    with open_problem(args.backend, params, scenario, batch_size=largest) as problem:
+    # The runs advance together: a generation of all of them is one evaluation, over ROS one lockstep
+    # episode per batch of up to MAX_BATCH candidates.
+    together = sum(r.params['population_size'] for r in plan.runs())
+    with open_problem(args.backend, params, scenario, batch_size=min(together, MAX_BATCH)) as problem:
         runs = execute(plan.runs(), problem, _progress)
         lockstep = problem.evaluator.stats() if args.backend == 'ros' else None
     experiments = time.perf_counter() - start

@@ -9,25 +9,36 @@ import numpy as np
 
 from ..model import CONVENTIONAL_GAINS
 from ..optim import make_algorithm, minimize
+from ..optim.minimize import minimize_together
 from .experiments import Run
 from .results import Timing
 
 
+def _seeded(run: Run, problem):
+    """The run's algorithm, set up with its seed and the conventional gains in the initial population
+    (as the paper did)."""
+    return make_algorithm(run.algorithm, **run.params).setup(problem, seed=run.seed,
+                                                             initial=np.asarray(CONVENTIONAL_GAINS)[None, :])
+
+
 def optimise(run: Run, problem):
-    """One run, the initial population seeded with the conventional gains (as the paper did)."""
+    """One run to the end of its budget, alone."""
     return minimize(problem, make_algorithm(run.algorithm, **run.params), seed=run.seed,
                     initial=np.asarray(CONVENTIONAL_GAINS)[None, :])
 
 
 def execute(runs: list[Run], problem, progress=None) -> dict:
-    """{run: OptimizeResult} for every run, in order; ``progress(i, n, run, seconds)`` after each."""
-    results = {}
-    for i, run in enumerate(runs):
-        start = time.perf_counter()
-        results[run] = optimise(run, problem)
+    """{run: OptimizeResult} for every run, all advancing together (each generation of every run in one
+    evaluation: over ROS, one lockstep episode per batch for all of them), each as it would alone;
+    ``progress(i, n, run, seconds)`` as each run ends (seconds since the start)."""
+    start, ended = time.perf_counter(), []
+
+    def done(i: int) -> None:
+        ended.append(i)
         if progress:
-            progress(i + 1, len(runs), run, time.perf_counter() - start)
-    return results
+            progress(len(ended), len(runs), runs[i], time.perf_counter() - start)
+    results = minimize_together(problem, [_seeded(run, problem) for run in runs], done)
+    return dict(zip(runs, results))
 
 
 def cpu_seconds() -> tuple[float, float]:
