@@ -8,11 +8,14 @@ would alone; each run keeps its own files, checkpoint and resume.
 """
 from __future__ import annotations
 
-import time
-
-import numpy as np
-
+from .optim.minimize import evaluate_together
 from .run import Outcome, Tuning
+
+
+def _evaluation(s) -> tuple:
+    """What the evaluation of a run's candidates depends on (the same for every run of a campaign)."""
+    return (s.params, s.scenario, s.scenario_set.describe(), s.objective, s.aggregate, s.cvar_alpha, s.tune_integral,
+            s.integral_limit, s.integral_gate)
 
 
 class Campaign:
@@ -21,11 +24,12 @@ class Campaign:
     def __init__(self, tunings: list[Tuning]):
         if not tunings:
             raise ValueError('a campaign needs at least one run')
-        first = tunings[0].settings
+        first = _evaluation(tunings[0].settings)
         for tuning in tunings[1:]:
-            if (tuning.settings.params, tuning.settings.scenario) != (first.params, first.scenario):
-                raise ValueError(f'run {tuning.settings.run_id} simulates another model or scenario than '
-                                 f'{first.run_id}: a campaign evaluates all its runs in one batch')
+            if _evaluation(tuning.settings) != first:
+                raise ValueError(f'run {tuning.settings.run_id} is evaluated otherwise than {tunings[0].settings.run_id} '
+                                 '(model, scenarios, objective, aggregation or anti-windup): a campaign evaluates all '
+                                 'its runs in one batch')
         ids = [t.settings.run_id for t in tunings]
         if len(set(ids)) != len(ids):
             raise ValueError(f'two runs of the campaign share a run directory: {sorted(ids)}')
@@ -39,14 +43,10 @@ class Campaign:
     def step(self) -> list:
         """One generation of every unfinished run, evaluated together: (run, history entry) pairs."""
         active = [t for t in self.tunings if not t.done]
-        asks = [t.ask() for t in active]
-        start = time.perf_counter()
-        F = self.problem.evaluate(np.vstack(asks))
-        seconds = time.perf_counter() - start
-        bounds = np.cumsum([0, *map(len, asks)])
+        parts, seconds = evaluate_together(self.problem, [t.ask() for t in active])
+        total = sum(map(len, parts))
         # each run is charged its share of the evaluation time, by candidates
-        return [(t, t.tell(F[a:b], seconds * (b - a) / bounds[-1]))
-                for t, a, b in zip(active, bounds[:-1], bounds[1:])]
+        return [(t, t.tell(F, seconds * len(F) / total)) for t, F in zip(active, parts)]
 
     def run(self, on_generation=None, should_stop=None) -> list[Outcome] | None:
         """Step every run to the end of its budget and write its results; None if ``should_stop()``."""

@@ -176,11 +176,12 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     specs.check_block('optimiser', optimiser, specs.optimiser_table(algorithm), specs.check_optimiser)
     model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
+    scenarios = optimiser.get('scenarios', {})
     seed, count = optimiser.get('seed', specs.OPTIMISER['seed'].default), optimiser.get('runs', 1)
     if count > 1 and optimiser.get('run_id'):
         raise ValueError(f"optimiser: 'run_id' names one run; with {count} runs leave it empty")
     return [TuningSettings.from_parameters({**optimiser, 'output_dir': str(out), 'seed': seed + i}, params, scenario,
-                                           namespace=namespace) for i in range(count)]
+                                           scenarios=scenarios, namespace=namespace) for i in range(count)]
 
 
 def check_namespace(namespace: str | None) -> str:
@@ -263,12 +264,17 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
                                     **({'record': True} if record else {}), **({'runs': runs} if runs else {})})
             procs.append(optimiser)
             watcher = ProgressWatcher(ns, progress or (lambda values: None))
+            pairs_of = [procs[i:i + 2] for i in range(0, len(procs) - 1, 2)]
+            reported = set()
             while optimiser.running:
                 watcher.spin(0.2)
-                dead = [p for p in procs[:-1] if not p.running]
-                if dead:
-                    failure = dead[0].ending()
+                broken = [pair for pair in pairs_of if any(not p.running for p in pair)]
+                if broken and len(broken) == len(pairs_of):  # no pair left to run the episodes
+                    failure = next(p for p in broken[0] if not p.running).ending()
                     break
+                for p in (p for pair in broken for p in pair if not p.running and p not in reported):
+                    reported.add(p)  # the optimiser gives the pair up and the others go on
+                    print(f'dronetune: {p.ending()}; the other workers go on', file=sys.stderr)
         except KeyboardInterrupt:
             interrupted = True
         finally:

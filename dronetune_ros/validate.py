@@ -11,13 +11,14 @@ correlation over the gain sets, and the JSON has validate's keys for P's run plu
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from pathlib import Path
 
 from .model.objectives import KINDS
 
-#: Where the episodes run. 'ros' (the simulator and controller nodes owning the set) comes with
-#: the ROS phase of issue 10; it plugs in at ``validate()`` as ``--plant`` does.
-BACKENDS = ('inprocess',)
+#: Where the episodes run: in this process, or on a simulator node (owning the set and its
+#: disturbances) and a controller node started for the validation.
+BACKENDS = ('inprocess', 'ros')
 
 
 def add_arguments(parser) -> None:
@@ -76,6 +77,19 @@ def scenario_set(args):
     return ScenarioSet.nominal(*split_config({**defaults, **model}, source=args.params_file))
 
 
+@contextmanager
+def _backend(backend: str, chosen, simulator: dict | None = None):
+    """None (the episodes run in process) or a ROS evaluator over a simulator node (with the parameters
+    ``simulator``: its plant) and a controller node started for the validation."""
+    if backend != 'ros':
+        yield None
+        return
+    from .nodes.ros_evaluator import ros_backend
+    with ros_backend(chosen.params, chosen.base, batch_size=1, scenario_set=chosen, simulator=simulator,
+                     objectives='all') as evaluation:
+        yield evaluation
+
+
 def run(args) -> int:
     from .scenarios.validation import boxplots, table, validate
     chosen = scenario_set(args)   # a bad file stops here
@@ -85,11 +99,13 @@ def run(args) -> int:
         from .plants.registry import plant_options
         options = plant_options(args.params_file, args.plant) if args.params_file else {}
         comparison.check_options(args.plant, comparison.options_table(args.plant), options)   # before any episode
-        full = comparison.compare(sets, chosen, args.plant, options, args.objective)
+        with _backend(args.backend, chosen, {'plant': args.plant, args.plant: options}) as evaluation:
+            full = comparison.compare(sets, chosen, args.plant, options, args.objective, evaluation)
         text, figures = comparison.table(full), None
         document = full if len(sets) > 1 else {**full['results'][0], **{k: v for k, v in full.items() if k != 'results'}}
     else:
-        summaries, results = validate(sets, chosen, args.objective)
+        with _backend(args.backend, chosen) as evaluation:
+            summaries, results = validate(sets, chosen, args.objective, evaluation)
         document = summaries[0] if len(summaries) == 1 else {'results': summaries}
         text, figures = table(summaries, chosen), (summaries, results)
     if args.out:

@@ -1,20 +1,24 @@
 """Plants behind the simulator node: the model, MuJoCo and RotorPy against the model, their switches, the
 registry (entry points), the frames, and ``dronetune validate --plant`` as users run it."""
 import json
+import subprocess
 import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from rcl_interfaces.srv import GetParameters
 from scipy.spatial.transform import Rotation
+from support import QUADROTOR, model_of, objectives, write_params
 
 from dronetune_ros import cli
 from dronetune_ros.model import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, ScenarioArrays, rollout
 from dronetune_ros.model.params import load_config
 from dronetune_ros.plants import Plant, fly, frames, make_plant, names, options_table, plant_class, plant_rollout
 from dronetune_ros.plants.compare import compare
-from dronetune_ros.results import GainSet, atomic_write, points_csv
+from dronetune_ros.nodes.processes import node_command
+from dronetune_ros.results import GainSet, atomic_write, points_csv, read_gain_rows
 from dronetune_ros.scenarios import ScenarioSet
 from test_model import euler_to_body, random_gains
 
@@ -261,3 +265,80 @@ def test_bench_plants_rescores_gains_on_rotorpy_with_its_physics_in_both_convent
     assert models[0] == rollout(CONVENTIONAL_GAINS).cost[0] and models[1] == rollout(
         CONVENTIONAL_GAINS, QuadrotorParams(torque_input='body')).cost[0]
     assert all(0.0 < abs(c['results'][0]['difference']['cost']) < 0.5 for c in cases)
+
+
+# -- a plant behind the simulator node (over ROS, as users run it) -----------------------------------------------
+
+def rotorpy_experiment(tmp_path, simulator):
+    """A short NSBBO tuning (8 candidates x 3 generations, episodes of 2 s) on the simulator block ``simulator``."""
+    return write_params(tmp_path / 'rotorpy.yaml', {
+        '/**': {'duration': 2.0},
+        '/**/simulator': {'batch_size': 8, 'publish_clock': False, **simulator},
+        '/**/controller': {'batch_size': 8},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 8, 'iterations': 3, 'seed': 5, 'run_id': 'rp'}})
+
+
+def test_a_tuning_through_a_rotorpy_simulator_node_scores_as_the_plant_in_process(tmp_path):
+    """The optimiser is plant-agnostic: the lockstep through a RotorPy-backed simulator node gives every
+    candidate the objectives the RotorPy plant gives it in process (its aerodynamics and motor lag on)."""
+    options = {'aero': True, 'motor_lag': True, 'wind': False}
+    exp = rotorpy_experiment(tmp_path, {'plant': 'rotorpy', 'rotorpy': options})
+    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out',
+                          str(tmp_path / 'out'), '--namespace', '/rotorpy'], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    got = tmp_path / 'out' / 'rp'
+    assert json.loads((got / 'summary.json').read_text())['evaluator']['plant'] == 'rotorpy'
+    rows = read_gain_rows(got / 'evaluations.csv')
+    assert len(rows) == 24
+    params, scenario = model_of(QUADROTOR, exp)
+    flown = plant_rollout('rotorpy', np.array([r.gains for r in rows]), ScenarioArrays.nominal(params, scenario),
+                          options=options)
+    np.testing.assert_array_equal(objectives(got), flown.objectives)
+    # ... and not the model's numbers: the plant really is RotorPy
+    assert np.abs(objectives(got) / rollout(np.array([r.gains for r in rows]), params, scenario).objectives - 1).max() > 0.01
+    assert 'plant rotorpy: 8 candidates x 1 scenarios' in (tmp_path / 'out' / 'logs' / 'rotorpy' / 'simulator.log').read_text()
+
+
+def test_a_simulator_node_refuses_an_unknown_plant_or_option_naming_it(tmp_path, processes):
+    """Before any node starts (``dronetune tune``) and in the node itself (``ros2 run ... -p plant:=...``)."""
+    for simulator, said in (({'plant': 'xplane'}, "plant must be one of model, mujoco, rotorpy, got 'xplane'"),
+                            ({'plant': 'rotorpy', 'rotorpy': {'aero': 1}}, 'rotorpy.aero must be like its default True'),
+                            ({'plant': 'rotorpy', 'rotorpy': {'lag': True}}, "rotorpy.lag: unknown option of plant 'rotorpy'")):
+        exp = rotorpy_experiment(tmp_path, simulator)
+        run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out',
+                              str(tmp_path / 'out')], capture_output=True, text=True, timeout=60)
+        assert run.returncode == 2 and said in run.stderr and not (tmp_path / 'out').exists(), run.stderr
+    node = processes.start(node_command('simulator', [QUADROTOR], '/bad') + ['-p', 'plant:=xplane'],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    out, _ = node.communicate(timeout=60)
+    assert node.returncode != 0 and "plant must be one of model, mujoco, rotorpy, got 'xplane'" in out
+
+
+def test_a_simulator_node_runs_the_options_of_its_own_plant_and_names_the_others_unused(tmp_path, processes, probe):
+    """config/plant_check.yaml holds the options of two plants; a MuJoCo simulator takes its own, says
+    which it leaves unused, and answers ``ros2 param get`` for them."""
+    log = tmp_path / 'simulator.log'
+    with open(log, 'ab') as stream:
+        proc = processes.start(node_command('simulator', [QUADROTOR, CHECK], '/mj') + ['-p', 'plant:=mujoco'],
+                               stdout=stream, stderr=subprocess.STDOUT)
+    p = probe('/mj')
+    client = p.node.create_client(GetParameters, 'simulator/get_parameters')
+    reply = p.call(client, GetParameters.Request(names=['plant', 'mujoco.integrator', 'mujoco.drag', 'rotorpy.aero']),
+                   timeout=60)
+    assert [v.string_value for v in reply.values[:2]] == ['mujoco', 'RK4']
+    assert reply.values[2].bool_value is False and reply.values[3].bool_value is False
+    assert proc.poll() is None
+    assert 'plant mujoco: ignoring the options of other plants (rotorpy.aero, rotorpy.motor_lag, rotorpy.wind)' \
+        in log.read_text()
+
+
+def test_validate_on_a_plant_through_the_nodes_prints_the_inprocess_figures():
+    """``dronetune validate --plant rotorpy --backend ros``: the plant's episodes on a RotorPy simulator node."""
+    runs = {}
+    for backend in ('inprocess', 'ros'):
+        run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'validate', '--plant', 'rotorpy',
+                              '--params-file', str(CHECK), '--gains', 'conventional', '--json', '--backend', backend],
+                             capture_output=True, text=True, timeout=180)
+        assert run.returncode == 0, run.stderr
+        runs[backend] = json.loads(run.stdout)
+    assert runs['ros'] == runs['inprocess'] and runs['ros']['plant'] == 'rotorpy'

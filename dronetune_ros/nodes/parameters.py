@@ -15,7 +15,8 @@ from rclpy.parameter import Parameter
 from ..model import QuadrotorParams, Scenario, split_config
 from ..model.params import RclLoader
 from ..results import ros_value
-from .specs import MODEL, STANDARD_KEYS, TYPE_NAMES, Spec
+from ..scenarios import ScenarioSet, nest
+from .specs import MODEL, SCENARIO_PREFIX, STANDARD_KEYS, TYPE_NAMES, Spec
 
 #: ``--ros-args`` options that take a value (the value is not an argument of its own).
 _WITH_VALUE = {'-r', '--remap', '--params-file', '-e', '--enclave', '--log-level', '--log-config-file',
@@ -72,6 +73,28 @@ def declare_table(node, table: dict) -> dict:
                           constraints=spec.constraints) for name, spec in table.items()}
 
 
+def declare_plant(node, plant: str) -> tuple[str, dict]:
+    """Declare the physics switches of ``plant`` (read-only ``<plant>.<option>``, typed by their defaults)
+    and return (plant, its checked options); ValueError naming an unknown plant or a bad option.
+
+    The option groups of the other plants one parameter file may hold (``config/plant_check.yaml``)
+    are declared as given, described as unused, and logged once, so they neither stop the node nor pass unseen.
+    """
+    from ..plants import check_options, names, options_table
+    table = options_table(plant)
+    given = {name: declare(node, f'{plant}.{name}', option.default, option.description)
+             for name, option in table.items()}
+    others = sorted(k for k in node._parameter_overrides
+                    if '.' in k and k.split('.', 1)[0] in names() and k.split('.', 1)[0] != plant)
+    unused = ParameterDescriptor(description=f'option of another plant: unused by this simulator (plant {plant})',
+                                 read_only=True)
+    for name in others:
+        node.declare_parameter(name, node._parameter_overrides[name].value, unused)
+    if others:
+        node.get_logger().info(f'plant {plant}: ignoring the options of other plants ({", ".join(others)})')
+    return plant, check_options(plant, table, given)
+
+
 def declare_identity(node) -> float:
     """Declare the read-only ``instance_id``: a random id of this node process, which it puts in the
     headers of its lockstep messages (an id no parameter file may set)."""
@@ -81,9 +104,20 @@ def declare_identity(node) -> float:
     return declare(node, 'instance_id', random_id(), 'random id of this process, in its lockstep message headers')
 
 
-def declare_model(node) -> tuple[QuadrotorParams, Scenario]:
-    """Declare the shared model keys (read-only) and validate them as the core does."""
-    return split_config(declare_table(node, MODEL), source=f'{node.get_name()} parameters')
+def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
+    """Declare the shared model keys and the scenario set (read-only) and validate them as the core does.
+
+    A ``scenarios:`` mapping of a parameter file reaches the node as dotted parameters
+    (``scenarios.n_scenarios``, ``scenarios.success.band``, ...); each is declared with the value and
+    type it was given, and together they are the set (:class:`~dronetune_ros.scenarios.ScenarioSet`).
+    """
+    params, scenario = split_config(declare_table(node, MODEL), source=f'{node.get_name()} parameters')
+    descriptor = ParameterDescriptor(description='scenario set (see docs/robust.md)', read_only=True)
+    flat = {name: node.declare_parameter(name, override.value, descriptor).value  # the type it was given
+            for name, override in list(node._parameter_overrides.items()) if name.startswith(SCENARIO_PREFIX)}
+    block = nest({name: list(v) if not isinstance(v, (str, bool, int, float)) else v
+                  for name, v in flat.items()}).get('scenarios', {})
+    return params, scenario, ScenarioSet(block, params, scenario, source=f'{node.get_name()} parameters: scenarios')
 
 
 def reject_unknown(node) -> None:
@@ -96,4 +130,4 @@ def reject_unknown(node) -> None:
 
 
 __all__ = ['Spec', 'command_line_parameters', 'prefer_command_line', 'declare', 'declare_table', 'declare_identity',
-           'declare_model', 'reject_unknown']
+           'declare_model', 'declare_plant', 'reject_unknown']

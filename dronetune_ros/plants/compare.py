@@ -9,6 +9,7 @@ import numpy as np
 from scipy.stats import spearmanr
 
 from ..model import OBJECTIVE_NAMES
+from ..scenarios.evaluate import SetEvaluation
 from ..scenarios.validation import validate
 from .episode import plant_rollout
 from .protocol import check_options
@@ -18,13 +19,16 @@ from .registry import options_table
 _SHARED = ('gains', 'margins')
 
 
-def compare(gain_sets, scenario_set, plant: str, options: dict | None = None, objective: str = 'iae') -> dict:
+def compare(gain_sets, scenario_set, plant: str, options: dict | None = None, objective: str = 'iae',
+            evaluation=None) -> dict:
     """Every gain set on the model and on ``plant``: ``{"plant", "options", "results": [...],
     "rank_correlation": {...}}``; each result has validate's keys for the plant's run, ``"model"``
     (the model's run) and ``"difference"`` (plant / model - 1 of the mean cost and of each axis's mean
-    objective)."""
+    objective). ``evaluation`` flies the plant's episodes (a ROS evaluator over a simulator node
+    running ``plant``); default: the plant in process."""
     model, _ = validate(gain_sets, scenario_set, objective)
-    flown, _ = validate(gain_sets, scenario_set, objective, rollout=partial(plant_rollout, plant, options=options))
+    evaluation = evaluation or SetEvaluation(scenario_set, rollout=partial(plant_rollout, plant, options=options))
+    flown, _ = validate(gain_sets, scenario_set, objective, evaluation)
     rows = []
     for m, p in zip(model, flown):
         difference = {'cost': _relative(p['cost']['mean'], m['cost']['mean'])}

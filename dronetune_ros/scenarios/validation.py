@@ -21,16 +21,17 @@ def _plain(value):
     return value
 
 
-def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', rollout=None) -> tuple:
+def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evaluation=None) -> tuple:
     """Every gain set (``results.GainSet``) in every scenario: (one summary per gain set, the SetResults).
 
-    ``rollout`` flies the episodes on another plant (see ``SetEvaluation``; default the model).
+    ``evaluation`` runs the episodes (anything with ``SetEvaluation.run``'s signature and every metric:
+    the ROS evaluator with ``objectives='all'`` plugs in here); default: in process.
 
     A summary is ``{"gains": label, "episodes", "success_rate", "diverged", "objective", "cost":
     {mean, p50, p95, worst}, "objectives": {kind: {axis: {...}}}, "saturation": {...}, "margins":
     {axis: {...}}}``.
     """
-    evaluation = SetEvaluation(scenario_set) if rollout is None else SetEvaluation(scenario_set, rollout=rollout)
+    evaluation = SetEvaluation(scenario_set) if evaluation is None else evaluation
     conditions = loop_conditions(scenario_set)
     summaries, results = [], []
     for g in gain_sets:
