@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from dronetune_ros.analysis import axis_poles, coupling, initial_response, step_jacobian
+from dronetune_ros.stability import axis_poles, coupling, initial_response, step_jacobian
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, QuadrotorParams, Scenario
 from dronetune_ros.report import paper
 

@@ -56,9 +56,10 @@ def test_after_a_tuning_the_controller_holds_the_chosen_gains_and_diagnostics_sh
     held = {n: list(v.double_array_value) for n, v in zip([*GAIN_NAMES, *KI_NAMES], reply.values)}
     assert {n: held[n] for n in GAIN_NAMES} == best and all(held[n] == [0.0] for n in KI_NAMES)
     mine = [s for s in statuses if s.name == '/native/optimiser']
+    p.spin_until(lambda: any(s.message.startswith('done') for s in statuses if s.name == '/native/optimiser'), 10,
+                 "the optimiser's last status")   # sent before it ended; our callback may not have run yet
     running = [{kv.key: kv.value for kv in s.values} for s in mine if s.message.startswith('running')]
     assert running and {'generation', 'evaluations', 'hypervolume', 'eta'} <= set(running[-1])
-    assert any(s.message.startswith('done') for s in mine)
     assert any(s.name == '/native/simulator' and 'steps_per_s' in {kv.key for kv in s.values} for s in statuses)
 
 

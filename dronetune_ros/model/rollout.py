@@ -266,14 +266,11 @@ class BatchSimulator:
 class BatchController:
     """The batched PD/PID law, the controller node's core: commands [N, 4] from measurements [N, 12].
 
-    A drone whose measurement or setpoint is not finite (a NaN from a sensor or a garbled message) gets
-    its previous command again and its integrator is left as it was: a non-finite input never enters
-    the law's state.
-
     Uses the NOMINAL parameters only (a real controller does not know the true mass). Gains are
     per candidate; ``repeat`` drones (the scenarios of a set) fly each candidate's gains. A drone
-    whose measurement or reference is not finite keeps its last command (zero before the first)
-    and its integrators, so a bad input never enters the controller's state.
+    whose measurement or reference is not finite (a NaN from a sensor or a garbled message) keeps
+    its last command (zero before the first) and its integrators, so a bad input never enters the
+    controller's state.
     """
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, ki=None, *, integral_limit=None,

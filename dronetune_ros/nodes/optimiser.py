@@ -128,7 +128,8 @@ class OptimiserNode(Node):
                      f'{outcome.cost:.6g} (conventional {outcome.summary["reference_cost"]:.6g}); results in '
                      f'{outcome.run_dir}')
         self._publish_progress(campaign, 'done', {'chosen_cost': best.cost, 'front_size': len(best.F)})
-        self._progress_pub.wait_for_all_acked(Duration(seconds=2))
+        for pub in (self._progress_pub, self._diagnostics_pub):   # delivered before the process ends
+            pub.wait_for_all_acked(Duration(seconds=2))
         return 0
 
     @staticmethod

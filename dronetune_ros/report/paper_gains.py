@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis import axis_poles, initial_response
+from ..stability import axis_poles, initial_response
 from ..model import CONVENTIONAL_GAINS, GAIN_NAMES, OBJECTIVE_NAMES, STATE_NAMES, rollout
 from . import paper
 from .response import step_metrics
