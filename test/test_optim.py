@@ -67,6 +67,7 @@ class NaNAt(Problem):
     (lambda: make_algorithm('aggregate_bbo', population_size=3, elites=4), 'too small'),
     (lambda: make_algorithm('aggregate_pso', w_damping=1.5), 'w_damping'),
     (lambda: make_algorithm('vebbo', emigration='cubic'), 'emigration'),
+    (lambda: make_algorithm('nsbbo', differential_probability=1.5), 'differential_probability'),
     (lambda: make_algorithm('nspso', iterations=2.5), 'iterations'),
     (lambda: make_algorithm('aggregate_pso', weights=[]), 'weights'),
     (lambda: NaNAt(xl=[0, 5], xu=[1, 4]), r'xl\[1\] = 5.0 is above'),
@@ -113,6 +114,21 @@ def test_replaying_recorded_generations_continues_exactly(name):
         start += size
     while algo.has_next():
         algo.tell(problem.evaluate(algo.ask()))
+    assert _same(algo.result(), whole)
+
+
+@pytest.mark.parametrize('name', ['nsbbo', 'vebbo', 'nspso', 'vepso'])
+@pytest.mark.parametrize('n_obj', [3, 4])
+def test_replay_with_the_benchmark_options_continues_exactly(name, n_obj):
+    """The options of issue 12 (differential steps, hypervolume and niching truncation) replay too."""
+    from dronetune_ros.bench.moo import bench_options
+    problem = DTLZ2(n_var=6, n_obj=n_obj)
+    options = dict(population_size=12, iterations=6, **bench_options(name, problem.n_var, 12))
+    whole = minimize(problem, make_algorithm(name, **options), seed=4)
+    algo = make_algorithm(name, **options).setup(problem, seed=4)
+    for start in range(0, whole.n_evals, 12):
+        assert np.array_equal(algo.ask(), whole.X_evaluated[start:start + 12])
+        algo.tell(whole.F_evaluated[start:start + 12])
     assert _same(algo.result(), whole)
 
 
@@ -293,6 +309,24 @@ def test_reference_direction_survival_where_crowding_fails(problem, iterations, 
                                                           survival=s, truncation=t, **PLUS), seed=1)
                          for s, t in (('reference_directions', 'auto'), ('crowding', 'crowding')))
     assert _pymoo_hv(problem, niching.f) >= floor > 0.5 > _pymoo_hv(problem, crowding.f)
+
+
+def test_differential_step_refines_where_copy_migration_stalls():
+    """Copied features and polynomial steps of ~1/20 of the range leave g above its optimum (issue 12).
+
+    The differential step scales with the islands' spread, so it keeps refining as they converge.
+    Seeds 1-3 at 15,000 evaluations: ZDT4's median hypervolume 0.868 against 0.797 without it;
+    DTLZ1's front at a median g of 6e-5 to 3e-4 against 3e-3 to 0.09.
+    """
+    def runs(problem, p):
+        return [minimize(problem, make_algorithm('nsbbo', iterations=150, mutation='polynomial', survival='auto',
+                                                 truncation='auto', differential_probability=p, **PLUS), seed=seed)
+                for seed in (1, 2, 3)]
+    zdt4 = ZDT4()
+    with_step, without = (np.median([_pymoo_hv(zdt4, r.f) for r in runs(zdt4, p)]) for p in (0.3, 0.0))
+    assert with_step >= 0.865 > 0.85 > without
+    g = {p: [np.median(2 * r.f.sum(axis=1) - 1) for r in runs(DTLZ1(), p)] for p in (0.3, 0.0)}   # sum f = (1 + g)/2
+    assert max(g[0.3]) < 1e-3 < 2e-3 < min(g[0.0])
 
 
 def test_truncations_keep_what_they_promise():

@@ -4,7 +4,11 @@ Islands sorted best first get emigration rates ``mu = (n + 1 - rank) / (n + 1)``
 or ``(1 - cos(pi * linear)) / 2`` (sinusoidal, Simon 2013) and immigration ``1 - mu``. Each feature
 of island i immigrates with probability ``lambda_i`` from an island drawn with probability
 proportional to mu (itself included, as in Simon's code), ``z = b x_i + (1 - b) x_j`` (``blend`` b = 0
-is standard BBO, b > 0 blended BBO, Ma & Simon 2011). Each feature then mutates with
+is standard BBO, b > 0 blended BBO, Ma & Simon 2011). With ``differential_probability`` p > 0 an
+immigrating feature also takes, with probability p, a differential step ``F (x_r1 - x_r2)`` between
+two distinct islands drawn for each island (DE's mutation inside the migration, after Gong, Cai &
+Ling's DE/BBO, 2010; ``differential_weight`` F): its scale is the population's own spread, so it
+explores while the islands are spread and refines as they converge. Each feature then mutates with
 ``mutation_probability``: a uniform redraw in the box (Simon), a Gaussian step of
 ``mutation_scale`` times the range, clipped to the box, or Deb's polynomial mutation with index
 ``mutation_eta`` (the step's scale mixes: mostly about 1/eta of the range to the bounds, with a
@@ -44,6 +48,10 @@ class BBOOperators:
         'elites': Param(2, 'best islands kept from one generation to the next (the paper: 2)', low=0),
         'emigration': Param('linear', 'emigration curve', choices=('linear', 'sinusoidal')),
         'blend': Param(0.0, 'migration blend b in z = b x_i + (1 - b) x_j; 0 is standard BBO', low=0.0, high=1.0),
+        'differential_probability': Param(0.0, 'probability that an immigrating feature also takes the step F (x_r1 '
+                                                '- x_r2) between two random islands (0: plain migration, the paper)',
+                                          low=0.0, high=1.0),
+        'differential_weight': Param(0.5, 'F of the differential step (DE\'s differential weight)', low=0.0),
         'mutation_probability': Param(0.01, 'per-feature mutation probability', low=0.0, high=1.0),
         'mutation': Param('uniform', 'uniform redraw in the box, a Gaussian step, or polynomial mutation',
                           choices=('uniform', 'gaussian', 'polynomial')),
@@ -59,10 +67,19 @@ class BBOOperators:
                              f'for {self.params["elites"]} elites')
 
     def _migrate(self, X: np.ndarray, immigrate: np.ndarray, sources: np.ndarray) -> np.ndarray:
-        """Children of X [n, d]: features where ``immigrate`` come from island ``sources`` [n, d]."""
+        """Children of X [n, d]: features where ``immigrate`` come from island ``sources`` [n, d],
+        some of them moved by the differential step."""
         donors = np.take_along_axis(X, sources, axis=0)
         b = self.params['blend']
-        return np.where(immigrate, b * X + (1.0 - b) * donors, X)
+        Z = np.where(immigrate, b * X + (1.0 - b) * donors, X)
+        p = self.params['differential_probability']
+        if p > 0 and len(X) > 1:
+            n = len(X)
+            r1 = self.rng.integers(n, size=n)
+            r2 = (r1 + 1 + self.rng.integers(n - 1, size=n)) % n          # another island than r1
+            step = immigrate & (self.rng.random(X.shape) < p)
+            Z = np.clip(Z + step * (self.params['differential_weight'] * (X[r1] - X[r2])), self.xl, self.xu)
+        return Z
 
     def _mutate(self, Z: np.ndarray) -> np.ndarray:
         hit = self.rng.random(Z.shape) < self.params['mutation_probability']
