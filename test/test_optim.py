@@ -7,7 +7,7 @@ from dronetune_ros.optim import (ALGORITHMS, PARETO_ALGORITHMS, Problem, algorit
                                  minimize)
 from dronetune_ros.optim.archive import Archive
 from dronetune_ros.optim.bbo import emigration_rates, polynomial_mutation
-from dronetune_ros.optim.reference_directions import reference_directions
+from dronetune_ros.optim.reference_directions import reference_directions, spread_directions
 from dronetune_ros.optim.repository import GridRepository
 from dronetune_ros.optim.survival import truncate
 from dronetune_ros.optim.test_problems import DTLZ1, DTLZ2, ZDT1, ZDT3, ZDT4, Sphere
@@ -302,13 +302,22 @@ def test_polynomial_mutation_keeps_the_box_and_mixes_scales():
     assert np.median(steps) < 0.05 < 0.25 < steps.max()      # mostly small, with a heavy tail
 
 
-@pytest.mark.parametrize('problem, iterations, floor', [(DTLZ2(n_obj=5), 60, 1.10), (DTLZ1(), 100, 1.0)])
-def test_reference_direction_survival_where_crowding_fails(problem, iterations, floor):
-    """Beyond two objectives crowding distance loses convergence and spread (issue 12)."""
+@pytest.mark.parametrize('problem, iterations, floor, ceiling', [(DTLZ2(n_obj=5), 60, 1.17, 0.5),
+                                                                  (DTLZ1(), 250, 1.11, 1.09)])
+def test_reference_direction_survival_where_crowding_fails(problem, iterations, floor, ceiling):
+    """Beyond two objectives crowding distance loses convergence and spread (issue 12).
+
+    DTLZ2 (5 obj), 6,000 evaluations: with the lattice of 126 directions for 100 survivors this run
+    reached 1.154; with 100 spread directions (one niche per survivor) 1.198. DTLZ1 at 10,000
+    evaluations (the former floor 1.0) is bimodal by seed, a local front or not, whichever
+    directions: seeds 1-3 gave 1.063, 0.173, 1.102 with the lattice and 0.209, 0.723, 0.188 with
+    spread directions; at 25,000 both converge (lattice 1.1167, 1.1039, 1.1115; spread 1.1164,
+    1.1172, 1.1169) and crowding stays behind (1.0806, 1.0419, 1.0678).
+    """
     niching, crowding = (minimize(problem, make_algorithm('nsbbo', iterations=iterations, mutation='polynomial',
                                                           survival=s, truncation=t, **PLUS), seed=1)
                          for s, t in (('reference_directions', 'auto'), ('crowding', 'crowding')))
-    assert _pymoo_hv(problem, niching.f) >= floor > 0.5 > _pymoo_hv(problem, crowding.f)
+    assert _pymoo_hv(problem, niching.f) >= floor > ceiling > _pymoo_hv(problem, crowding.f)
 
 
 def test_differential_step_refines_where_copy_migration_stalls():
@@ -363,6 +372,19 @@ def test_pymoo_nsga2_through_the_registry_reaches_its_floor():
     problem = ZDT1()
     result = minimize(problem, make_algorithm('nsga2', population_size=100, iterations=100), seed=1)
     assert result.n_evals == 10_000 and hypervolume(result.f, 1.1) >= 0.80
+
+
+def test_spread_directions_exactly_n_on_the_simplex_and_better_spread_than_a_lattice():
+    U = spread_directions(5, 100)
+    assert U.shape == (100, 5) and np.allclose(U.sum(axis=1), 1) and np.all(U >= 0)
+    assert (U.max(axis=1) > 1 - 1e-9).sum() == 5                                # the corners stay
+    assert np.array_equal(spread_directions(3, 15), reference_directions(3, 15))  # a lattice of n: itself
+
+    def on_sphere(D):
+        return hypervolume(D / np.linalg.norm(D, axis=1, keepdims=True), 1.1)
+    assert on_sphere(U) >= 1.265 > 1.24 > on_sphere(reference_directions(5, 100, 'at_most'))
+    with pytest.raises(ValueError, match='n_obj'):
+        spread_directions(1, 10)
 
 
 def test_reference_directions_exact_or_lattice():

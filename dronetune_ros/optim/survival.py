@@ -5,9 +5,10 @@ loses its meaning beyond three objectives, where nearly every point is a boundar
 objective. ``hypervolume`` removes the least exclusive contributor one at a time (SMS-EMOA's rule,
 exact via moocore) in the set's own normalised space, reference 1.1: the survivors maximise
 greedily the indicator we are judged by, at a cost that grows steeply with the objectives.
-``reference_directions`` is NSGA-III's niching: each point joins its nearest Das-Dennis direction
-in the normalised space and the niches are filled evenly, closest first; cheap at any number of
-objectives. ``auto`` is hypervolume up to three objectives, reference directions above.
+``reference_directions`` is NSGA-III's niching: each point joins its nearest direction (exactly
+n of them, :func:`.reference_directions.spread_directions`) in the normalised space and the niches
+are filled evenly, closest first; cheap at any number of objectives. ``auto`` is hypervolume up to
+three objectives, reference directions above.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import moocore
 import numpy as np
 
 from ..metrics import nondominated_sort
-from .reference_directions import reference_directions
+from .reference_directions import spread_directions
 
 TRUNCATIONS = ('crowding', 'hypervolume', 'reference_directions', 'auto')
 
@@ -63,16 +64,16 @@ def hypervolume_truncate(F: np.ndarray, n: int) -> np.ndarray:
 def niche_truncate(F: np.ndarray, n: int, n_directions: int | None = None) -> np.ndarray:
     """Indices of n points kept from one front by NSGA-III niching.
 
-    The directions are the Das-Dennis lattice of at least ``n_directions`` (default n) points
-    (105 for 100 in 3 objectives, 126 in 5: cheap, where exactly-n energy directions cost seconds).
-    Every point joins the direction nearest to it (perpendicular distance in the normalised
-    space); a point's rank is its place in its niche by that distance, and the n points of
-    lowest (rank, distance) survive: empty niches are filled first, closest points first.
+    The directions are ``n_directions`` (default n) spread directions: one niche per survivor,
+    where a lattice of more directions than survivors leaves arbitrary niches empty. Every point
+    joins the direction nearest to it (perpendicular distance in the normalised space); a point's
+    rank is its place in its niche by that distance, and the n points of lowest (rank, distance)
+    survive: empty niches are filled first, closest points first.
     """
     if len(F) <= n:
         return np.arange(len(F))
     G = _normalised(F)
-    U = reference_directions(F.shape[1], n_directions or n, 'at_least')
+    U = spread_directions(F.shape[1], n_directions or n)
     U = U / np.linalg.norm(U, axis=1, keepdims=True)
     along = G @ U.T
     dist = np.sqrt(np.maximum((G * G).sum(axis=1)[:, None] - along * along, 0.0))
