@@ -338,6 +338,23 @@ def test_differential_step_refines_where_copy_migration_stalls():
     assert max(g[0.3]) < 1e-3 < 2e-3 < min(g[0.0])
 
 
+def test_benchmark_options_take_the_differential_step_on_zdt4_and_dtlz1():
+    """NSBBO's bench_options take DE/BBO's step on a tenth of the immigrating features (issue 12).
+
+    Seeds 1-3, 15,000 evaluations: ZDT4 0.859, 0.868, 0.864 against 0.836, 0.797, 0.782 without
+    the step; DTLZ1 1.119, 1.117, 1.121 against 0.991, 1.088, 1.110. At the benchmark's 25,000 it is
+    what lifts NSBBO above NSGA-II on ZDT4 and SMS-EMOA on DTLZ1 (docs/algorithms.md).
+    """
+    from dronetune_ros.bench.moo import bench_options
+    def median_hv(problem, options):
+        return np.median([_pymoo_hv(problem, minimize(problem, make_algorithm(
+            'nsbbo', population_size=100, iterations=150, **options), seed=seed).f) for seed in (1, 2, 3)])
+    for problem, floor, ceiling in ((ZDT4(), 0.86, 0.83), (DTLZ1(), 1.115, 1.10)):
+        options = bench_options('nsbbo', problem.n_var, 100)
+        with_step, without = median_hv(problem, options), median_hv(problem, dict(options, differential_probability=0.0))
+        assert with_step >= floor > ceiling > without
+
+
 def test_truncations_keep_what_they_promise():
     f1 = np.linspace(0, 1, 11)
     F = np.column_stack([f1, 1 - f1])

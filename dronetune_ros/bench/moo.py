@@ -70,7 +70,8 @@ def bench_options(name: str, n_var: int, population: int) -> dict:
 
     BBO family: plus-selection (elites = population), polynomial mutation with probability
     1/n_var, fronts thinned by ``auto`` truncation (hypervolume up to 3 objectives, reference
-    directions above), NSBBO's population survival too. PSO family: SMPSO's archive,
+    directions above), NSBBO's population survival too and DE/BBO's differential step (weight
+    0.5) on a tenth of NSBBO's immigrating features. PSO family: SMPSO's archive,
     leaders, constricted velocity and polynomial turbulence, the same truncation. Every
     multi-objective algorithm: a front as large as the population and deletion that spares the
     members better than the reference point in every objective.
@@ -81,7 +82,7 @@ def bench_options(name: str, n_var: int, population: int) -> dict:
     if name in ('vebbo', 'nsbbo'):
         options.update(archive_size=population, truncation='auto')
     if name == 'nsbbo':
-        options['survival'] = 'auto'
+        options.update(survival='auto', differential_probability=0.1, differential_weight=0.5)
     if name in ('vepso', 'nspso'):
         options.update(repository_size=population, repository='archive', velocity='smpso',
                        turbulence='polynomial', truncation='auto')
