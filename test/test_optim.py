@@ -7,7 +7,7 @@ from dronetune_ros.optim import (ALGORITHMS, PARETO_ALGORITHMS, Problem, algorit
                                  minimize)
 from dronetune_ros.optim.archive import Archive
 from dronetune_ros.optim.bbo import emigration_rates, polynomial_mutation
-from dronetune_ros.optim.reference_directions import reference_directions
+from dronetune_ros.optim.reference_directions import reference_directions, spread_directions
 from dronetune_ros.optim.repository import GridRepository
 from dronetune_ros.optim.survival import truncate
 from dronetune_ros.optim.test_problems import DTLZ1, DTLZ2, ZDT1, ZDT3, ZDT4, Sphere
@@ -67,6 +67,7 @@ class NaNAt(Problem):
     (lambda: make_algorithm('aggregate_bbo', population_size=3, elites=4), 'too small'),
     (lambda: make_algorithm('aggregate_pso', w_damping=1.5), 'w_damping'),
     (lambda: make_algorithm('vebbo', emigration='cubic'), 'emigration'),
+    (lambda: make_algorithm('nsbbo', differential_probability=1.5), 'differential_probability'),
     (lambda: make_algorithm('nspso', iterations=2.5), 'iterations'),
     (lambda: make_algorithm('aggregate_pso', weights=[]), 'weights'),
     (lambda: NaNAt(xl=[0, 5], xu=[1, 4]), r'xl\[1\] = 5.0 is above'),
@@ -113,6 +114,21 @@ def test_replaying_recorded_generations_continues_exactly(name):
         start += size
     while algo.has_next():
         algo.tell(problem.evaluate(algo.ask()))
+    assert _same(algo.result(), whole)
+
+
+@pytest.mark.parametrize('name', ['nsbbo', 'vebbo', 'nspso', 'vepso'])
+@pytest.mark.parametrize('n_obj', [3, 4])
+def test_replay_with_the_benchmark_options_continues_exactly(name, n_obj):
+    """The options of issue 12 (differential steps, hypervolume and niching truncation) replay too."""
+    from dronetune_ros.bench.moo import bench_options
+    problem = DTLZ2(n_var=6, n_obj=n_obj)
+    options = dict(population_size=12, iterations=6, **bench_options(name, problem.n_var, 12))
+    whole = minimize(problem, make_algorithm(name, **options), seed=4)
+    algo = make_algorithm(name, **options).setup(problem, seed=4)
+    for start in range(0, whole.n_evals, 12):
+        assert np.array_equal(algo.ask(), whole.X_evaluated[start:start + 12])
+        algo.tell(whole.F_evaluated[start:start + 12])
     assert _same(algo.result(), whole)
 
 
@@ -286,13 +302,57 @@ def test_polynomial_mutation_keeps_the_box_and_mixes_scales():
     assert np.median(steps) < 0.05 < 0.25 < steps.max()      # mostly small, with a heavy tail
 
 
-@pytest.mark.parametrize('problem, iterations, floor', [(DTLZ2(n_obj=5), 60, 1.10), (DTLZ1(), 100, 1.0)])
-def test_reference_direction_survival_where_crowding_fails(problem, iterations, floor):
-    """Beyond two objectives crowding distance loses convergence and spread (issue 12)."""
+@pytest.mark.parametrize('problem, iterations, floor, ceiling', [(DTLZ2(n_obj=5), 60, 1.17, 0.5),
+                                                                  (DTLZ1(), 250, 1.11, 1.09)])
+def test_reference_direction_survival_where_crowding_fails(problem, iterations, floor, ceiling):
+    """Beyond two objectives crowding distance loses convergence and spread (issue 12).
+
+    DTLZ2 (5 obj), 6,000 evaluations: with the lattice of 126 directions for 100 survivors this run
+    reached 1.154; with 100 spread directions (one niche per survivor) 1.198. DTLZ1 at 10,000
+    evaluations (the former floor 1.0) is bimodal by seed, a local front or not, whichever
+    directions: seeds 1-3 gave 1.063, 0.173, 1.102 with the lattice and 0.209, 0.723, 0.188 with
+    spread directions; at 25,000 both converge (lattice 1.1167, 1.1039, 1.1115; spread 1.1164,
+    1.1172, 1.1169) and crowding stays behind (1.0806, 1.0419, 1.0678).
+    """
     niching, crowding = (minimize(problem, make_algorithm('nsbbo', iterations=iterations, mutation='polynomial',
                                                           survival=s, truncation=t, **PLUS), seed=1)
                          for s, t in (('reference_directions', 'auto'), ('crowding', 'crowding')))
-    assert _pymoo_hv(problem, niching.f) >= floor > 0.5 > _pymoo_hv(problem, crowding.f)
+    assert _pymoo_hv(problem, niching.f) >= floor > ceiling > _pymoo_hv(problem, crowding.f)
+
+
+def test_differential_step_refines_where_copy_migration_stalls():
+    """Copied features and polynomial steps of ~1/20 of the range leave g above its optimum (issue 12).
+
+    The differential step scales with the islands' spread, so it keeps refining as they converge.
+    Seeds 1-3 at 15,000 evaluations: ZDT4's median hypervolume 0.868 against 0.797 without it;
+    DTLZ1's front at a median g of 6e-5 to 3e-4 against 3e-3 to 0.09.
+    """
+    def runs(problem, p):
+        return [minimize(problem, make_algorithm('nsbbo', iterations=150, mutation='polynomial', survival='auto',
+                                                 truncation='auto', differential_probability=p, **PLUS), seed=seed)
+                for seed in (1, 2, 3)]
+    zdt4 = ZDT4()
+    with_step, without = (np.median([_pymoo_hv(zdt4, r.f) for r in runs(zdt4, p)]) for p in (0.3, 0.0))
+    assert with_step >= 0.865 > 0.85 > without
+    g = {p: [np.median(2 * r.f.sum(axis=1) - 1) for r in runs(DTLZ1(), p)] for p in (0.3, 0.0)}   # sum f = (1 + g)/2
+    assert max(g[0.3]) < 1e-3 < 2e-3 < min(g[0.0])
+
+
+def test_benchmark_options_take_the_differential_step_on_zdt4_and_dtlz1():
+    """NSBBO's bench_options take DE/BBO's step on a tenth of the immigrating features (issue 12).
+
+    Seeds 1-3, 15,000 evaluations: ZDT4 0.859, 0.868, 0.864 against 0.836, 0.797, 0.782 without
+    the step; DTLZ1 1.119, 1.117, 1.121 against 0.991, 1.088, 1.110. At the benchmark's 25,000 it is
+    what lifts NSBBO above NSGA-II on ZDT4 and SMS-EMOA on DTLZ1 (docs/algorithms.md).
+    """
+    from dronetune_ros.bench.moo import bench_options
+    def median_hv(problem, options):
+        return np.median([_pymoo_hv(problem, minimize(problem, make_algorithm(
+            'nsbbo', population_size=100, iterations=150, **options), seed=seed).f) for seed in (1, 2, 3)])
+    for problem, floor, ceiling in ((ZDT4(), 0.86, 0.83), (DTLZ1(), 1.115, 1.10)):
+        options = bench_options('nsbbo', problem.n_var, 100)
+        with_step, without = median_hv(problem, options), median_hv(problem, dict(options, differential_probability=0.0))
+        assert with_step >= floor > ceiling > without
 
 
 def test_truncations_keep_what_they_promise():
@@ -329,6 +389,19 @@ def test_pymoo_nsga2_through_the_registry_reaches_its_floor():
     problem = ZDT1()
     result = minimize(problem, make_algorithm('nsga2', population_size=100, iterations=100), seed=1)
     assert result.n_evals == 10_000 and hypervolume(result.f, 1.1) >= 0.80
+
+
+def test_spread_directions_exactly_n_on_the_simplex_and_better_spread_than_a_lattice():
+    U = spread_directions(5, 100)
+    assert U.shape == (100, 5) and np.allclose(U.sum(axis=1), 1) and np.all(U >= 0)
+    assert (U.max(axis=1) > 1 - 1e-9).sum() == 5                                # the corners stay
+    assert np.array_equal(spread_directions(3, 15), reference_directions(3, 15))  # a lattice of n: itself
+
+    def on_sphere(D):
+        return hypervolume(D / np.linalg.norm(D, axis=1, keepdims=True), 1.1)
+    assert on_sphere(U) >= 1.265 > 1.24 > on_sphere(reference_directions(5, 100, 'at_most'))
+    with pytest.raises(ValueError, match='n_obj'):
+        spread_directions(1, 10)
 
 
 def test_reference_directions_exact_or_lattice():
