@@ -331,6 +331,8 @@ def test_bench_ros_json_has_the_documented_keys(tmp_path, processes):
     figures = json.loads(out)
     assert figures['lockstep_steps'] == 2 * 100 and figures['episodes'] == 8
     assert figures['ros_seconds_paper_run'] > 0 and figures['inprocess_seconds_paper_run'] > 0
+    assert figures['ros_seconds_paper_run_probed'] > 0 and set(figures['service_latency_ms']) == {
+        'simulator', 'controller', 'optimiser'}
     assert figures['lockstep_steps_per_s'] > 0 and 'ratio_ros_to_inprocess' in figures
     assert figures['max_abs_objective_diff'] == 0.0 and figures['same_front']
     assert 0 < figures['floor_ms_per_step_50'] and set(figures['goals']) == {'paper_run_at_most_20_s'}

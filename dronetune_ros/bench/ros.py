@@ -6,9 +6,10 @@ Parts (``--parts``, default all):
   iterations, 10 s at 100 Hz: 1,500 episodes, 30,000 lockstep steps for batches of 50) through the
   three nodes and in process. ``*_seconds_paper_run`` is the optimiser's run loop (generation 0 to
   the last tell, checkpoints included), without process start-up; the wall times with start-up are
-  beside. The two runs' objectives are compared candidate by candidate. While the ROS run goes, a
-  probe asks each node for a parameter every 0.1 s and records how long the answers take (services
-  must be answered within 100 ms at any time, episodes included).
+  beside. The two runs' objectives are compared candidate by candidate. A second run through the
+  nodes has a probe ask each node for a parameter every 0.1 s and record how long the answers take
+  (services must be answered within 100 ms at any time, episodes included); its requests slow the
+  lockstep, so the speed figures are the first run's.
 - ``floor``: a bare rclpy round trip of the same 50-drone messages between two processes on the
   lockstep CPU (:mod:`.roundtrip`), the floor of ``lockstep_ms_per_step_50``.
 - ``reproduce``: the wall time of ``dronetune reproduce --quick`` on each backend (its runs advance
@@ -122,20 +123,22 @@ class LatencyProbe:
 
 
 def paper(experiment: Path, cpu: int | None) -> dict:
-    """The paper run through the three nodes and in process."""
+    """The paper run through the three nodes and in process, then once more through the nodes with the
+    latency probe asking them for parameters (its requests cost the lockstep time, so the speed
+    figures come from the run without it)."""
     from ..tune import tune
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-ros-') as tmp:
         runs, latency = {}, {}
-        for backend in ('ros', 'inprocess'):
-            probe = LatencyProbe() if backend == 'ros' else None
+        for name, backend in (('ros', 'ros'), ('inprocess', 'inprocess'), ('probed', 'ros')):
+            probe = LatencyProbe() if name == 'probed' else None
             try:
-                result = tune(experiment, backend, Path(tmp) / backend, cpu=cpu)
+                result = tune(experiment, backend, Path(tmp) / name, cpu=cpu)
             finally:
                 if probe is not None:
                     latency = probe.close()
             if result.returncode:
-                raise ValueError(f'the {backend} run failed: {result.failure or result.returncode}')
-            runs[backend] = (result, result.summary())
+                raise ValueError(f'the {name} run failed: {result.failure or result.returncode}')
+            runs[name] = (result, result.summary())
         (ros, s_ros), (inproc, s_in) = runs['ros'], runs['inprocess']
         F_ros, F_in = _objectives(ros.run_dir), _objectives(inproc.run_dir)
         same_front = (ros.run_dir / 'front.csv').read_text() == (inproc.run_dir / 'front.csv').read_text()
@@ -156,6 +159,7 @@ def paper(experiment: Path, cpu: int | None) -> dict:
         'lockstep_cpu': cpu,
         'max_abs_objective_diff': float(np.max(np.abs(F_ros - F_in))) if F_ros.shape == F_in.shape else None,
         'same_front': same_front,
+        'ros_seconds_paper_run_probed': runs['probed'][1]['seconds']['run'],
         'service_latency_ms': latency,
         'service_latency_max_ms': max((v['max_ms'] or 0.0) for v in latency.values()),
     }

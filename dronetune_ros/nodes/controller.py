@@ -25,7 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from ..model import GAIN_NAMES, KI_NAMES, BatchController
 from .messages import COMMAND, STATE, Outbox, unpack
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
-from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
+from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn
 from .simulator import LOCKSTEP_QOS
 from .specs import CONTROLLER, WINDUP_NAMES, check_controller, gain_error, windup_error
 
@@ -159,7 +159,7 @@ class ControllerNode(Node):
                 if msg is not None:
                     self._on_state(msg)
                 if msg is None or time.monotonic() >= serve_at:
-                    executor.spin_once(timeout_sec=0.0)
+                    serve_turn(executor)
                     serve_at = time.monotonic() + SERVICE_PERIOD
         finally:
             waiter.destroy()

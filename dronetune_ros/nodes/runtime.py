@@ -22,6 +22,9 @@ from rclpy.signals import SignalHandlerGuardCondition
 #: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); a
 #: turn costs about 0.1 ms, so this is 0.5 % of the time for answers within about 20 ms.
 SERVICE_PERIOD = 0.02
+#: Callbacks a turn may run: one ``spin_once`` runs one, and a request queued behind a timer or a
+#: parameter event waited a whole period more for each (answers took up to 90 ms with one).
+TURN_CALLBACKS = 4
 #: Seconds after start during which a node looks for another node of its kind in its namespace
 #: before it acts (DDS discovery between processes takes 1-2 s on this machine, docs/ros.md).
 GUARD_SECONDS = 3.0
@@ -74,12 +77,26 @@ class NamespaceGuard:
         self.check()
 
 
+#: The GIL switch interval while a Spinner runs: a request needs the GIL a few times, and at Python's
+#: default of 5 ms a computing main thread delayed answers by 60-140 ms (measured), at 1 ms by less.
+SWITCH_INTERVAL = 0.001
+
+
+def serve_turn(executor) -> None:
+    """One turn of the executor inside a lockstep loop: what is ready now, up to TURN_CALLBACKS
+    callbacks (the executor takes them from one wait, so the extra calls cost little)."""
+    for _ in range(TURN_CALLBACKS):
+        executor.spin_once(timeout_sec=0.0)
+
+
 class Spinner:
     """Spins an executor in a daemon thread until the context shuts down, so that services and
-    parameters are answered at any time while the main thread computes or waits."""
+    parameters are answered at any time while the main thread computes or waits (the process's
+    GIL switch interval becomes ``SWITCH_INTERVAL``)."""
 
     def __init__(self, executor):
         self.executor = executor
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self.thread = threading.Thread(target=self._spin, name='spinner', daemon=True)
         self.thread.start()
 

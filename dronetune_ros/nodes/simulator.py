@@ -48,7 +48,7 @@ from .messages import (COMMAND, RESULT, STATE, Outbox, cost_colours, fill_odomet
                        result_rows, unpack)
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
                          reject_unknown)
-from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node
+from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn
 from .specs import SIMULATOR, check_simulator
 
 #: Reliable keep-last, for states and commands (a few deep, so that a stale command never
@@ -191,7 +191,7 @@ class SimulatorNode(Node):
         if now < self._serve_at:
             return
         self._serve_at = now + SERVICE_PERIOD
-        executor.spin_once(timeout_sec=0.0)
+        serve_turn(executor)
         if self.completed == 0 and not self.running and (reason := self.guard.intruder()):
             raise NamespaceTaken(reason)
         if self.running and self._abort_reason is None:
