@@ -53,7 +53,7 @@ class Plan:
     repeats: int = 10            # repeatability, sensitivity tables, multi-objective seeds
     population_repeats: int = 10  # runs per population size
     timing_population: int = 32
-    timing_pairs: int = 100       # seeds of the timing run, each timed sequential and parallel (tens of seconds)
+    timing_pairs: int = 200       # seeds of the timing run, each timed sequential and parallel (each mode > 10 s)
 
     @classmethod
     def full(cls) -> Plan:
