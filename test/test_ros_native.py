@@ -83,13 +83,19 @@ def test_the_population_is_published_as_poses_and_markers_of_the_models_states(t
         states[int(step)] = x.copy()
     p.node.create_subscription(Float64MultiArray, 'simulator/state', keep, LOCKSTEP_QOS)
     reset = p.node.create_client(Trigger, 'simulator/reset')
+    p.spin_until(reset.service_is_ready, 90, 'the simulator to start')   # slow under a loaded machine
     p.spin_until(lambda: p.call(reset, Trigger.Request()).success, 60, 'an episode to start')
     p.spin_until(lambda: len(poses) >= 5 and len(markers) >= 5 and samples and clocks, 30, 'displays')
-    for msg in poses[1:4]:
+
+    def stamped_step(msg):
+        return round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / scenario.dt)
+    # The probe's copy of the lockstep topic may miss a state under load (keep-last history): compare
+    # the poses whose state it has, at least three.
+    p.spin_until(lambda: sum(stamped_step(m) in states for m in poses[1:]) >= 3, 10, 'states of three poses')
+    compared = [m for m in poses[1:] if stamped_step(m) in states][:3]
+    for msg in compared:
         assert msg.header.frame_id == 'odom' and len(msg.poses) == 5
-        step = round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / scenario.dt)
-        p.spin_until(lambda: step in states, 10, f'state {step}')
-        x = states[step]
+        x = states[stamped_step(msg)]
         got = np.array([[q.position.x, q.position.y, q.position.z, q.orientation.w, q.orientation.x,
                          q.orientation.y, q.orientation.z] for q in msg.poses])
         assert np.array_equal(got[:, :3], x[:, :3]) and np.allclose(got[:, 3:], quaternions(x[:, 6:9]), atol=1e-15)

@@ -73,9 +73,9 @@ def declare_table(node, table: dict) -> dict:
                           constraints=spec.constraints) for name, spec in table.items()}
 
 
-def declare_plant(node, plant: str) -> tuple[str, dict]:
+def declare_plant(node, plant: str) -> dict:
     """Declare the physics switches of ``plant`` (read-only ``<plant>.<option>``, typed by their defaults)
-    and return (plant, its checked options); ValueError naming an unknown plant or a bad option.
+    and return its checked options; ValueError naming an unknown plant or a bad option.
 
     The option groups of the other plants one parameter file may hold (``config/plant_check.yaml``)
     are declared as given, described as unused, and logged once, so they neither stop the node nor pass unseen.
@@ -92,7 +92,7 @@ def declare_plant(node, plant: str) -> tuple[str, dict]:
         node.declare_parameter(name, node._parameter_overrides[name].value, unused)
     if others:
         node.get_logger().info(f'plant {plant}: ignoring the options of other plants ({", ".join(others)})')
-    return plant, check_options(plant, table, given)
+    return check_options(plant, table, given)
 
 
 def declare_identity(node) -> float:

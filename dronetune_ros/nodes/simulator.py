@@ -75,7 +75,7 @@ class SimulatorNode(Node):
         self.params, self.scenario, self.scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, SIMULATOR)
-        self.plant, self.plant_options = declare_plant(self, values['plant'])
+        self.plant, self.plant_options = values['plant'], declare_plant(self, values['plant'])
         reject_unknown(self)
         check_simulator(values)
         self.batch_size, self.publish_clock = values['batch_size'], values['publish_clock']
