@@ -453,6 +453,20 @@ def _report(s: TuningSettings, summary: dict) -> str:
     return '\n'.join(lines)
 
 
+def load_finish_modules() -> None:
+    """Load now what ``Tuning.finish`` would load at the end of a run (python-control; matplotlib's Agg
+    canvas, PNG writer and fonts, by rendering a tiny figure). Loading an extension module holds the
+    GIL for tens of ms, up to ~110 ms measured, which a node answering services from a spinner thread
+    (the optimiser) must not pay while it runs; at start-up nothing waits for it yet."""
+    import io
+
+    import control  # noqa: F401
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(1, 1))
+    fig.subplots().set_title('x')
+    fig.savefig(io.BytesIO(), format='png')
+
+
 def eta_seconds(elapsed: float, done: int, total: int) -> float:
     """Remaining time at the mean pace so far (NaN before the first generation)."""
     return elapsed / done * (total - done) if done else math.nan

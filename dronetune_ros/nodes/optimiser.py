@@ -20,7 +20,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from ..campaign import Campaign
-from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds
+from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds, load_finish_modules
 from .messages import front_layout, pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
@@ -52,6 +52,7 @@ class OptimiserNode(Node):
                                    for i in range(1, record['runs'])]
         self.generations = max(s.budget[0] for s in self.settings)
         self.budget = sum(s.budget[1] for s in self.settings)
+        load_finish_modules()  # now, not while services must be answered within 100 ms
         self._progress_pub = self.create_publisher(DiagnosticStatus, 'optimiser/progress', RESULT_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._status = None  # the last progress status, sent again on /diagnostics every second
