@@ -20,10 +20,10 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
 
 #: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); a
-#: turn costs about 0.1 ms, so this is 0.5 % of the time for answers within about 20 ms.
+#: turn costs 0.1-0.4 ms, so this is 0.5-2 % of the time for answers within about 20 ms.
 SERVICE_PERIOD = 0.02
 #: Callbacks a turn may run: one ``spin_once`` runs one, and a request queued behind a timer or a
-#: parameter event waited a whole period more for each (answers took up to 90 ms with one).
+#: parameter event would wait a whole period more for each.
 TURN_CALLBACKS = 4
 #: Seconds after start during which a node looks for another node of its kind in its namespace
 #: before it acts (DDS discovery between processes takes 1-2 s on this machine, docs/ros.md).
