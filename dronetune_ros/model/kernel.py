@@ -421,8 +421,10 @@ def _score(i, s, u, cut, clipped, step, R, dm, lim, obj, want, states, history, 
     """Store drone i's state after ``step`` (and in its delay history) and add it to its objectives."""
     for q in range(12):
         states[i, q] = s[q]
-        if dm > 0:
-            history[i, (step + 1) % (dm + 1), q] = s[q]
+    if dm > 0:   # a loop of its own: a branch inside the one above made the whole step 25 % slower
+        slot = (step + 1) % (dm + 1)
+        for q in range(12):
+            history[i, slot, q] = s[q]
     prev, iae = objectives.kept(acc[i])
     alive, prev, iae = objectives.accumulate(s, _row4(R, step + 1), _row4(R, step), lim, step + 1, u, cut, clipped,
                                              obj, want, acc[i], prev, iae)
