@@ -272,13 +272,11 @@ def check_plant(values: dict) -> None:
     """Refuse a simulator block's unknown plant or bad plant option, nested (``rotorpy: {aero: false}``)
     or dotted (``rotorpy.aero: false``), naming it (ValueError)."""
     from ..plants import check_options, options_table
+    from ..plants.registry import block_options
     plant = values.get('plant', SIMULATOR['plant'].default)
     if not isinstance(plant, str):
         raise ValueError(f"simulator: parameter 'plant' must be a string, got {plant!r}")
-    table = options_table(plant)
-    given = dict(values.get(plant, {})) if isinstance(values.get(plant), dict) else {}
-    given.update({key[len(plant) + 1:]: value for key, value in values.items() if key.startswith(plant + '.')})
-    check_options(plant, table, given)
+    check_options(plant, options_table(plant), block_options(values, plant))
 
 
 def check_block(node: str, values: dict, own: dict, check=None) -> None:

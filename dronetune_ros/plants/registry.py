@@ -53,16 +53,20 @@ def options_table(name: str) -> dict:
     return dict(getattr(plant_class(name), 'OPTIONS', {}))
 
 
+def block_options(block: dict, name: str, where: str = 'simulator') -> dict:
+    """Plant ``name``'s options in one simulator block, nested (``rotorpy: {aero: false}``) or dotted
+    (``rotorpy.aero: false``) as a node reads them; ValueError if the group is not a mapping."""
+    group = block.get(name, {})
+    if not isinstance(group, dict):
+        raise ValueError(f'{where}.{name} must be a mapping of plant options, got {group!r}')
+    return {**group, **{key[len(name) + 1:]: value for key, value in block.items() if key.startswith(name + '.')}}
+
+
 def plant_options(path, name: str) -> dict:
-    """Plant ``name``'s options in a parameter file: the ``<name>`` group of its simulator block (any
-    namespace), nested (``rotorpy: {aero: false}``) or dotted (``rotorpy.aero: false``) as a node reads them."""
+    """Plant ``name``'s options in a parameter file: the ``<name>`` group of its simulator blocks (any
+    namespace), as :func:`block_options` reads one."""
     found = {}
     for node, block in read_param_file(path).items():
-        if node.rsplit('/', 1)[-1] != 'simulator':
-            continue
-        group = block.get(name, {})
-        if not isinstance(group, dict):
-            raise ValueError(f'{path}: {node}.{name} must be a mapping of plant options, got {group!r}')
-        found.update(group)
-        found.update({key[len(name) + 1:]: value for key, value in block.items() if key.startswith(name + '.')})
+        if node.rsplit('/', 1)[-1] == 'simulator':
+            found.update(block_options(block, name, f'{path}: {node}'))
     return found

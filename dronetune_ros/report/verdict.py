@@ -28,7 +28,7 @@ ranges) with the seed bootstrap, which also gives every spread.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.stats import kruskal, mannwhitneyu, wilcoxon
@@ -63,7 +63,6 @@ class Evidence:
     void: str = ''             # why the measurement cannot decide the claim at all (e.g. a timing on a busy machine)
     p_holm: float = math.nan
     verdict: str = ''
-    notes: dict = field(default_factory=dict)
 
 
 def holm(p) -> np.ndarray:
