@@ -1,8 +1,9 @@
 """The floor of a lockstep step: a bare rclpy round trip of the same messages between two processes.
 
-``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, 12]`` state batch on
+``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, 16]`` state batch on
 ``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
-else; :func:`floor` starts it (on the lockstep CPU, as the simulator and controller run), sends
+else, until SIGTERM (then it exits cleanly: a process killed by the signal's default action leaves
+its Fast DDS shared-memory segment in /dev/shm); :func:`floor` starts it (on the lockstep CPU, as the simulator and controller run), sends
 batches from this process with the same messages, QoS and wait-set take as the nodes, and times
 the round trips. What the simulator and controller add to it (unpacking, the model, the law,
 bookkeeping) is the cost a cheaper step can cut.
@@ -17,7 +18,8 @@ import time
 import numpy as np
 
 
-def _context(namespace: str):
+def node_in_context(namespace: str, signals: bool = False, name: str = 'roundtrip'):
+    """A context and a node ``name`` of their own; ``signals``: rclpy's SIGINT/SIGTERM handlers shut them down."""
     import rclpy
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
@@ -25,31 +27,40 @@ def _context(namespace: str):
     from ..nodes.processes import localhost_dds
     localhost_dds()
     context = rclpy.Context()
-    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
-    return context, Node('roundtrip', namespace=namespace, context=context)
+    rclpy.init(args=[], context=context,
+               signal_handler_options=SignalHandlerOptions.ALL if signals else SignalHandlerOptions.NO)
+    return context, Node(name, namespace=namespace, context=context)
 
 
 def pong(n: int, namespace: str) -> None:
-    """Answer state batches with command batches until stdin closes."""
+    """Answer state batches with command batches until SIGINT or SIGTERM, then exit cleanly."""
+    from rclpy.executors import ExternalShutdownException
     from std_msgs.msg import Float64MultiArray
 
     from ..nodes.messages import COMMAND, Outbox
     from ..nodes.runtime import SubscriptionWaiter
     from ..nodes.simulator import LOCKSTEP_QOS
-    context, node = _context(namespace)
+    context, node = node_in_context(namespace, signals=True)
     pub = node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
     sub = node.create_subscription(Float64MultiArray, 'simulator/state', lambda msg: None, LOCKSTEP_QOS)
     waiter, out = SubscriptionWaiter(node, sub), Outbox(COMMAND, n)
     print('ready', flush=True)
-    while context.ok():
-        msg = waiter.take(1.0)
-        if msg is not None:
-            out.header[:2] = np.frombuffer(msg.data, dtype=np.float64)[:2]
-            pub.publish(out.msg)
+    try:
+        while True:
+            msg = waiter.take(1.0)
+            if msg is not None:
+                out.header[:2] = np.frombuffer(msg.data, dtype=np.float64)[:2]
+                pub.publish(out.msg)
+    except ExternalShutdownException:
+        pass
+    finally:
+        waiter.destroy()
+        node.destroy_node()
+        context.try_shutdown()
 
 
 def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
-    """Median and mean ms per round trip of ``[n, 12]`` states against ``[n, 4]`` commands."""
+    """Median and mean ms per round trip of ``[n, 16]`` states against ``[n, 4]`` commands."""
     from std_msgs.msg import Float64MultiArray
 
     from ..nodes.messages import STATE, Outbox
@@ -57,7 +68,7 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
     from ..nodes.runtime import SubscriptionWaiter
     from ..nodes.simulator import LOCKSTEP_QOS
     namespace = f'/dronetune_floor_{os.getpid()}'
-    peer = subprocess.Popen([sys.executable, '-m', __name__, 'pong', str(n), namespace], stdin=subprocess.PIPE,
+    peer = subprocess.Popen([sys.executable, '-m', __name__, 'pong', str(n), namespace],
                             stdout=subprocess.PIPE, text=True, env=node_environment())
     mine = os.sched_getaffinity(0) if cpu is not None else None
     try:
@@ -65,7 +76,7 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
             os.sched_setaffinity(peer.pid, {cpu})
             os.sched_setaffinity(0, {cpu})
         assert peer.stdout.readline().strip() == 'ready'
-        context, node = _context(namespace)
+        context, node = node_in_context(namespace)
         pub = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         sub = node.create_subscription(Float64MultiArray, 'controller/command', lambda msg: None, LOCKSTEP_QOS)
         waiter, box = SubscriptionWaiter(node, sub), Outbox(STATE, n)
@@ -94,9 +105,10 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
     finally:
         if mine is not None:
             os.sched_setaffinity(0, mine)
-        peer.stdin.close()
         peer.terminate()
         peer.wait(10)
+    if peer.returncode != 0:
+        raise RuntimeError(f'the round-trip peer did not stop cleanly on SIGTERM (exit status {peer.returncode})')
     ms = np.array(times) * 1e3
     return {'floor_ms_per_step': float(np.median(ms)), 'floor_ms_per_step_mean': float(ms.mean()), 'drones': n}
 
