@@ -335,4 +335,11 @@ def test_bench_ros_json_has_the_documented_keys(tmp_path, processes):
         'simulator', 'controller', 'optimiser'}
     assert figures['lockstep_steps_per_s'] > 0 and 'ratio_ros_to_inprocess' in figures
     assert figures['max_abs_objective_diff'] == 0.0 and figures['same_front']
-    assert 0 < figures['floor_ms_per_step_50'] and set(figures['goals']) == {'paper_run_at_most_20_s'}
+    assert all(0 < figures[f'floor_ms_per_step_{n}'] for n in (50, 800, 1600))
+    assert set(figures['goals']) == {'paper_run_at_most_20_s'}
+
+
+def test_discovery_times_a_newcomer_seeing_an_older_publisher_and_the_older_exits_cleanly():
+    from dronetune_ros.bench.discovery import GIVE_UP, discovery_ms
+    times = discovery_ms(2)   # raises if the older publisher did not exit cleanly on SIGTERM
+    assert len(times) == 2 and all(0 < t < GIVE_UP * 1e3 for t in times)

@@ -24,20 +24,15 @@ GIVE_UP = 10.0
 
 
 def _old(namespace: str) -> None:
-    """Hold a publisher until SIGTERM."""
-    from rclpy.executors import ExternalShutdownException
+    """Hold a publisher until SIGINT or SIGTERM (rclpy's handlers end the context), then exit cleanly."""
     from std_msgs.msg import Float64MultiArray
     context, node = node_in_context(namespace, signals=True, name='older')
     node.create_publisher(Float64MultiArray, TOPIC, 4)
     print('ready', flush=True)
-    try:
-        while context.ok():
-            time.sleep(0.05)
-    except ExternalShutdownException:
-        pass
-    finally:
-        node.destroy_node()
-        context.try_shutdown()
+    while context.ok():
+        time.sleep(0.05)
+    node.destroy_node()
+    context.try_shutdown()
 
 
 def _new(namespace: str) -> None:
@@ -71,12 +66,14 @@ def discovery_ms(trials: int = 10, busy: bool = False) -> list[float]:
             if out.returncode:
                 raise RuntimeError(f'a newcomer failed: {out.stderr.strip().splitlines()[-1:]}')
             times.append(float(out.stdout.split()[-1]))
-        return times
     finally:
         for proc in (older, *burners):
             proc.terminate()
         for proc in (older, *burners):
             proc.wait(10)
+    if older.returncode != 0:
+        raise RuntimeError(f'the older publisher did not stop cleanly on SIGTERM (exit status {older.returncode})')
+    return times
 
 
 if __name__ == '__main__' and sys.argv[1:2] in (['old'], ['new']):

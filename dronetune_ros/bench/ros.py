@@ -10,8 +10,12 @@ Parts (``--parts``, default all):
   nodes has a probe ask each node for a parameter every 0.1 s and record how long the answers take
   (services must be answered within 100 ms at any time, episodes included); its requests slow the
   lockstep, so the speed figures are the first run's.
-- ``floor``: a bare rclpy round trip of the same 50-drone messages between two processes on the
-  lockstep CPU (:mod:`.roundtrip`), the floor of ``lockstep_ms_per_step_50``.
+- ``floor``: a bare rclpy round trip of the same messages between two processes on the lockstep
+  CPU (:mod:`.roundtrip`): of 50 drones, the floor of ``lockstep_ms_per_step_50``, and of the robust
+  part's batches (800 and 1,600 drones). With the robust part, the floor times its lockstep steps
+  is what the bare round trips alone would take (``robust_floor_seconds_workers_*``).
+- ``discovery``: how long a newcomer takes to see an older publisher in its namespace
+  (:mod:`.discovery`), idle and with every CPU busy, beside the namespace guard's wait.
 - ``reproduce``: the wall time of ``dronetune reproduce --quick`` on each backend (its runs advance
   together: a lockstep episode carries every run's candidates), and whether the CSVs agree.
 - ``robust``: the robust tuning of ``config/robust.yaml`` (50 candidates x 32 scenarios, 30
@@ -33,7 +37,7 @@ import numpy as np
 import yaml
 
 GOAL_SECONDS = 20.0
-PARTS = ('paper', 'floor', 'reproduce', 'robust')
+PARTS = ('paper', 'floor', 'discovery', 'reproduce', 'robust')
 #: The goals of issues 8, 10 and 14, as (figure, comparison) over the figures.
 GOALS = {
     'paper_run_at_most_20_s': lambda f: f['ros_seconds_paper_run'] <= GOAL_SECONDS,
@@ -168,10 +172,27 @@ def paper(experiment: Path, cpu: int | None) -> dict:
     return figures
 
 
+#: Drones per round trip of the floor part, and round trips measured: the paper's batch, and the
+#: robust part's batches with 2 workers and with 1.
+FLOOR_SIZES = {50: 3000, 800: 1000, 1600: 1000}
+
+
 def floor(cpu: int | None) -> dict:
     from .roundtrip import floor as round_trip
-    f = round_trip(50, 3000, cpu)
-    return {'floor_ms_per_step_50': f['floor_ms_per_step'], 'floor_ms_per_step_50_mean': f['floor_ms_per_step_mean']}
+    figures = {}
+    for n, steps in FLOOR_SIZES.items():
+        f = round_trip(n, steps, cpu)
+        figures[f'floor_ms_per_step_{n}'] = f['floor_ms_per_step']
+        figures[f'floor_ms_per_step_{n}_mean'] = f['floor_ms_per_step_mean']
+    return figures
+
+
+def discovery() -> dict:
+    from ..nodes.runtime import GUARD_SECONDS
+    from .discovery import discovery_ms
+    idle, busy = discovery_ms(10), discovery_ms(10, busy=True)
+    return {'discovery_ms_idle': idle, 'discovery_ms_busy': busy, 'discovery_ms_worst': max(idle + busy),
+            'guard_seconds': GUARD_SECONDS}
 
 
 def reproduce() -> dict:
@@ -212,7 +233,10 @@ def robust() -> dict:
             result = tune(experiment, backend, Path(tmp) / label, workers=workers)
             if result.returncode:
                 raise ValueError(f'the robust run ({label}) failed: {result.failure or result.returncode}')
-            figures[f'robust_seconds_{label}'] = result.summary()['seconds']['run']
+            summary = result.summary()
+            figures[f'robust_seconds_{label}'] = summary['seconds']['run']
+            if backend == 'ros':
+                figures[f'robust_lockstep_steps_{label}'] = summary['evaluator']['lockstep_steps']
             figures[f'robust_wall_seconds_{label}'] = result.wall_seconds
             tables[label] = (result.run_dir / 'evaluations.csv').read_text()
     figures['robust_episodes'] = blocks['/**/optimiser']['population_size'] * blocks['/**/optimiser']['iterations'] \
@@ -233,10 +257,16 @@ def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
         figures.update(paper(experiment, cpu))
     if 'floor' in parts:
         figures.update(floor(cpu))
+    if 'discovery' in parts:
+        figures.update(discovery())
     if 'reproduce' in parts:
         figures.update(reproduce())
     if 'robust' in parts:
         figures.update(robust())
+    for workers in (1, 2):   # a worker's batch is 1,600 / workers drones; workers step side by side
+        steps, ms = figures.get(f'robust_lockstep_steps_workers_{workers}'), figures.get(f'floor_ms_per_step_{1600 // workers}')
+        if steps and ms:
+            figures[f'robust_floor_seconds_workers_{workers}'] = ms * 1e-3 * steps / workers
     figures['load_average_after'] = os.getloadavg()
     goals = {}
     for name, met in GOALS.items():
@@ -272,8 +302,13 @@ def run(args) -> int:
                             for n, v in f['service_latency_ms'].items())
         print(f'  get_parameters during the run: {answers} (goal: within 100 ms)')
     if 'floor_ms_per_step_50' in f:
-        print(f'bare rclpy round trip of the 50-drone messages: {f["floor_ms_per_step_50"]:.3f} ms (median; mean '
-              f'{f["floor_ms_per_step_50_mean"]:.3f} ms)')
+        print('bare rclpy round trip (median; mean): ' + ', '.join(
+            f'{n} drones {f[f"floor_ms_per_step_{n}"]:.3f} ms ({f[f"floor_ms_per_step_{n}_mean"]:.3f})' for n in FLOOR_SIZES))
+    if 'discovery_ms_worst' in f:
+        print('a newcomer sees an older publisher in its namespace after ' + '; '.join(
+            f'{label} median {np.median(f[key]):.0f} ms, worst {max(f[key]):.0f} ms'
+            for label, key in (('idle:', 'discovery_ms_idle'), ('every CPU busy:', 'discovery_ms_busy')))
+              + f' (the namespace guard waits {f["guard_seconds"]:.0f} s)')
     if 'reproduce_quick_ros_seconds' in f:
         print(f'reproduce --quick: ROS {f["reproduce_quick_ros_seconds"]:.1f} s, in process '
               f'{f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); CSVs that differ '
@@ -283,6 +318,9 @@ def run(args) -> int:
               f'ROS 1 worker {f["robust_seconds_workers_1"]:.1f} s, 2 workers {f["robust_seconds_workers_2"]:.1f} s '
               f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}; ROS / in process {f["robust_ratio_ros_to_inprocess"]:.2f}); '
               f'same evaluations: {f["robust_same_evaluations"]}')
+        if 'robust_floor_seconds_workers_1' in f:
+            print(f'  the bare round trips of those lockstep steps alone: 1 worker {f["robust_floor_seconds_workers_1"]:.1f} s, '
+                  f'2 workers {f["robust_floor_seconds_workers_2"]:.1f} s')
     for name, met in f['goals'].items():
         print(f'goal {name}: {"met" if met else "NOT met"}')
     return 0
