@@ -2,8 +2,9 @@
 
 ``python rogue.py NAMESPACE BATCH`` publishes, until it is stopped, for every small guessable
 episode id (1-20) in turn, a ``controller/command`` and a ``simulator/state`` batch with a random
-step (0-200) and a ``simulator/episode_result`` batch: what another tuning, a replayed bag or a
-careless script in the same namespace would send.
+step (0-200) and a ``simulator/episode_result`` batch, each with the layout the nodes accept; at
+SIGINT it prints how many rounds it sent. What another tuning, a replayed bag or a careless script
+in the same namespace would send.
 """
 import sys
 import time
@@ -16,6 +17,11 @@ from std_msgs.msg import Float64MultiArray
 from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack
 from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
 
+#: Seconds between rounds (60 messages): about 12,000 messages/s. A tighter loop starves the process's
+#: own DDS discovery (measured: with 1 ms the nodes had not matched it after 25 s, so none of its
+#: messages ever arrived), which would leave a test nothing to check.
+ROUND_PAUSE = 0.005
+
 
 def main() -> None:
     namespace, batch = sys.argv[1], int(sys.argv[2])
@@ -25,19 +31,27 @@ def main() -> None:
     states = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
     results = node.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
     rng = np.random.default_rng(0)
+    rounds = 0
     try:
-        while True:
+        while rclpy.ok():
             for episode in range(1, 21):
                 step = int(rng.integers(0, 201))
                 extra = rng.random(COMMAND.header - 2) * 1e6
                 commands.publish(pack(COMMAND, [episode, step, *extra], rng.normal(0, 5, (batch, 4))))
-                states.publish(pack(STATE, [episode, step], rng.normal(0, 1, (batch, 12))))
+                states.publish(pack(STATE, [episode, step], rng.normal(0, 1, (batch, STATE.width))))
                 header = [episode, *(rng.random(RESULT.header - 1) * 1e6)]
-                results.publish(pack(RESULT, header, np.column_stack([rng.random((batch, 4)), np.zeros(batch)])))
-            time.sleep(0.001)
+                values = rng.random((batch, RESULT.width))
+                values[:, -2] = 0.0   # not diverged
+                results.publish(pack(RESULT, header, values))
+            rounds += 1
+            time.sleep(ROUND_PAUSE)
     except KeyboardInterrupt:
         pass
+    except Exception:
+        if rclpy.ok():
+            raise  # a failure, not SIGINT's shutdown racing a publish
     finally:
+        print(f'rounds {rounds}', flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
 

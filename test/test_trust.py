@@ -79,14 +79,25 @@ def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_ex
 
 # -- 3. foreign messages ------------------------------------------------------------------------------------
 
-def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_path, processes):
-    exp = experiment(tmp_path, 'stranger', 7, optimiser={'max_retries': 1})
+@pytest.mark.parametrize('when', ['before', 'during'])
+def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_path, processes, when):
+    """The stranger floods from before the nodes start (they refuse to start) or from the middle of
+    the run (the simulator aborts its episodes, and the run stops after the retries); if the run
+    ends anyway, every row is the in-process one."""
+    exp = experiment(tmp_path, 'stranger', 7, optimiser={'max_retries': 1, 'iterations': 3 if when == 'before' else 30})
     out = tmp_path / 'out'
-    stranger = processes.python(str(HERE / 'rogue.py'), '/stranger', '4')
-    tune = processes.python(*tune_command(exp, out, '--namespace', '/stranger'))
-    _, err = tune.communicate(timeout=180)
-    stranger.send_signal(signal.SIGINT)
     run_dir = out / 'stranger_nsbbo_seed7'
+    rogue = (str(HERE / 'rogue.py'), '/stranger', '4')
+    stranger = processes.python(*rogue) if when == 'before' else None
+    tune = processes.python(*tune_command(exp, out, '--namespace', '/stranger'))
+    if when == 'during':
+        wait_for(lambda: (run_dir / 'history.csv').exists() or tune.poll() is not None, 120, 'a first generation')
+        stranger = processes.python(*rogue)
+    _, err = tune.communicate(timeout=180)
+    assert stranger.poll() is None, 'the stranger stopped before the tuning ended'
+    stranger.send_signal(signal.SIGINT)
+    sent, why = stranger.communicate(timeout=30)
+    assert stranger.returncode == 0 and int(sent.split()[-1]) >= 10, (sent, why)   # it flooded until the end
     if tune.returncode == 0:
         same_rows_as_inprocess(exp, run_dir, tmp_path)
     else:
