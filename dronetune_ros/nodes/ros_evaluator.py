@@ -27,7 +27,6 @@ blocks on futures and events only, so the node answers its services meanwhile.
 from __future__ import annotations
 
 import os
-import queue
 import tempfile
 import threading
 import time
@@ -388,26 +387,36 @@ class RosEvaluator:
 
     def _dispatch(self, batches: list, windup) -> list:
         """Run every batch on some live worker, each worker one episode at a time; results in order."""
-        todo = queue.Queue()
-        for i in range(len(batches)):
-            todo.put(i)
+        pending = list(range(len(batches)))
         results, failures, stop = [None] * len(batches), [], threading.Event()
+        changed = threading.Condition()   # a batch taken, put back or done: idle workers look again
         live = [w for w in self.workers if w.failures_in_a_row <= self.max_retries]
 
+        def next_batch() -> int | None:
+            """A batch to run, waiting while others run the last ones (one may fail and come back);
+            None once every batch has a result or the run stops."""
+            with changed:
+                while not pending and not stop.is_set() and any(r is None for r in results):
+                    changed.wait(0.5)
+                return pending.pop(0) if pending and not stop.is_set() else None
+
+        def settle(i: int, rows=None) -> None:
+            with changed:
+                if rows is None:
+                    pending.append(i)
+                else:
+                    results[i] = rows
+                changed.notify_all()
+
         def work(worker: Worker) -> None:
-            # Until every batch has a result: a batch another worker failed may come back to the queue.
-            while not stop.is_set() and any(r is None for r in results):
+            while (i := next_batch()) is not None:
                 try:
-                    i = todo.get(timeout=0.1)
-                except queue.Empty:
-                    continue
-                try:
-                    results[i] = worker.episode(batches[i], windup)
+                    settle(i, worker.episode(batches[i], windup))
                     worker.failures_in_a_row = 0
                 except EpisodeError as err:
                     worker.failed_attempts += 1
                     worker.failures_in_a_row += 1
-                    todo.put(i)
+                    settle(i)
                     if worker.failures_in_a_row > self.max_retries:
                         failures.append(f'{err}; giving up after {worker.failures_in_a_row} attempts '
                                         f'(max_retries {self.max_retries}) on {worker.name}')
@@ -421,6 +430,7 @@ class RosEvaluator:
                 except BaseException as err:  # noqa: BLE001 - a refusal or a shutdown: the run stops with it
                     failures.append(err)
                     stop.set()
+                    settle(i)
                     return
 
         if len(live) == 1:
