@@ -15,12 +15,12 @@ import threading
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
 
-#: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); a
-#: turn costs 0.1-0.4 ms, so this is 0.5-2 % of the time for answers within about 20 ms.
+#: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); an
+#: idle turn costs about 0.2 ms, so this is about 1 % of the time for answers within about 20 ms.
 SERVICE_PERIOD = 0.02
 #: Callbacks a turn may run: one ``spin_once`` runs one, and a request queued behind a timer or a
 #: parameter event would wait a whole period more for each.
@@ -84,9 +84,17 @@ SWITCH_INTERVAL = 0.001
 
 def serve_turn(executor) -> None:
     """One turn of the executor inside a lockstep loop: what is ready now, up to TURN_CALLBACKS
-    callbacks (the executor takes them from one wait, so the extra calls cost little)."""
+    callbacks taken from one wait, and no further wait once nothing is ready (each wait builds a
+    wait set over every entity of the node: four ``spin_once`` calls with nothing ready cost 0.87 ms
+    in the simulator node, this 0.22 ms)."""
     for _ in range(TURN_CALLBACKS):
-        executor.spin_once(timeout_sec=0.0)
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+        except (TimeoutException, ShutdownException):
+            return
+        handler()
+        if handler.exception() is not None:
+            raise handler.exception()
 
 
 class Spinner:
