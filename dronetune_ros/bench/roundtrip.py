@@ -3,9 +3,9 @@
 ``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, 16]`` state batch on
 ``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
 else, until SIGTERM (then it exits cleanly: a process killed by the signal's default action leaves
-its Fast DDS shared-memory segment in /dev/shm); :func:`floor` starts it (on the lockstep CPU, as the simulator and controller run), sends
-batches from this process with the same messages, QoS and wait-set take as the nodes, and times
-the round trips. What the simulator and controller add to it (unpacking, the model, the law,
+its Fast DDS shared-memory segment in /dev/shm). :func:`floor` starts it (on the lockstep CPU, as
+the simulator and controller run), sends batches from this process with the same messages, QoS and
+wait-set take as the nodes, and times the round trips. What the simulator and controller add to it (unpacking, the model, the law,
 bookkeeping) is the cost a cheaper step can cut.
 """
 from __future__ import annotations

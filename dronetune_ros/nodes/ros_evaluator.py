@@ -389,7 +389,7 @@ class RosEvaluator:
         """Run every batch on some live worker, each worker one episode at a time; results in order."""
         pending = list(range(len(batches)))
         results, failures, stop = [None] * len(batches), [], threading.Event()
-        changed = threading.Condition()   # a batch taken, put back or done: idle workers look again
+        changed = threading.Condition()   # a batch put back or done: idle workers look again
         live = [w for w in self.workers if w.failures_in_a_row <= self.max_retries]
 
         def next_batch() -> int | None:

@@ -26,7 +26,8 @@ SERVICE_PERIOD = 0.02
 #: parameter event would wait a whole period more for each.
 TURN_CALLBACKS = 4
 #: Seconds after start during which a node looks for another node of its kind in its namespace
-#: before it acts (DDS discovery between processes takes 1-2 s on this machine, docs/ros.md).
+#: before it acts: DDS discovery of an older node takes 0.09 s as a rule and up to 3.1 s with every
+#: CPU busy on this machine (``dronetune bench ros --parts discovery``, docs/ros.md).
 GUARD_SECONDS = 3.0
 
 
