@@ -82,8 +82,8 @@ def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_ex
 @pytest.mark.parametrize('when', ['before', 'during'])
 def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_path, processes, when):
     """The stranger floods from before the nodes start (they refuse to start) or from the middle of
-    the run (the simulator aborts its episodes, and the run stops after the retries); if the run
-    ends anyway, every row is the in-process one."""
+    the run (the simulator aborts its episode and refuses resets, and the run stops after the
+    retries); if the run ends anyway, every row is the in-process one."""
     exp = experiment(tmp_path, 'stranger', 7, optimiser={'max_retries': 1, 'iterations': 3 if when == 'before' else 30})
     out = tmp_path / 'out'
     run_dir = out / 'stranger_nsbbo_seed7'
@@ -102,6 +102,8 @@ def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_p
         same_rows_as_inprocess(exp, run_dir, tmp_path)
     else:
         assert 'publisher' in err and "'/stranger/" in err, err
+        if when == 'during':  # resets refused as untrusted: each attempt failed at once, not after startup_timeout
+            assert 'the lockstep cannot be trusted' in err, err
         assert not (run_dir / 'evaluations.csv').exists()
 
 

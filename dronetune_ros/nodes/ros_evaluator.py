@@ -51,7 +51,7 @@ from ..scenarios import ScenarioSet, flatten
 from ..scenarios.evaluate import SetResult, aggregate, check_aggregate
 from .messages import RESULT, random_id, result_fields, unpack
 from .processes import localhost_dds, lockstep_cpu, start_node, stop_all
-from .runtime import Spinner
+from .runtime import UNTRUSTED, Spinner
 from .simulator import RESULT_QOS
 
 
@@ -278,13 +278,14 @@ class Worker:
             raise ValueError(f'the controller of {self.name} refused the gains: {result.reason}')
 
     def _start(self, deadline: float) -> float:
-        """Reset the simulator; while it refuses (starting, an episode running, no controller), ask again."""
+        """Reset the simulator; while it refuses (starting, an episode running, no controller), ask again;
+        a refusal because the lockstep cannot be trusted fails the attempt at once."""
         while True:
             # Not sent again unanswered: a reset that did arrive has started an episode.
             response = self.waiting.call(self._reset, Trigger.Request(), deadline, 'starting an episode', resend=False)
             if response.success:
                 return float(response.message)
-            if time.monotonic() > deadline:
+            if time.monotonic() > deadline or response.message.startswith(UNTRUSTED):
                 raise EpisodeError(f'the simulator of {self.name} refused to start an episode: {response.message}')
             self.waiting.pause(0.05)
 

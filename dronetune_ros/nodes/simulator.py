@@ -48,7 +48,8 @@ from .messages import (COMMAND, RESULT, STATE, Outbox, cost_colours, fill_odomet
                        result_rows, unpack)
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
                          reject_unknown)
-from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn
+from .runtime import (SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node,
+                      serve_turn)
 from .specs import SIMULATOR, check_simulator
 
 #: Reliable keep-last, for states and commands (a few deep, so that a stale command never
@@ -149,7 +150,7 @@ class SimulatorNode(Node):
             return f'episode {self.episode:.0f} is running (step {self.sim.step_index} of {self.scenario.steps})'
         intruder = self._intruder()
         if intruder:
-            return intruder
+            return UNTRUSTED + intruder
         if self._state_pub.get_subscription_count() == 0 or self.count_publishers(self._command_topic) == 0:
             return (f'no controller: nothing subscribes to {self._state_pub.topic_name} '
                     f'and publishes {self._command_topic}')
