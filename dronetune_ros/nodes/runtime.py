@@ -29,9 +29,10 @@ TURN_CALLBACKS = 4
 #: before it acts: DDS discovery of an older node takes 0.09 s as a rule and up to 3.1 s with every
 #: CPU busy on this machine (``dronetune bench ros --parts discovery``, docs/ros.md).
 GUARD_SECONDS = 3.0
-#: How the simulator's refusal of a reset begins when a second publisher on a lockstep topic spoils the
-#: lockstep: the optimiser fails that attempt at once (retried with back-off, then the run stops) rather
-#: than asking again until its startup_timeout, as it does while the simulator is merely busy.
+#: How the simulator's refusal of a reset begins when a second publisher of states spoils the lockstep:
+#: the optimiser fails that attempt at once (retried with back-off, then the run stops) rather than
+#: asking again until its startup_timeout, as it does while the simulator is busy or sees two
+#: controllers (one may be a killed one that DDS lists until its lease ends).
 UNTRUSTED = 'the lockstep cannot be trusted: '
 
 

@@ -148,9 +148,10 @@ class SimulatorNode(Node):
             return f'starting: checking namespace {self.get_namespace()!r} for another simulator'
         if self.running:
             return f'episode {self.episode:.0f} is running (step {self.sim.step_index} of {self.scenario.steps})'
-        intruder = self._intruder()
-        if intruder:
-            return UNTRUSTED + intruder
+        if reason := self.guard.intruder():
+            return UNTRUSTED + reason  # a second publisher of states: nothing to wait for
+        if reason := self._second_controller():
+            return reason  # maybe a killed controller, listed by DDS until its lease ends (20 s): ask again
         if self._state_pub.get_subscription_count() == 0 or self.count_publishers(self._command_topic) == 0:
             return (f'no controller: nothing subscribes to {self._state_pub.topic_name} '
                     f'and publishes {self._command_topic}')
@@ -179,11 +180,13 @@ class SimulatorNode(Node):
 
     def _intruder(self) -> str | None:
         """Why the lockstep cannot be trusted now: a second publisher on one of its topics."""
-        reason = self.guard.intruder()
-        if reason is None and self.count_publishers(self._command_topic) > 1:
-            reason = (f'{self.count_publishers(self._command_topic)} publishers on {self._command_topic!r} '
-                      '(a second controller, or a stranger on its topic)')
-        return reason
+        return self.guard.intruder() or self._second_controller()
+
+    def _second_controller(self) -> str | None:
+        count = self.count_publishers(self._command_topic)
+        if count <= 1:
+            return None
+        return f'{count} publishers on {self._command_topic!r} (a second controller, or a stranger on its topic)'
 
     def _serve(self, executor) -> None:
         """Give the executor a turn (services, parameters, status) and check the namespace; at most
