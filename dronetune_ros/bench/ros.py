@@ -172,15 +172,25 @@ def paper(experiment: Path, cpu: int | None) -> dict:
     return figures
 
 
-#: Drones per round trip of the floor part, and round trips measured: the paper's batch, and the
-#: robust part's batches with 2 workers and with 1.
-FLOOR_SIZES = {50: 3000, 800: 1000, 1600: 1000}
+def robust_batch(workers: int) -> int:
+    """Drones in one lockstep step of the robust part with ``workers`` pairs: its candidates split
+    between them, times the scenarios."""
+    from ..model import read_param_file
+    from ..tune import config_file
+    blocks = read_param_file(config_file('robust.yaml'))
+    return -(-blocks['/**/optimiser']['population_size'] // workers) * blocks['/**']['scenarios']['n_scenarios']
+
+
+def floor_sizes() -> dict:
+    """Drones per round trip of the floor part and round trips measured: the paper's batch of 50, and
+    the robust part's batches with 2 workers and with 1."""
+    return {50: 3000, robust_batch(2): 1000, robust_batch(1): 1000}
 
 
 def floor(cpu: int | None) -> dict:
     from .roundtrip import floor as round_trip
     figures = {}
-    for n, steps in FLOOR_SIZES.items():
+    for n, steps in floor_sizes().items():
         f = round_trip(n, steps, cpu)
         figures[f'floor_ms_per_step_{n}'] = f['floor_ms_per_step']
         figures[f'floor_ms_per_step_{n}_mean'] = f['floor_ms_per_step_mean']
@@ -263,8 +273,9 @@ def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
         figures.update(reproduce())
     if 'robust' in parts:
         figures.update(robust())
-    for workers in (1, 2):   # a worker's batch is 1,600 / workers drones; workers step side by side
-        steps, ms = figures.get(f'robust_lockstep_steps_workers_{workers}'), figures.get(f'floor_ms_per_step_{1600 // workers}')
+    for workers in (1, 2):   # the workers step side by side
+        steps = figures.get(f'robust_lockstep_steps_workers_{workers}')
+        ms = figures.get(f'floor_ms_per_step_{robust_batch(workers)}')
         if steps and ms:
             figures[f'robust_floor_seconds_workers_{workers}'] = ms * 1e-3 * steps / workers
     figures['load_average_after'] = os.getloadavg()
@@ -303,7 +314,7 @@ def run(args) -> int:
         print(f'  get_parameters during the run: {answers} (goal: within 100 ms)')
     if 'floor_ms_per_step_50' in f:
         print('bare rclpy round trip (median; mean): ' + ', '.join(
-            f'{n} drones {f[f"floor_ms_per_step_{n}"]:.3f} ms ({f[f"floor_ms_per_step_{n}_mean"]:.3f})' for n in FLOOR_SIZES))
+            f'{n} drones {f[f"floor_ms_per_step_{n}"]:.3f} ms ({f[f"floor_ms_per_step_{n}_mean"]:.3f})' for n in floor_sizes()))
     if 'discovery_ms_worst' in f:
         print('a newcomer sees an older publisher in its namespace after ' + '; '.join(
             f'{label} median {np.median(f[key]):.0f} ms, worst {max(f[key]):.0f} ms'
