@@ -275,8 +275,8 @@ def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
         figures.update(robust())
     for workers in (1, 2):   # the workers step side by side
         steps = figures.get(f'robust_lockstep_steps_workers_{workers}')
-        ms = figures.get(f'floor_ms_per_step_{robust_batch(workers)}')
-        if steps and ms:
+        ms = steps and figures.get(f'floor_ms_per_step_{robust_batch(workers)}')
+        if ms:
             figures[f'robust_floor_seconds_workers_{workers}'] = ms * 1e-3 * steps / workers
     figures['load_average_after'] = os.getloadavg()
     goals = {}
