@@ -363,10 +363,15 @@ def rollout_kernel(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, dela
         objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
 
 
+# The nodes' steps (batch_measure, batch_control, batch_plant_step) split the drones into k contiguous
+# ranges run in parallel (k: up to the caller's numba threads, as many as the CPUs a node process may
+# use). A range's serial loop keeps its helpers inlined (a prange over drones calling them defeats
+# numba's array analysis; calling get_num_threads inside would stop the kernel being cached), and
+# drones never share a value, so the numbers do not depend on k. Even with k = 1 this form measured
+# faster than the plain loop (0.30 against 0.42 ms a step of 1,600 robust drones).
 @njit(**_OPTS)
-def batch_measure(states, history, x0, step, per, delays, noise, measured):
-    """The measurements [N, 12] of control step ``step`` of live drones (the state of dm steps ago plus noise)."""
-    for i in range(states.shape[0]):
+def _measure_range(lo, hi, states, history, x0, step, per, delays, noise, measured):
+    for i in range(lo, hi):
         j = i % per
         dm = delays[j, 0]
         if dm == 0:
@@ -380,6 +385,14 @@ def batch_measure(states, history, x0, step, per, delays, noise, measured):
             measured[i, q] = m[q]
 
 
+@njit(parallel=True, **_OPTS)
+def batch_measure(states, history, x0, step, per, delays, noise, measured, k):
+    """The measurements [N, 12] of control step ``step`` of live drones (the state of dm steps ago plus noise)."""
+    n = states.shape[0]
+    for t in prange(k):
+        _measure_range(n * t // k, n * (t + 1) // k, states, history, x0, step, per, delays, noise, measured)
+
+
 @njit(**_INLINE)
 def _setpoints(a, k):
     """Columns 12-15 of an observation row: the setpoints."""
@@ -387,11 +400,8 @@ def _setpoints(a, k):
 
 
 @njit(**_OPTS)
-def batch_control(observed, per, gains, ki, windup, integ, P, dt, commands):
-    """The controller node's step: commands[N, 4] from observations[N, 16] (measured state, setpoints);
-    drone i flies gains[i // per]. A drone whose observation is not finite keeps its command and its
-    integrator (the sum of the values is not finite exactly when one of them is not, barring overflow)."""
-    for i in range(observed.shape[0]):
+def _control_range(lo, hi, observed, per, gains, ki, windup, integ, P, dt, commands):
+    for i in range(lo, hi):
         total = 0.0
         for q in range(16):
             total += observed[i, q]
@@ -403,6 +413,16 @@ def batch_control(observed, per, gains, ki, windup, integ, P, dt, commands):
         for q in range(4):
             commands[i, q] = u[q]
             integ[i, q] = ig[q]
+
+
+@njit(parallel=True, **_OPTS)
+def batch_control(observed, per, gains, ki, windup, integ, P, dt, commands, k):
+    """The controller node's step: commands[N, 4] from observations[N, 16] (measured state, setpoints);
+    drone i flies gains[i // per]. A drone whose observation is not finite keeps its command and its
+    integrator (the sum of the values is not finite exactly when one of them is not, barring overflow)."""
+    n = observed.shape[0]
+    for t in prange(k):
+        _control_range(n * t // k, n * (t + 1) // k, observed, per, gains, ki, windup, integ, P, dt, commands)
 
 
 @njit(**_INLINE)
@@ -447,10 +467,9 @@ def batch_observe(measured, refs, per, out):
 
 
 @njit(**_OPTS)
-def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, lim, obj, want, dt, substeps,
-                     history, queue, rotor_speeds, acc, status):
-    """The simulator node's step: delay the commands, advance live drones in the wind, accumulate objectives."""
-    for i in range(states.shape[0]):
+def _plant_step_range(lo, hi, states, commands, step, per, Pc, plant, ref, wind, delays, lim, obj, want, dt, substeps,
+                      history, queue, rotor_speeds, acc, status):
+    for i in range(lo, hi):
         if status[i, 0] == 0.0:
             continue
         j = i % per
@@ -461,6 +480,16 @@ def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, 
         for q in range(4):
             rotor_speeds[i, q] = w[q]
         _score(i, s, u, cut, clipped, step, ref[j], delays[j, 0], lim, obj, want, states, history, acc, status)
+
+
+@njit(parallel=True, **_OPTS)
+def batch_plant_step(states, commands, step, per, Pc, plant, ref, wind, delays, lim, obj, want, dt, substeps,
+                     history, queue, rotor_speeds, acc, status, k):
+    """The simulator node's step: delay the commands, advance live drones in the wind, accumulate objectives."""
+    n = states.shape[0]
+    for t in prange(k):
+        _plant_step_range(n * t // k, n * (t + 1) // k, states, commands, step, per, Pc, plant, ref, wind, delays,
+                          lim, obj, want, dt, substeps, history, queue, rotor_speeds, acc, status)
 
 
 @njit(**_OPTS)

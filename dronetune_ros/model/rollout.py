@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import get_num_threads
 
 from . import kernel, objectives
 from .arrays import ScenarioArrays
@@ -154,6 +155,16 @@ def _result(metrics, status, scenario: Scenario, tr=None) -> RolloutResult:
                          np.ascontiguousarray(metrics[:, :objectives.ROWS]), metrics[:, objectives.ROWS, 0].copy())
 
 
+#: Drones per numba thread below which a node's step stays on one thread (in the paper's batch of 50
+#: a second thread saves nothing).
+DRONES_PER_THREAD = 200
+
+
+def threads(n: int) -> int:
+    """Numba threads for a step of ``n`` drones: this thread's, one per DRONES_PER_THREAD drones."""
+    return max(1, min(get_num_threads(), n // DRONES_PER_THREAD))
+
+
 class BatchSimulator:
     """Stepwise plant for n candidates x S scenarios, the simulator node's core.
 
@@ -233,7 +244,7 @@ class BatchSimulator:
         a, s = self.arrays, self.scenario
         kernel.batch_plant_step(self.states, u, self.step_index, self.per, a.controller, a.plant, a.references,
                                 a.wind, a.delays, a.limits, a.objective, self._want, s.dt, s.substeps, self._history,
-                                self._queue, self.rotor_speeds, self._acc, self._status)
+                                self._queue, self.rotor_speeds, self._acc, self._status, threads(self.n_drones))
         self.step_index += 1
         if not self.done:
             self._measure()
@@ -251,7 +262,7 @@ class BatchSimulator:
     def _measure(self) -> None:
         a = self.arrays
         kernel.batch_measure(self.states, self._history, a.initial_states, self.step_index, self.per, a.delays,
-                             a.noise, self.measurements)
+                             a.noise, self.measurements, threads(self.n_drones))
 
     def result(self) -> RolloutResult:
         """Objectives of the finished episode, one row per drone."""
@@ -307,7 +318,7 @@ class BatchController:
             raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
                              f'{observed.shape} and {out.shape}')
         kernel.batch_control(observed, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt,
-                             out)
+                             out, threads(n))
 
     def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
         """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
