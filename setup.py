@@ -38,6 +38,7 @@ setup(
             'dronetune = dronetune_ros.cli:main',
             'simulator = dronetune_ros.nodes.simulator:main',
             'controller = dronetune_ros.nodes.controller:main',
+            'pair = dronetune_ros.nodes.pair:main',
             'optimiser = dronetune_ros.nodes.optimiser:main',
         ],
         # Plants by name (dronetune_ros/plants/registry.py); a third party's package adds its own here.

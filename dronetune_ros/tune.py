@@ -33,7 +33,8 @@ def add_arguments(parser) -> None:
     parser.add_argument('--params-file', help='experiment parameter file, read after config/quadrotor.yaml '
                         '(default: config/paper.yaml, the paper\'s aggregation BBO run)')
     parser.add_argument('--backend', choices=BACKENDS, default='ros',
-                        help='ros: three node processes (default); inprocess: the optimiser evaluates itself')
+                        help='ros: the nodes in processes of their own (default); inprocess: the optimiser '
+                             'evaluates itself')
     parser.add_argument('--out', default='results', help='output directory (default: results)')
     parser.add_argument('--resume', action='store_true', help='continue a stopped run from its checkpoint')
     parser.add_argument('--overwrite', action='store_true', help='replace a run already in the run directory')
@@ -45,8 +46,12 @@ def add_arguments(parser) -> None:
     parser.add_argument('--workers', type=int, default=1,
                         help='simulator/controller pairs running episodes side by side, each on a CPU of its own '
                              '(default 1)')
+    parser.add_argument('--separate', action='store_true',
+                        help='start each simulator and controller as a process of its own (default: one pair '
+                             'process holding both, whose lockstep does not cross processes)')
     parser.add_argument('--lockstep-cpu', type=int, default=None,
-                        help='CPU shared by the simulator and controller (default: the last one; -1: any)')
+                        help='CPU of the simulator and controller (default: any for a pair process, the last one '
+                             'with --separate; -1: any)')
 
 
 @dataclass
@@ -224,11 +229,13 @@ def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
 
 def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'results', resume: bool = False,
          namespace: str | None = None, cpu: int | None = None, progress=None, overwrite: bool = False,
-         record: bool = False, workers: int = 1, runs: int | None = None) -> TuneResult:
+         record: bool = False, workers: int = 1, runs: int | None = None, separate: bool = False) -> TuneResult:
     """Run one tuning with the node processes; ``progress(values)`` gets each progress message.
 
     ``cpu`` is where the simulator and controller run (None: anywhere); ``workers`` > 1 starts that
-    many pairs, in ``<namespace>/w0`` ..., each on a CPU of its own. A Ctrl-C, SIGTERM or SIGHUP stops
+    many pairs, in ``<namespace>/w0`` ..., each on a CPU of its own. Each pair is one ``pair`` process
+    (the two nodes composed, the fast lockstep), or with ``separate`` a simulator and a controller
+    process. A Ctrl-C, SIGTERM or SIGHUP stops
     the nodes (the checkpoint stays) and gives an interrupted result instead of an exception. Bad
     input raises ValueError before any node starts.
     """
@@ -248,7 +255,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
         check_run_dir(run_dir, resume, overwrite)
     ns = None if namespace == '/' else namespace
     logs = out / 'logs' / (namespace.strip('/').replace('/', '_') or 'root')
-    procs, watcher, failure, interrupted = [], None, '', False
+    procs, pairs_of, watcher, failure, interrupted = [], [], None, '', False
     start = time.monotonic()
     with _signals_as_interrupt():
         try:
@@ -256,15 +263,15 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
                 cpus = [cpu] if workers == 1 else worker_cpus(workers)
                 for pair, where in zip(pairs, cpus):
                     pair_logs = logs / pair[len(namespace):].strip('/') if pair != namespace else logs
-                    procs += [start_node(name, pair_logs, files, None if pair == '/' else pair, cpu=where)
-                              for name in ('simulator', 'controller')]
+                    pairs_of.append([start_node(name, pair_logs, files, None if pair == '/' else pair, cpu=where)
+                                     for name in (('simulator', 'controller') if separate else ('pair',))])
+                    procs += pairs_of[-1]
             optimiser = start_node('optimiser', logs, files, ns,
                                    {'output_dir': str(out), 'backend': backend, 'resume': resume,
                                     'overwrite': overwrite, 'launcher': 'dronetune tune', 'workers': workers,
                                     **({'record': True} if record else {}), **({'runs': runs} if runs else {})})
             procs.append(optimiser)
             watcher = ProgressWatcher(ns, progress or (lambda values: None))
-            pairs_of = [procs[i:i + 2] for i in range(0, len(procs) - 1, 2)]
             reported = set()
             while optimiser.running:
                 watcher.spin(0.2)
@@ -295,11 +302,11 @@ def run(args) -> int:
     from .nodes.processes import lockstep_cpu
 
     experiment = Path(args.params_file) if args.params_file else config_file('paper.yaml')
-    cpu = lockstep_cpu(args.lockstep_cpu)
+    cpu = lockstep_cpu(args.lockstep_cpu) if args.separate or args.lockstep_cpu is not None else None
     bar = ProgressBar()
     try:
         result = tune(experiment, args.backend, args.out, args.resume, args.namespace, cpu, bar.update,
-                      args.overwrite, args.record, args.workers, args.runs)
+                      args.overwrite, args.record, args.workers, args.runs, args.separate)
     finally:
         bar.close()
     if result.interrupted:

@@ -335,7 +335,8 @@ def test_bench_ros_json_has_the_documented_keys(tmp_path, processes):
         'simulator', 'controller', 'optimiser'}
     assert figures['lockstep_steps_per_s'] > 0 and 'ratio_ros_to_inprocess' in figures
     assert figures['max_abs_objective_diff'] == 0.0 and figures['same_front']
-    assert all(0 < figures[f'floor_ms_per_step_{n}'] for n in (50, 800, 1600))
+    assert all(0 < figures[f'floor_ms_per_step_{n}{kind}'] for n in (50, 800, 1600) for kind in ('', '_one_process'))
+    assert figures['ros_seconds_paper_run_separate'] > 0 and figures['lockstep_ms_per_step_separate'] > 0
     assert set(figures['goals']) == {'paper_run_at_most_20_s'}
 
 

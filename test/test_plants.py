@@ -296,7 +296,7 @@ def test_a_tuning_through_a_rotorpy_simulator_node_scores_as_the_plant_in_proces
     np.testing.assert_array_equal(objectives(got), flown.objectives)
     # ... and not the model's numbers: the plant really is RotorPy
     assert np.abs(objectives(got) / rollout(np.array([r.gains for r in rows]), params, scenario).objectives - 1).max() > 0.01
-    assert 'plant rotorpy: 8 candidates x 1 scenarios' in (tmp_path / 'out' / 'logs' / 'rotorpy' / 'simulator.log').read_text()
+    assert 'plant rotorpy: 8 candidates x 1 scenarios' in (tmp_path / 'out' / 'logs' / 'rotorpy' / 'pair.log').read_text()
 
 
 def test_a_simulator_node_refuses_an_unknown_plant_or_option_naming_it(tmp_path, processes):

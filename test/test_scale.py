@@ -4,6 +4,8 @@ import os
 import signal
 from pathlib import Path
 
+import pytest
+
 from support import expected_run, experiment, leftovers, wait_for
 
 
@@ -31,19 +33,20 @@ def test_a_campaign_on_a_pool_of_workers_gives_every_run_its_own_results(tmp_pat
         assert (tmp_path / 'ros' / f'pool_nsbbo_seed{seed}' / 'evaluations.csv').read_text() == want
         assert (tmp_path / 'inprocess' / f'nsbbo_seed{seed}' / 'evaluations.csv').read_text() == want
     logs = tmp_path / 'ros' / 'logs' / 'pool'
-    episodes = {w: (logs / w / 'simulator.log').read_text().count(' steps in ') for w in ('w0', 'w1')}
+    episodes = {w: (logs / w / 'pair.log').read_text().count(' steps in ') for w in ('w0', 'w1')}
     # 3 generations of 2 x 10 candidates in batches of 4: 15 episodes, shared by the two workers
     assert sum(episodes.values()) == 15 and all(episodes.values()), episodes
     assert not leftovers(tmp_path)
 
 
-def test_a_worker_killed_mid_run_leaves_the_results_as_they_would_be(tmp_path, processes):
+@pytest.mark.parametrize('layout, victim_module', [((), b'nodes.pair'), (('--separate',), b'nodes.simulator')])
+def test_a_worker_killed_mid_run_leaves_the_results_as_they_would_be(tmp_path, processes, layout, victim_module):
     exp = experiment(tmp_path, 'dying', 1, simulator={'realtime_factor': 4.0},
                      optimiser={'episode_timeout': 1.0, 'max_retries': 1, 'startup_timeout': 3.0})
-    run = tune(processes, exp, tmp_path / 'ros', '--namespace', '/dying', '--workers', '2')
+    run = tune(processes, exp, tmp_path / 'ros', '--namespace', '/dying', '--workers', '2', *layout)
     wait_for(lambda: (tmp_path / 'ros' / 'dying_nsbbo_seed1' / 'history.csv').exists(), 90, 'the first generation')
     victim = [pid for pid in leftovers(tmp_path) if b'__ns:=/dying/w1' in Path(f'/proc/{pid}/cmdline').read_bytes()
-              and b'nodes.simulator' in Path(f'/proc/{pid}/cmdline').read_bytes()]
+              and victim_module in Path(f'/proc/{pid}/cmdline').read_bytes()]
     os.kill(victim[0], signal.SIGKILL)
     _, err = run.communicate(timeout=180)
     assert run.returncode == 0, err

@@ -403,15 +403,18 @@ def test_values_rcl_reads_as_doubles_are_doubles(tmp_path):
     assert [type(v) for v in block.values()] == [float, float, float, int]
 
 
-def test_a_killed_node_is_reported_as_killed(tmp_path, processes):
+@pytest.mark.parametrize('layout, module, named', [
+    (('--separate',), b'nodes.controller', 'the controller node of /killed'),
+    ((), b'nodes.pair', 'the simulator and controller pair of /killed')])
+def test_a_killed_node_is_reported_as_killed(tmp_path, processes, layout, module, named):
     exp = experiment(tmp_path, 'killed', 12, simulator={'realtime_factor': 2.0}, optimiser={'max_retries': 0})
-    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/killed'))
+    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/killed', *layout))
     wait_for(lambda: (tmp_path / 'out' / 'killed_nsbbo_seed12' / 'history.csv').exists(), 90, 'the first generation')
-    controller = [pid for pid in leftovers(tmp_path) if b'nodes.controller' in Path(f'/proc/{pid}/cmdline').read_bytes()]
-    os.kill(controller[0], signal.SIGKILL)
+    victim = [pid for pid in leftovers(tmp_path) if module in Path(f'/proc/{pid}/cmdline').read_bytes()]
+    os.kill(victim[0], signal.SIGKILL)
     _, err = tune.communicate(timeout=60)
     assert tune.returncode == 1
-    assert 'the controller node of /killed was killed by SIGKILL' in err, err
+    assert f'{named} was killed by SIGKILL' in err, err
 
 
 # -- 12. interrupts ----------------------------------------------------------------------------------------

@@ -4,23 +4,27 @@ Parts (``--parts``, default all):
 
 - ``paper``: ``dronetune tune`` of ``config/paper.yaml`` (aggregation BBO, population 50, 30
   iterations, 10 s at 100 Hz: 1,500 episodes, 30,000 lockstep steps for batches of 50) through the
-  three nodes and in process. ``*_seconds_paper_run`` is the optimiser's run loop (generation 0 to
+  nodes (a pair process and the optimiser; once more with the three nodes in processes of their own,
+  ``*_separate``) and in process. ``*_seconds_paper_run`` is the optimiser's run loop (generation 0 to
   the last tell, checkpoints included), without process start-up; the wall times with start-up are
   beside. The two runs' objectives are compared candidate by candidate. A second run through the
   nodes has a probe ask each node for a parameter every 0.1 s and record how long the answers take
   (services must be answered within 100 ms at any time, episodes included); its requests slow the
   lockstep, so the speed figures are the first run's.
-- ``floor``: a bare rclpy round trip of the same messages between two processes on the lockstep
-  CPU (:mod:`.roundtrip`): of 50 drones, the floor of ``lockstep_ms_per_step_50``, and of the robust
-  part's batches (800 and 1,600 drones). With the robust part, the floor times its lockstep steps
-  is what the bare round trips alone would take (``robust_floor_seconds_workers_*``).
+- ``floor``: a bare rclpy round trip of the same messages (:mod:`.roundtrip`) between two processes
+  on the lockstep CPU (``floor_ms_per_step_<n>``, the floor of the simulator and controller started
+  apart) and between two nodes of one process on one thread (``floor_ms_per_step_<n>_one_process``,
+  the floor of a ``pair`` process, the default), of 50 drones and of the robust part's batches (800
+  and 1,600 drones). With the robust part, the one-process floor times its lockstep steps is what
+  the bare round trips alone take (``robust_floor_seconds_workers_*``).
 - ``discovery``: how long a newcomer takes to see an older publisher in its namespace
   (:mod:`.discovery`), idle and with every CPU busy, beside the namespace guard's wait.
 - ``reproduce``: the wall time of ``dronetune reproduce --quick`` on each backend (its runs advance
   together: a lockstep episode carries every run's candidates), and whether the CSVs agree.
 - ``robust``: the robust tuning of ``config/robust.yaml`` (50 candidates x 32 scenarios, 30
-  generations: 48,000 episodes) in process and through the nodes with 1 and 2 simulator/controller
-  workers (batches of 50 and of 25 candidates), results compared.
+  generations: 48,000 episodes) in process (numba on every CPU) and through the nodes with 1 pair
+  (anywhere: its steps use every CPU; and ``workers_1_one_cpu``, bound to one) and 2 pairs (one on
+  each CPU; batches of 50 and of 25 candidates), results compared.
 """
 from __future__ import annotations
 
@@ -46,7 +50,8 @@ GOALS = {
     'reproduce_quick_ros_at_most_2x_inprocess': lambda f: f['reproduce_quick_ros_seconds']
                                                           <= 2 * f['reproduce_quick_inprocess_seconds'],
     'robust_2_workers_at_most_0.6x_1_worker': lambda f: f['robust_seconds_workers_2'] <= 0.6 * f['robust_seconds_workers_1'],
-    'robust_ros_at_most_3x_inprocess': lambda f: f['robust_seconds_workers_1'] <= 3 * f['robust_seconds_inprocess'],
+    # the in-process run uses both CPUs, as do the ROS runs with 1 pair anywhere and with 2 pairs
+    'robust_ros_at_most_3x_inprocess': lambda f: f['robust_seconds_ros_best'] <= 3 * f['robust_seconds_inprocess'],
 }
 
 
@@ -133,10 +138,10 @@ def paper(experiment: Path, cpu: int | None) -> dict:
     from ..tune import tune
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-ros-') as tmp:
         runs, latency = {}, {}
-        for name, backend in (('ros', 'ros'), ('inprocess', 'inprocess'), ('probed', 'ros')):
+        for name, backend in (('ros', 'ros'), ('separate', 'ros'), ('inprocess', 'inprocess'), ('probed', 'ros')):
             probe = LatencyProbe() if name == 'probed' else None
             try:
-                result = tune(experiment, backend, Path(tmp) / name, cpu=cpu)
+                result = tune(experiment, backend, Path(tmp) / name, cpu=cpu, separate=name == 'separate')
             finally:
                 if probe is not None:
                     latency = probe.close()
@@ -163,12 +168,15 @@ def paper(experiment: Path, cpu: int | None) -> dict:
         'lockstep_cpu': cpu,
         'max_abs_objective_diff': float(np.max(np.abs(F_ros - F_in))) if F_ros.shape == F_in.shape else None,
         'same_front': same_front,
+        'ros_seconds_paper_run_separate': runs['separate'][1]['seconds']['run'],
+        'lockstep_ms_per_step_separate': 1e3 / runs['separate'][1]['evaluator']['lockstep_steps_per_s'],
         'ros_seconds_paper_run_probed': runs['probed'][1]['seconds']['run'],
         'service_latency_ms': latency,
         'service_latency_max_ms': max((v['max_ms'] or 0.0) for v in latency.values()),
     }
     if lockstep['batch_size'] == 50:
         figures['lockstep_ms_per_step_50'] = figures['lockstep_ms_per_step']
+        figures['lockstep_ms_per_step_50_separate'] = figures['lockstep_ms_per_step_separate']
     return figures
 
 
@@ -189,11 +197,12 @@ def floor_sizes() -> dict:
 
 def floor(cpu: int | None) -> dict:
     from .roundtrip import floor as round_trip
+    from .roundtrip import floor_one_process
     figures = {}
     for n, steps in floor_sizes().items():
-        f = round_trip(n, steps, cpu)
-        figures[f'floor_ms_per_step_{n}'] = f['floor_ms_per_step']
-        figures[f'floor_ms_per_step_{n}_mean'] = f['floor_ms_per_step_mean']
+        for suffix, f in (('', round_trip(n, steps, cpu)), ('_one_process', floor_one_process(n, steps))):
+            figures[f'floor_ms_per_step_{n}{suffix}'] = f['floor_ms_per_step']
+            figures[f'floor_ms_per_step_{n}{suffix}_mean'] = f['floor_ms_per_step_mean']
     return figures
 
 
@@ -229,18 +238,20 @@ def reproduce() -> dict:
 def robust() -> dict:
     """config/robust.yaml in process and through the nodes with 1 and 2 workers."""
     from ..model import read_param_file
+    from ..nodes.processes import lockstep_cpu
     from ..tune import config_file, tune
     figures, tables = {}, {}
     blocks = read_param_file(config_file('robust.yaml'))
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-robust-') as tmp:
-        for label, backend, workers in (('inprocess', 'inprocess', 1), ('workers_1', 'ros', 1),
-                                        ('workers_2', 'ros', 2)):
+        for label, backend, workers, cpu in (('inprocess', 'inprocess', 1, None), ('workers_1', 'ros', 1, None),
+                                             ('workers_1_one_cpu', 'ros', 1, lockstep_cpu()),
+                                             ('workers_2', 'ros', 2, None)):
             batch = -(-blocks['/**/optimiser']['population_size'] // workers)
             experiment = Path(tmp) / f'{label}.yaml'
             experiment.write_text(yaml.safe_dump({node: {'ros__parameters': values} for node, values in {
                 **blocks, '/**/simulator': {'batch_size': batch, 'publish_clock': False},
                 '/**/controller': {'batch_size': batch}}.items()}, sort_keys=False))
-            result = tune(experiment, backend, Path(tmp) / label, workers=workers)
+            result = tune(experiment, backend, Path(tmp) / label, cpu=cpu, workers=workers)
             if result.returncode:
                 raise ValueError(f'the robust run ({label}) failed: {result.failure or result.returncode}')
             summary = result.summary()
@@ -253,7 +264,10 @@ def robust() -> dict:
         * blocks['/**']['scenarios']['n_scenarios']
     figures['robust_same_evaluations'] = len(set(tables.values())) == 1
     figures['robust_ratio_workers_2_to_1'] = figures['robust_seconds_workers_2'] / figures['robust_seconds_workers_1']
-    figures['robust_ratio_ros_to_inprocess'] = figures['robust_seconds_workers_1'] / figures['robust_seconds_inprocess']
+    figures['robust_ratio_workers_2_to_1_one_cpu'] = (figures['robust_seconds_workers_2']
+                                                      / figures['robust_seconds_workers_1_one_cpu'])
+    figures['robust_seconds_ros_best'] = min(figures['robust_seconds_workers_1'], figures['robust_seconds_workers_2'])
+    figures['robust_ratio_ros_to_inprocess'] = figures['robust_seconds_ros_best'] / figures['robust_seconds_inprocess']
     return figures
 
 
@@ -275,7 +289,7 @@ def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
         figures.update(robust())
     for workers in (1, 2):   # the workers step side by side
         steps = figures.get(f'robust_lockstep_steps_workers_{workers}')
-        ms = steps and figures.get(f'floor_ms_per_step_{robust_batch(workers)}')
+        ms = steps and figures.get(f'floor_ms_per_step_{robust_batch(workers)}_one_process')
         if ms:
             figures[f'robust_floor_seconds_workers_{workers}'] = ms * 1e-3 * steps / workers
     figures['load_average_after'] = os.getloadavg()
@@ -303,8 +317,10 @@ def run(args) -> int:
     if 'ros_seconds_paper_run' in f:
         print(f'paper run ({f["episodes"]} episodes, {f["lockstep_steps"]} lockstep steps in {f["lockstep_episodes"]} '
               f'batches; simulator and controller on CPU {f["lockstep_cpu"] if f["lockstep_cpu"] is not None else "any"})')
-        print(f'  ROS, three processes  {f["ros_seconds_paper_run"]:7.2f} s   (wall with start-up '
+        print(f'  ROS, pair + optimiser {f["ros_seconds_paper_run"]:7.2f} s   (wall with start-up '
               f'{f["ros_wall_seconds"]:.1f} s)')
+        print(f'  ROS, three processes  {f["ros_seconds_paper_run_separate"]:7.2f} s   (lockstep '
+              f'{f["lockstep_ms_per_step_separate"]:.3f} ms per step)')
         print(f'  in process            {f["inprocess_seconds_paper_run"]:7.2f} s   (wall {f["inprocess_wall_seconds"]:.1f} s)')
         print(f'  ratio ROS / in process {f["ratio_ros_to_inprocess"]:6.1f}')
         print(f'  lockstep              {f["lockstep_steps_per_s"]:7.0f} steps/s  ({f["lockstep_ms_per_step"]:.3f} ms per step)')
@@ -313,8 +329,10 @@ def run(args) -> int:
                             for n, v in f['service_latency_ms'].items())
         print(f'  get_parameters during the run: {answers} (goal: within 100 ms)')
     if 'floor_ms_per_step_50' in f:
-        print('bare rclpy round trip (median; mean): ' + ', '.join(
-            f'{n} drones {f[f"floor_ms_per_step_{n}"]:.3f} ms ({f[f"floor_ms_per_step_{n}_mean"]:.3f})' for n in floor_sizes()))
+        for label, suffix in (('two processes', ''), ('one process', '_one_process')):
+            print(f'bare rclpy round trip, {label} (median; mean): ' + ', '.join(
+                f'{n} drones {f[f"floor_ms_per_step_{n}{suffix}"]:.3f} ms ({f[f"floor_ms_per_step_{n}{suffix}_mean"]:.3f})'
+                for n in floor_sizes()))
     if 'discovery_ms_worst' in f:
         print('a newcomer sees an older publisher in its namespace after ' + '; '.join(
             f'{label} median {np.median(f[key]):.0f} ms, worst {max(f[key]):.0f} ms'
@@ -326,8 +344,10 @@ def run(args) -> int:
               f'(timing aside): {", ".join(f["reproduce_quick_csvs_differing"]) or "none"}')
     if 'robust_seconds_inprocess' in f:
         print(f'robust tuning ({f["robust_episodes"]:,} episodes): in process {f["robust_seconds_inprocess"]:.1f} s, '
-              f'ROS 1 worker {f["robust_seconds_workers_1"]:.1f} s, 2 workers {f["robust_seconds_workers_2"]:.1f} s '
-              f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}; ROS / in process {f["robust_ratio_ros_to_inprocess"]:.2f}); '
+              f'ROS 1 worker {f["robust_seconds_workers_1"]:.1f} s (bound to one CPU '
+              f'{f["robust_seconds_workers_1_one_cpu"]:.1f} s), 2 workers {f["robust_seconds_workers_2"]:.1f} s '
+              f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}, to one CPU {f["robust_ratio_workers_2_to_1_one_cpu"]:.2f}; '
+              f'best ROS / in process {f["robust_ratio_ros_to_inprocess"]:.2f}); '
               f'same evaluations: {f["robust_same_evaluations"]}')
         if 'robust_floor_seconds_workers_1' in f:
             print(f'  the bare round trips of those lockstep steps alone: 1 worker {f["robust_floor_seconds_workers_1"]:.1f} s, '

@@ -1,4 +1,5 @@
-"""The floor of a lockstep step: a bare rclpy round trip of the same messages between two processes.
+"""The floor of a lockstep step: a bare rclpy round trip of the same messages, between two processes
+(the simulator and controller started apart) or two nodes of one process (a ``pair``).
 
 ``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, 16]`` state batch on
 ``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
@@ -109,6 +110,55 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
         peer.wait(10)
     if peer.returncode != 0:
         raise RuntimeError(f'the round-trip peer did not stop cleanly on SIGTERM (exit status {peer.returncode})')
+    ms = np.array(times) * 1e3
+    return {'floor_ms_per_step': float(np.median(ms)), 'floor_ms_per_step_mean': float(ms.mean()), 'drones': n}
+
+
+def floor_one_process(n: int = 50, steps: int = 3000) -> dict:
+    """The same round trip between two nodes of this process on this thread, as a ``pair`` process
+    steps: the state published, taken and answered by the other node, the command taken."""
+    from rclpy.node import Node
+    from std_msgs.msg import Float64MultiArray
+
+    from ..nodes.messages import COMMAND, STATE, Outbox
+    from ..nodes.runtime import SubscriptionWaiter
+    from ..nodes.simulator import LOCKSTEP_QOS
+    namespace = f'/dronetune_floor_{os.getpid()}'
+    context, ping = node_in_context(namespace, name='ping')
+    pong = Node('pong', namespace=namespace, context=context)
+    try:
+        states = ping.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
+        answers = pong.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
+        to_pong = SubscriptionWaiter(pong, pong.create_subscription(Float64MultiArray, 'simulator/state',
+                                                                    lambda msg: None, LOCKSTEP_QOS))
+        to_ping = SubscriptionWaiter(ping, ping.create_subscription(Float64MultiArray, 'controller/command',
+                                                                    lambda msg: None, LOCKSTEP_QOS))
+        box, out = Outbox(STATE, n), Outbox(COMMAND, n)
+        box.values[:] = np.random.default_rng(0).random((n, STATE.width))
+        deadline = time.monotonic() + 30
+        while states.get_subscription_count() == 0 or answers.get_subscription_count() == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError('the two nodes of this process did not match')
+            time.sleep(0.01)
+        times = []
+        for k in range(steps + 200):
+            box.header[:] = (1.0, float(k))
+            start = time.perf_counter()
+            states.publish(box.msg)
+            msg = to_pong.take(1.0)
+            out.header[:2] = np.frombuffer(msg.data, dtype=np.float64)[:2]
+            answers.publish(out.msg)
+            back = to_ping.take(1.0)
+            if back is None or np.frombuffer(back.data, dtype=np.float64)[1] != k:
+                raise RuntimeError(f'round trip {k} in one process lost its answer')
+            if k >= 200:
+                times.append(time.perf_counter() - start)
+        to_pong.destroy()
+        to_ping.destroy()
+    finally:
+        pong.destroy_node()
+        ping.destroy_node()
+        context.try_shutdown()
     ms = np.array(times) * 1e3
     return {'floor_ms_per_step': float(np.median(ms)), 'floor_ms_per_step_mean': float(ms.mean()), 'drones': n}
 

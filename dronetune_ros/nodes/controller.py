@@ -140,13 +140,24 @@ class ControllerNode(Node):
         else:
             self._busy_until = time.monotonic() + IDLE_AFTER
 
+    def state_waiter(self) -> SubscriptionWaiter:
+        """A waiter on this node's states, for :meth:`answer_waiting` (destroy it when done)."""
+        return SubscriptionWaiter(self, self._sub)
+
+    def answer_waiting(self, waiter: SubscriptionWaiter) -> None:
+        """Answer the state already waiting, if one is: how a simulator in this process (``pair``) gets
+        its command within its own step, with no thread or process to wake."""
+        msg = waiter.take(0.0)
+        if msg is not None:
+            self._on_state(msg)
+
     def _check_namespace(self) -> None:
         if not self.established and (reason := self.guard.intruder()):
             raise NamespaceTaken(reason)
 
     def run(self, executor) -> int:
         """Answer states through the fast waiter while they come, through the executor when idle."""
-        waiter = SubscriptionWaiter(self, self._sub)
+        waiter = self.state_waiter()
         serve_at = 0.0
         try:
             self.guard.wait(executor)

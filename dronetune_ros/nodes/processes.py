@@ -6,10 +6,12 @@ its own (so a terminal's Ctrl-C reaches only the parent, which stops the childre
 stdout and stderr in a log file, and gets SIGTERM from the kernel when its parent dies however it
 dies (Linux's parent-death signal), so a killed ``dronetune tune`` leaves no node behind.
 
-The simulator and controller take turns (one runs while the other waits), so nothing is lost by
-putting both on one CPU, and much is gained: a wake-up across CPUs costs more than the whole
-round trip on one (measured on a 2-vCPU VM: 0.7 ms against 0.3 ms per lockstep step, see
-docs/ros.md). :func:`lockstep_cpu` picks that CPU.
+A ``pair`` process runs the simulator and the controller on one thread (:mod:`.pair`), the default
+of ``dronetune tune``: its lockstep crosses no process, and its steps use the CPUs it may use. Started
+apart, the two take turns (one runs while the other waits), so nothing is lost by putting both on
+one CPU, and much is gained: a wake-up across CPUs costs more than the whole round trip on one
+(measured on a 2-vCPU VM: 0.7 ms against 0.3 ms per lockstep step, see docs/ros.md).
+:func:`lockstep_cpu` picks that CPU.
 """
 from __future__ import annotations
 
@@ -22,7 +24,9 @@ from pathlib import Path
 
 from ..results import atomic_write, parameter_file
 
-NODES = ('simulator', 'controller', 'optimiser')
+NODES = ('simulator', 'controller', 'optimiser', 'pair')
+#: The nodes each process runs (``pair``: the simulator and the controller in one process).
+NODES_OF = {'pair': ('simulator', 'controller')}
 
 
 def node_command(node: str, params_files=(), namespace: str | None = None) -> list:
@@ -70,14 +74,17 @@ def lockstep_cpu(choice: int | None = None) -> int | None:
 _PR_SET_PDEATHSIG = 1
 
 
-def _die_with(parent: int):
-    """A pre-exec hook: SIGTERM to the child when ``parent`` exits (and at once if it already has)."""
+def _die_with(parent: int, cpu: int | None):
+    """A pre-exec hook: SIGTERM to the child when ``parent`` exits (and at once if it already has); the
+    child bound to ``cpu`` before it starts, so that numba counts its threads from that one CPU."""
     libc = ctypes.CDLL(None, use_errno=True)
 
     def arm() -> None:
         libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
         if os.getppid() != parent:
             os.kill(os.getpid(), signal.SIGTERM)
+        if cpu is not None:
+            os.sched_setaffinity(0, {cpu})
     return arm
 
 
@@ -98,9 +105,7 @@ class NodeProcess:
         with open(self.log_path, 'wb') as log:
             self.popen = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                                           start_new_session=True, env=node_environment(),
-                                          preexec_fn=_die_with(os.getpid()))
-        if cpu is not None:
-            os.sched_setaffinity(self.pid, {cpu})
+                                          preexec_fn=_die_with(os.getpid(), cpu))
 
     @property
     def pid(self) -> int:
@@ -144,7 +149,8 @@ class NodeProcess:
 
     def ending(self) -> str:
         """How the process ended, in words: killed by a signal, or its exit status and last error."""
-        code, node = self.returncode, self.node + (f' node of {self.namespace}' if self.namespace else ' node')
+        what = 'simulator and controller pair' if self.node == 'pair' else f'{self.node} node'
+        code, node = self.returncode, what + (f' of {self.namespace}' if self.namespace else '')
         if code is not None and code < 0:
             return f'the {node} was killed by {signal.Signals(-code).name}'
         return f'the {node} exited ({code}): {self.last_error()}'
@@ -160,7 +166,7 @@ def start_node(node: str, log_dir, params_files=(), namespace: str | None = None
     files = list(params_files)
     if overrides:
         files.append(atomic_write(Path(log_dir) / f'{node}.overrides.yaml',
-                                  parameter_file({f'/**/{node}': overrides})))
+                                  parameter_file({f'/**/{name}': overrides for name in NODES_OF.get(node, (node,))})))
     return NodeProcess(node, node_command(node, files, namespace), Path(log_dir) / f'{node}.log', cpu, namespace)
 
 

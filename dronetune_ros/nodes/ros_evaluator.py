@@ -477,13 +477,15 @@ class RosEvaluator:
 @contextmanager
 def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None = None, batch_size: int = 50,
                 namespace: str | None = None, episode_timeout: float = 10.0, max_retries: int = 3,
-                log_dir: str | Path | None = None, cpu: int | None = lockstep_cpu(),
-                scenario_set: ScenarioSet | None = None, simulator: dict | None = None, **options):
+                log_dir: str | Path | None = None, cpu: int | None = None,
+                scenario_set: ScenarioSet | None = None, simulator: dict | None = None, composed: bool = True,
+                **options):
     """A connected :class:`RosEvaluator` over simulator and controller processes started for it.
 
     For callers that are not ROS nodes (reports, validate, scripts, tests): the two nodes are started
-    with a parameter file of ``params``/``scenario`` and ``scenario_set`` (both on ``cpu``, None:
-    anywhere), in ``namespace`` (default: one of this process's own, so that nothing else in the
+    with a parameter file of ``params``/``scenario`` and ``scenario_set``, as one ``pair`` process or
+    (not ``composed``) two (on ``cpu``; None: a pair anywhere, two nodes on :func:`lockstep_cpu`'s
+    CPU; -1: anywhere), in ``namespace`` (default: one of this process's own, so that nothing else in the
     domain answers), without a clock, and stopped by pid on exit. ``simulator`` adds to the simulator's
     parameters (e.g. ``{'plant': 'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go to the evaluator
     (``objective``, ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
@@ -496,7 +498,9 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
         config = atomic_write(Path(tmp) / 'parameters.yaml', parameter_file({
             '/**': {**model_block(params, scenario), **scenario_set.describe(), 'batch_size': int(batch_size)},
             '/**/simulator': {'publish_clock': False, **(simulator or {})}}))
-        procs = [start_node(name, logs, [config], namespace, cpu=cpu) for name in ('simulator', 'controller')]
+        where = (cpu if cpu is None or cpu >= 0 else None) if composed else lockstep_cpu(cpu)
+        procs = [start_node(name, logs, [config], namespace, cpu=where)
+                 for name in (('pair',) if composed else ('simulator', 'controller'))]
         localhost_dds()
         context = rclpy.Context()
         rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)

@@ -161,8 +161,10 @@ class SubscriptionWaiter:
 def run_node(name: str, make_node, argv=None) -> int:
     """``main`` of a node: build it, run ``node.run(executor)``, exit cleanly on SIGINT/SIGTERM.
 
-    A configuration error (ValueError, e.g. a bad parameter file) stops the node at start with
-    one line naming the key, exit status 2; ``node.run`` returns the exit status otherwise.
+    ``make_node`` may also build several nodes of one process (``pair``): an object whose ``nodes``
+    all join the executor and whose ``run(executor)`` runs them. A configuration error (ValueError,
+    e.g. a bad parameter file) stops the process at start with one line naming the key, exit status
+    2; ``run`` returns the exit status otherwise.
     """
     args = sys.argv if argv is None else argv
     plain = args[1:args.index('--ros-args')] if '--ros-args' in args else args[1:]
@@ -175,13 +177,14 @@ def run_node(name: str, make_node, argv=None) -> int:
     except _rclpy.RCLError as err:
         print(f'{name}: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
-    node = None
+    built = None
     status = 0
     try:
-        node = make_node(args)
+        built = make_node(args)
         executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        status = node.run(executor)
+        for node in getattr(built, 'nodes', (built,)):
+            executor.add_node(node)
+        status = built.run(executor)
     except ValueError as err:
         print(f'{name}: error: {err}', file=sys.stderr)
         status = 2
@@ -196,7 +199,7 @@ def run_node(name: str, make_node, argv=None) -> int:
         # stopping, a second SIGINT or SIGTERM must not cut the clean-up (or the interpreter's exit) short.
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
-        if node is not None:
+        for node in getattr(built, 'nodes', (built,)) if built is not None else ():
             node.destroy_node()
         rclpy.try_shutdown()
     return status

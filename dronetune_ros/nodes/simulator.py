@@ -127,6 +127,7 @@ class SimulatorNode(Node):
         self._step_rate = 0.0
         self._serve_at = 0.0
         self.stale_commands = 0      # commands of other (episode, step) pairs, this episode
+        self._answer = None          # the controller in this process, if any (run)
         self.get_logger().info(f'plant {self.plant}: {self.batch_size} candidates x {len(self._arrays)} scenarios ({self.scenario_set.name}), '
                                f'{self.scenario.steps} steps of {self.scenario.dt} s; '
                                f'waiting for {self.resolve_service_name("simulator/reset")}')
@@ -230,7 +231,11 @@ class SimulatorNode(Node):
             self.stale_commands += 1
 
     # -- episodes -----------------------------------------------------------------------------------
-    def run(self, executor) -> int:
+    def run(self, executor, answer=None) -> int:
+        """Serve resets and run episodes until shutdown. ``answer()``, if given, is called after each
+        state is published and before waiting for its command: a controller in this process (``pair``)
+        answers there, on this thread."""
+        self._answer = answer
         waiter = SubscriptionWaiter(self, self._command_sub)
         try:
             self.guard.wait(executor)
@@ -371,6 +376,8 @@ class SimulatorNode(Node):
             if now >= resend_at:
                 self._state_pub.publish(self._state.msg)
                 resend_at = now + RESEND_PERIOD
+            if self._answer is not None:
+                self._answer()
             msg = waiter.take(min(deadline, self._serve_at, resend_at) - now)
             if msg is not None:
                 self._on_command(msg)

@@ -319,13 +319,15 @@ _SUMMARIES = {
     'simulator': 'the batch of quadrotors, stepped in lockstep with the controller',
     'controller': "the batched PD/PID law between the simulator's states and its commands",
     'optimiser': 'a tuning: the algorithm, episodes through the simulator and controller, the results',
+    'pair': 'the simulator and the controller in one process, stepping on one thread',
 }
 
 
 def help_text(node: str) -> str:
     """What ``<node> --help`` prints: how to run it and every parameter it takes."""
     from ..optim import ALGORITHMS
-    own = {'simulator': SIMULATOR, 'controller': CONTROLLER, 'optimiser': OPTIMISER}[node]
+    tables = {'simulator': SIMULATOR, 'controller': CONTROLLER, 'optimiser': OPTIMISER}
+    own = {name: tables[name] for name in ('simulator', 'controller')} if node == 'pair' else {node: tables[node]}
 
     def rows(table):
         return [f'  {name:<20} {ros_value(spec.default)!r:<26} {spec.description}'
@@ -334,7 +336,10 @@ def help_text(node: str) -> str:
     lines = [f'{node}: {_SUMMARIES[node]} (dronetune_ros).', '',
              f'usage: ros2 run dronetune_ros {node} --ros-args --params-file '
              '$(ros2 pkg prefix --share dronetune_ros)/config/quadrotor.yaml [--params-file FILE] [-p NAME:=VALUE] '
-             '[-r __ns:=/NS]', '', f'parameters of the {node}:', *rows(own)]
+             '[-r __ns:=/NS]']
+    for name, table in own.items():
+        lines += ['', f'parameters of the {name}' + (f' (its block: /**/{name})' if node == 'pair' else '') + ':',
+                  *rows(table)]
     if node == 'optimiser':
         lines += ['', 'plus the parameters of the chosen algorithm (one of ' + ', '.join(ALGORITHMS)
                   + '; see docs/algorithms.md)']

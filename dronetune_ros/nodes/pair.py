@@ -1,0 +1,54 @@
+"""The simulator and the controller nodes in one process, stepping on one thread (``ros2 run dronetune_ros pair``).
+
+The same two nodes, topics, services and parameters as ``simulator`` and ``controller`` started
+apart, composed in one process as ros2/examples' ``composed.py`` composes its talker and listener:
+one executor serves both. What changes is the lockstep's round trip. Between two processes each
+step wakes the other process and crosses shared memory (0.18 ms a step for 50 drones, 0.46 ms for
+1,600 on this machine); here Fast DDS delivers a message to a reader of its own process during the
+publish call, so the simulator publishes a state, lets the controller answer it on the same thread
+(:meth:`ControllerNode.answer_waiting`) and takes the command: 0.04 and 0.08 ms (docs/ros.md,
+"Speed"). Tools in other processes still see every topic. The price is that the two nodes live and
+die together: a controller cannot be restarted under a running simulator, as it can when apart.
+
+Parameter files apply as to separate nodes (``/**/simulator`` and ``/**/controller`` blocks each
+reach their node); ``-p NAME:=VALUE`` reaches both, so a value only one node declares belongs in
+its block.
+"""
+from __future__ import annotations
+
+import sys
+
+from .controller import ControllerNode
+from .runtime import run_node
+from .simulator import SimulatorNode
+
+
+class Pair:
+    """A simulator and a controller built from the same arguments, run by :func:`run_node`."""
+
+    def __init__(self, argv=()):
+        self.simulator = SimulatorNode(argv)
+        try:
+            self.controller = ControllerNode(argv)
+        except BaseException:
+            self.simulator.destroy_node()
+            raise
+        self.nodes = (self.simulator, self.controller)
+
+    def run(self, executor) -> int:
+        """The controller's namespace check, then the simulator's loop, which lets the controller
+        answer each state it publishes."""
+        states = self.controller.state_waiter()
+        try:
+            self.controller.guard.wait(executor)
+            return self.simulator.run(executor, answer=lambda: self.controller.answer_waiting(states))
+        finally:
+            states.destroy()
+
+
+def main(argv=None) -> int:
+    return run_node('pair', Pair, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,125 @@
+"""The ``pair`` process (simulator and controller composed in one process), met as a user meets it:
+started with ``--ros-args``, driven by service and parameter clients and read by subscribers in
+this test's process, a second one started beside it, signals to its pid."""
+import signal
+import subprocess
+import sys
+import time
+
+import numba
+import numpy as np
+import pytest
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+from support import QUADROTOR, model_of, start, write_params
+
+from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, BatchController, BatchSimulator, rollout
+from dronetune_ros.nodes.messages import RESULT, STATE, result_fields, unpack
+from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
+from dronetune_ros.run import TuningSettings
+from dronetune_ros.tune import config_file
+
+
+def _episode(p, reset, results, timeout=30.0):
+    """Reset until the pair starts an episode, then its result: (episode id, header, rows)."""
+    deadline = time.monotonic() + timeout
+    while not (answer := p.call(reset, Trigger.Request())).success:
+        assert time.monotonic() < deadline, answer.message
+        time.sleep(0.1)
+    episode = float(answer.message)
+    p.spin_until(lambda: any(unpack(m, RESULT)[0][0] == episode for m in results), timeout, 'the episode result')
+    header, values = unpack(next(m for m in results if unpack(m, RESULT)[0][0] == episode), RESULT)
+    return episode, header, values
+
+
+def test_a_pair_process_runs_the_lockstep_others_can_watch_and_stops_cleanly(tmp_path, processes, probe):
+    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
+        '/**': {'duration': 0.5}, '/**/simulator': {'batch_size': 3, 'publish_clock': False},
+        '/**/controller': {'batch_size': 3}})]
+    params, scenario = model_of(*files)
+    pair, log = start(processes, tmp_path, 'pair', files, '/duo')
+    p = probe('/duo')
+    states, results = [], []
+    p.node.create_subscription(Float64MultiArray, 'simulator/state', states.append, LOCKSTEP_QOS)
+    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
+    reset = p.node.create_client(Trigger, 'simulator/reset')
+    # gains set through the controller's parameter service, as `ros2 param set` does
+    gains = np.array([CONVENTIONAL_GAINS, CONVENTIONAL_GAINS * 1.5, CONVENTIONAL_GAINS * 0.7])
+    setter = p.node.create_client(SetParameters, 'controller/set_parameters')
+    reply = p.call(setter, SetParameters.Request(parameters=[
+        Parameter(name, value=gains[:, k].tolist()).to_parameter_msg() for k, name in enumerate(GAIN_NAMES)]
+        + [Parameter('gains_id', value=42.0).to_parameter_msg()]))
+    assert all(r.successful for r in reply.results), [r.reason for r in reply.results]
+    refused = p.call(setter, SetParameters.Request(parameters=[Parameter('kp_phi', value=[-1.0]).to_parameter_msg()]))
+    assert not refused.results[0].successful and 'kp_phi[0] = -1.0' in refused.results[0].reason
+
+    episode, header, values = _episode(p, reset, results)
+    metrics, _, diverged, _ = result_fields(values)
+    expected = rollout(gains, params, scenario)
+    assert header[3] == 42.0 and np.array_equal(metrics[:, 0], expected.objectives)  # bit for bit
+    assert np.array_equal(diverged, expected.diverged)
+    # the lockstep ran inside the pair, and a process beside it saw its states
+    p.spin_until(lambda: any(unpack(m, STATE)[0][0] == episode for m in states), what='the states of the episode')
+    get = p.node.create_client(GetParameters, 'simulator/get_parameters')
+    assert p.call(get, GetParameters.Request(names=['batch_size'])).values[0].integer_value == 3
+
+    pair.send_signal(signal.SIGTERM)
+    assert pair.wait(20) == 0, log.read_text()
+    assert 'Traceback' not in log.read_text()
+
+
+def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(tmp_path, processes, probe):
+    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
+        '/**': {'duration': 0.2}, '/**/simulator': {'batch_size': 2, 'publish_clock': False},
+        '/**/controller': {'batch_size': 2}})]
+    first, first_log = start(processes, tmp_path, 'pair', files, '/taken')
+    p = probe('/taken')
+    results = []
+    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
+    reset = p.node.create_client(Trigger, 'simulator/reset')
+    _episode(p, reset, results)  # the first pair is past its namespace check
+    second = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args',
+                             *sum((['--params-file', str(f)] for f in files), []), '-r', '__ns:=/taken'],
+                            capture_output=True, text=True, timeout=60)
+    assert second.returncode == 2, second.stderr
+    assert "namespace '/taken' already has another publisher" in second.stderr
+    _, _, values = _episode(p, reset, results)
+    assert values.shape[0] == 2 and first.poll() is None
+    first.send_signal(signal.SIGINT)
+    assert first.wait(20) == 0, first_log.read_text()
+
+
+def test_a_pair_with_a_bad_parameter_file_names_the_key_and_exits_2(tmp_path):
+    bad = write_params(tmp_path / 'bad.yaml', {'/**/controller': {'kp_phi': [-1.0]}})
+    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args', '--params-file',
+                          str(QUADROTOR), '--params-file', str(bad), '-r', '__ns:=/bad'],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and 'kp_phi[0] = -1.0' in run.stderr and 'Traceback' not in run.stderr
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason='one CPU: nothing to split')
+def test_the_node_steps_give_the_same_numbers_on_one_thread_and_on_two():
+    # The robust set (wind, noise, delay, rotor limits) at a batch the steps split between threads.
+    scenario_set = TuningSettings.from_files([config_file('robust.yaml')]).scenario_set
+    arrays = scenario_set.arrays()
+    gains = CONVENTIONAL_GAINS * np.linspace(0.6, 1.6, 20)[:, None]
+
+    def fly(threads):
+        numba.set_num_threads(threads)
+        sim = BatchSimulator(scenario_set.params, scenario_set.base, len(gains), scenarios=arrays)
+        law = BatchController(scenario_set.params, scenario_set.base, gains, repeat=len(arrays))
+        seen, commands = np.empty((sim.n_drones, 16)), np.zeros((sim.n_drones, 4))
+        while not sim.done:
+            sim.observe(seen)
+            law.command(seen, commands)
+            sim.step(commands)
+        return sim.result(), sim.states.copy()
+    try:
+        (one, states_one), (two, states_two) = fly(1), fly(2)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.array_equal(one.metrics, two.metrics, equal_nan=True) and np.array_equal(states_one, states_two,
+                                                                                       equal_nan=True)
+    assert np.array_equal(one.objectives, rollout(gains, scenarios=arrays).objectives)
