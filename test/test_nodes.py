@@ -287,9 +287,13 @@ def test_tune_interrupted_then_resumed_ends_with_the_uninterrupted_front(tmp_pat
 def test_ros_backend_evaluates_uneven_batches_like_the_model():
     scenario = Scenario(duration=0.3)
     gains = GAIN_LOWER + (GAIN_UPPER - GAIN_LOWER) * np.random.default_rng(3).random((7, 8))
-    with ros_backend(QuadrotorParams(), scenario, batch_size=3) as evaluator:
+    # two at once in one process: each in a random namespace of its own, apart and as a pair
+    with ros_backend(QuadrotorParams(), scenario, batch_size=3) as evaluator, \
+            ros_backend(QuadrotorParams(), scenario, batch_size=3, composed=False) as apart:
         F = evaluator(gains)  # batches of 3, 3 and 1 padded to 3
         assert evaluator.stats()['episodes'] == 3
+        assert np.array_equal(apart(gains), F)
+        assert evaluator.node.get_namespace() != apart.node.get_namespace()
     assert np.array_equal(F, rollout(gains, QuadrotorParams(), scenario).objectives)
 
 

@@ -91,12 +91,29 @@ def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(t
     assert first.wait(20) == 0, first_log.read_text()
 
 
-def test_a_pair_with_a_bad_parameter_file_names_the_key_and_exits_2(tmp_path):
-    bad = write_params(tmp_path / 'bad.yaml', {'/**/controller': {'kp_phi': [-1.0]}})
+@pytest.mark.parametrize('block, named', [({'/**/controller': {'kp_phi': [-1.0]}}, 'kp_phi[0] = -1.0'),
+                                           ({'/**/simulator': {'namespace_guard': -1.0}}, "'namespace_guard'")])
+def test_a_pair_with_a_bad_parameter_file_names_the_key_and_exits_2(tmp_path, block, named):
+    bad = write_params(tmp_path / 'bad.yaml', block)
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args', '--params-file',
                           str(QUADROTOR), '--params-file', str(bad), '-r', '__ns:=/bad'],
                          capture_output=True, text=True, timeout=60)
-    assert run.returncode == 2 and 'kp_phi[0] = -1.0' in run.stderr and 'Traceback' not in run.stderr
+    assert run.returncode == 2 and named in run.stderr and 'Traceback' not in run.stderr
+
+
+def test_a_pair_told_its_namespace_is_new_starts_on_the_first_reset(tmp_path, processes, probe):
+    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
+        '/**': {'duration': 0.2, 'namespace_guard': 0.0}, '/**/simulator': {'batch_size': 2, 'publish_clock': False},
+        '/**/controller': {'batch_size': 2}})]
+    start(processes, tmp_path, 'pair', files, '/fresh')
+    p = probe('/fresh')
+    results = []
+    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
+    reset = p.node.create_client(Trigger, 'simulator/reset')
+    first = p.call(reset, Trigger.Request(), timeout=60)
+    assert first.success, first.message  # with the default guard: 'starting: checking namespace ...'
+    p.spin_until(lambda: results, 30, 'the episode result')
+    assert unpack(results[0], RESULT)[1].shape[0] == 2
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason='one CPU: nothing to split')

@@ -58,7 +58,7 @@ class ControllerNode(Node):
         self._out = Outbox(COMMAND, self.n_drones)
         self._pub = self.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
         self._sub = self.create_subscription(Float64MultiArray, 'simulator/state', self._on_state, LOCKSTEP_QOS)
-        self.guard = NamespaceGuard(self, 'controller', 'controller/command')
+        self.guard = NamespaceGuard(self, 'controller', 'controller/command', values['namespace_guard'])
         self._last = (math.nan, math.nan)  # (episode, step) last answered
         self._busy_until = 0.0
         self._last_step = self.scenario.steps - 1

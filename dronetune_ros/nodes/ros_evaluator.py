@@ -27,6 +27,7 @@ blocks on futures and events only, so the node answers its services meanwhile.
 from __future__ import annotations
 
 import os
+import secrets
 import tempfile
 import threading
 import time
@@ -485,19 +486,22 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
     For callers that are not ROS nodes (reports, validate, scripts, tests): the two nodes are started
     with a parameter file of ``params``/``scenario`` and ``scenario_set``, as one ``pair`` process or
     (not ``composed``) two (on ``cpu``; None: a pair anywhere, two nodes on :func:`lockstep_cpu`'s
-    CPU; -1: anywhere), in ``namespace`` (default: one of this process's own, so that nothing else in the
-    domain answers), without a clock, and stopped by pid on exit. ``simulator`` adds to the simulator's
+    CPU; -1: anywhere), in ``namespace`` (default: a random one of this process's own, so that nothing
+    else in the domain answers, and the nodes skip the namespace guard's wait), without a clock, and stopped by pid on exit. ``simulator`` adds to the simulator's
     parameters (e.g. ``{'plant': 'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go to the evaluator
     (``objective``, ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
     """
     params, scenario = params or QuadrotorParams(), scenario or Scenario()
     scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)
-    namespace = namespace or f'/dronetune_evaluator_{os.getpid()}'
+    # A namespace of its own nobody can know before the nodes appear in it: no older node can be there,
+    # so they need not spend the guard's seconds looking for one (the checks during episodes stay).
+    guard = {} if namespace else {'namespace_guard': 0.0}
+    namespace = namespace or f'/dronetune_evaluator_{os.getpid()}_{secrets.token_hex(8)}'
     with tempfile.TemporaryDirectory(prefix='dronetune-ros-') as tmp:
         logs = Path(log_dir or tmp)
         config = atomic_write(Path(tmp) / 'parameters.yaml', parameter_file({
             '/**': {**model_block(params, scenario), **scenario_set.describe(), 'batch_size': int(batch_size)},
-            '/**/simulator': {'publish_clock': False, **(simulator or {})}}))
+            '/**/simulator': {'publish_clock': False, **guard, **(simulator or {})}, '/**/controller': guard}))
         where = (cpu if cpu is None or cpu >= 0 else None) if composed else lockstep_cpu(cpu)
         procs = [start_node(name, logs, [config], namespace, cpu=where)
                  for name in (('pair',) if composed else ('simulator', 'controller'))]

@@ -43,15 +43,16 @@ class NamespaceTaken(ValueError):
 class NamespaceGuard:
     """One node of a kind per namespace, told by the publishers of the topic only that kind publishes.
 
-    ``settled`` is False during the first :data:`GUARD_SECONDS`, while the node must not act; a
+    ``settled`` is False during the first ``seconds`` (:data:`GUARD_SECONDS` unless the node's
+    ``namespace_guard`` says otherwise), while the node must not act; a
     second publisher seen by then (:meth:`check`) makes the newcomer refuse to start. Later, a
     second publisher is reported by :meth:`intruder` so the running node can stop trusting its
     lockstep (the simulator aborts the episode).
     """
 
-    def __init__(self, node, kind: str, topic: str):
+    def __init__(self, node, kind: str, topic: str, seconds: float = GUARD_SECONDS):
         self.node, self.kind, self.topic = node, kind, node.resolve_topic_name(topic)
-        self.until = time.monotonic() + GUARD_SECONDS
+        self.until = time.monotonic() + seconds
 
     @property
     def settled(self) -> bool:

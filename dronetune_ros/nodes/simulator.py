@@ -104,7 +104,7 @@ class SimulatorNode(Node):
         self._command_sub = self.create_subscription(Float64MultiArray, 'controller/command', self._on_command,
                                                      LOCKSTEP_QOS)
         self._command_topic = self._command_sub.topic_name
-        self.guard = NamespaceGuard(self, 'simulator', 'simulator/state')
+        self.guard = NamespaceGuard(self, 'simulator', 'simulator/state', values['namespace_guard'])
         self.create_service(Trigger, 'simulator/reset', self._on_reset)
         self.create_service(Trigger, 'simulator/abort', self._on_abort)
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -75,6 +75,10 @@ SIMULATOR = {
                        read_only=False, constraints='a kind or all'),
     'visualization_rate': Spec(20.0, 'most poses/markers/state samples per wall second (published only while '
                                      'someone subscribes); 0 turns them off', read_only=False, constraints='>= 0'),
+    'namespace_guard': Spec(3.0, 'seconds after start spent looking for an older node of this kind in the namespace '
+                                 'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
+                                 'can know yet, such as the random one ros_backend makes for itself',
+                            constraints='>= 0'),
 }
 
 CONTROLLER = {
@@ -88,6 +92,10 @@ CONTROLLER = {
     **{name: Spec([0.0], f'integral gain {name} (0: PD)', read_only=False, constraints=_GAIN_RULE) for name in KI_NAMES},
     'gains_id': Spec(0.0, 'id of the gain set, echoed in every command (0: set by hand)', read_only=False,
                      constraints='a whole number >= 0'),
+    'namespace_guard': Spec(3.0, 'seconds after start spent looking for an older node of this kind in the namespace '
+                                 'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
+                                 'can know yet, such as the random one ros_backend makes for itself',
+                            constraints='>= 0'),
 }
 
 #: The optimiser's own parameters besides the algorithm's and the model's.
@@ -236,9 +244,16 @@ def check_batch_size(values: dict) -> None:
         raise ValueError(f"parameter 'batch_size' must be >= 1, got {n}")
 
 
+def check_guard(values: dict) -> None:
+    seconds = values.get('namespace_guard', 3.0)
+    if not (math.isfinite(seconds) and seconds >= 0):
+        raise ValueError(f"parameter 'namespace_guard' must be a finite number >= 0, got {seconds}")
+
+
 def check_simulator(values: dict) -> None:
     """The simulator's own checks of its parameters (ValueError naming the first bad one)."""
     check_batch_size(values)
+    check_guard(values)
     timeout, factor = values.get('command_timeout', 1.0), values.get('realtime_factor', 0.0)
     if not timeout > 0:
         raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
@@ -257,6 +272,7 @@ def check_simulator(values: dict) -> None:
 def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
     check_batch_size(values)
+    check_guard(values)
     n = values.get('batch_size', 50)
     for name in (*GAIN_NAMES, *KI_NAMES):
         reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)
