@@ -1,5 +1,8 @@
 """One tuning: the simulator, controller and optimiser nodes (``ros2 launch dronetune_ros tune.launch.py``).
 
+The simulator and controller run as one ``pair`` process (``pair:=false``: each in its own), as
+``dronetune tune`` starts them.
+
 Arguments (``name:=value``; an empty value keeps what the experiment file says):
 
 - ``experiment``: the experiment parameter file (default config/paper.yaml), read after
@@ -8,12 +11,13 @@ Arguments (``name:=value``; an empty value keeps what the experiment file says):
   (``<namespace>/clock``, remapped to their ``/clock``) and the run id starts with the namespace;
 - ``resume``, ``overwrite`` (true/false), ``output_dir``, ``run_id``, ``seed``, ``record``: the optimiser's run keys;
 - ``publish_clock`` (simulator), ``use_sim_time`` (every node);
+- ``pair`` (true/false, default true): the simulator and controller in one process;
 - ``lockstep_prefix`` (e.g. ``'taskset -c 1'``): command prefix of the simulator and controller, so
-  that they share one CPU (see docs/ros.md).
+  that they share one CPU when apart (see docs/ros.md).
 
 Overrides reach the nodes as ``-p name:=value``, which the nodes apply over every parameter file;
 an argument this file does not declare is an error (launch would ignore it). The launch ends when
-the optimiser does; if the optimiser fails, or the simulator or controller ends before it, the
+the optimiser does; if the optimiser fails, or the simulator or controller (or the pair) ends before it, the
 launch stops with that reason and exit status 1 (an error raised in an event handler is the one way
 launch lets a process's failure become its own exit status).
 """
@@ -38,7 +42,7 @@ RUN_ARGUMENTS = {
 
 
 #: The arguments declared below; anything else given on the command line is refused.
-OWN_ARGUMENTS = ('experiment', 'namespace', 'use_sim_time', 'lockstep_prefix', *RUN_ARGUMENTS)
+OWN_ARGUMENTS = ('experiment', 'namespace', 'use_sim_time', 'pair', 'lockstep_prefix', *RUN_ARGUMENTS)
 
 
 def _optimiser_ended(event, context):
@@ -51,7 +55,8 @@ def _optimiser_ended(event, context):
 
 def _helper_ended(event, context):
     if not context.is_shutdown:
-        raise RuntimeError(f'the {event.action.node_name.lstrip("/")} exited with status {event.returncode} before the '
+        name = event.action.node_name.lstrip('/') if event.action.is_node_name_fully_specified() else 'pair'
+        raise RuntimeError(f'the {name} exited with status {event.returncode} before the '
                            'tuning ended (its reason is in its output above)')
 
 
@@ -69,20 +74,25 @@ def _nodes(context):
         value = LaunchConfiguration(argument).perform(context)
         if value:
             overrides[node] += ['-p', f'{argument}:={value}']
-    for node in overrides:
-        overrides[node] += ['-p', f'use_sim_time:={sim_time}']
 
-    def node(name, **options):
-        return Node(package='dronetune_ros', executable=name, name=name, namespace=namespace, exec_name=name,
-                    parameters=[f'{config}/quadrotor.yaml', experiment], ros_arguments=overrides[name],
+    def node(executable, **options):
+        return Node(package='dronetune_ros', executable=executable, namespace=namespace, exec_name=executable,
+                    parameters=[f'{config}/quadrotor.yaml', experiment],
+                    ros_arguments=[*overrides[executable], '-p', f'use_sim_time:={sim_time}'],
                     remappings=[('/clock', 'clock')] if namespace.strip('/') else [], output='screen', **options)
 
-    simulator, controller = (node(name, prefix=prefix or None) for name in ('simulator', 'controller'))
-    optimiser = node('optimiser')
-    return [simulator, controller, optimiser,
+    pair = LaunchConfiguration('pair').perform(context).lower()
+    if pair not in ('true', 'false'):
+        raise RuntimeError(f"launch argument 'pair' must be true or false, got {pair!r}")
+    if pair == 'true':
+        overrides['pair'] = overrides['simulator'] + overrides['controller']  # each node takes its own
+        helpers = [node('pair', prefix=prefix or None)]
+    else:
+        helpers = [node(name, name=name, prefix=prefix or None) for name in ('simulator', 'controller')]
+    optimiser = node('optimiser', name='optimiser')
+    return [*helpers, optimiser,
             RegisterEventHandler(OnProcessExit(target_action=optimiser, on_exit=_optimiser_ended)),
-            *(RegisterEventHandler(OnProcessExit(target_action=helper, on_exit=_helper_ended))
-              for helper in (simulator, controller))]
+            *(RegisterEventHandler(OnProcessExit(target_action=helper, on_exit=_helper_ended)) for helper in helpers)]
 
 
 def generate_launch_description():
@@ -91,6 +101,8 @@ def generate_launch_description():
                               description='experiment parameter file (default: config/paper.yaml)'),
         DeclareLaunchArgument('namespace', default_value='', description='namespace of the three nodes'),
         DeclareLaunchArgument('use_sim_time', default_value='false', description='every node follows /clock'),
+        DeclareLaunchArgument('pair', default_value='true',
+                              description='the simulator and controller in one process (false: each in its own)'),
         DeclareLaunchArgument('lockstep_prefix', default_value='',
                               description='command prefix of the simulator and controller'),
         *(DeclareLaunchArgument(name, default_value=default, description=description)

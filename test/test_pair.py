@@ -91,14 +91,34 @@ def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(t
     assert first.wait(20) == 0, first_log.read_text()
 
 
-@pytest.mark.parametrize('block, named', [({'/**/controller': {'kp_phi': [-1.0]}}, 'kp_phi[0] = -1.0'),
-                                           ({'/**/simulator': {'namespace_guard': -1.0}}, "'namespace_guard'")])
-def test_a_pair_with_a_bad_parameter_file_names_the_key_and_exits_2(tmp_path, block, named):
+@pytest.mark.parametrize('block, extra, named', [
+    ({'/**/controller': {'kp_phi': [-1.0]}}, [], 'kp_phi[0] = -1.0'),
+    ({'/**/simulator': {'namespace_guard': -1.0}}, [], "'namespace_guard'"),
+    ({}, ['-p', 'realtime_factr:=2.0'], "unknown parameter 'realtime_factr' for node simulator"),
+    ({}, ['-p', 'kp_phi:=[-2.0]'], 'kp_phi[0] = -2.0')])
+def test_a_pair_with_a_bad_parameter_names_the_key_and_exits_2(tmp_path, block, extra, named):
     bad = write_params(tmp_path / 'bad.yaml', block)
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args', '--params-file',
-                          str(QUADROTOR), '--params-file', str(bad), '-r', '__ns:=/bad'],
+                          str(QUADROTOR), '--params-file', str(bad), '-r', '__ns:=/bad', *extra],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 2 and named in run.stderr and 'Traceback' not in run.stderr
+
+
+def test_each_node_of_a_pair_takes_the_command_line_values_it_declares(tmp_path, processes, probe):
+    log = tmp_path / 'pair.log'
+    with open(log, 'wb') as stream:
+        processes.start([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args', '--params-file', str(QUADROTOR),
+                         '-r', '__ns:=/cli', '-p', 'realtime_factor:=2.5', '-p', 'kp_phi:=[9.25]',
+                         '-p', 'batch_size:=3'], stdout=stream, stderr=subprocess.STDOUT)
+    p = probe('/cli')
+    values = {}
+    for node, name in (('simulator', 'realtime_factor'), ('controller', 'kp_phi'), ('simulator', 'batch_size'),
+                       ('controller', 'batch_size')):
+        got = p.call(p.node.create_client(GetParameters, f'{node}/get_parameters'), GetParameters.Request(names=[name]),
+                     timeout=60).values[0]
+        values[node, name] = got.double_value or list(got.double_array_value) or got.integer_value
+    assert values == {('simulator', 'realtime_factor'): 2.5, ('controller', 'kp_phi'): [9.25],
+                      ('simulator', 'batch_size'): 3, ('controller', 'batch_size'): 3}, log.read_text()
 
 
 def test_a_pair_told_its_namespace_is_new_starts_on_the_first_reset(tmp_path, processes, probe):

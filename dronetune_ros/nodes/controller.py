@@ -37,13 +37,13 @@ GAIN_PARAMETERS = GAIN_NAMES + KI_NAMES
 class ControllerNode(Node):
     """Thin ROS shell around :class:`dronetune_ros.model.BatchController`."""
 
-    def __init__(self, argv=()):
+    def __init__(self, argv=(), partner_keys=()):
         super().__init__('controller')
         prefer_command_line(self, argv)
         self.params, self.scenario, scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, CONTROLLER)
-        reject_unknown(self)
+        reject_unknown(self, partner_keys)
         check_controller(values)
         self.batch_size, self.repeat = values['batch_size'], len(scenario_set)
         self.n_drones = self.batch_size * self.repeat

@@ -11,8 +11,9 @@ publish call, so the simulator publishes a state, lets the controller answer it 
 die together: a controller cannot be restarted under a running simulator, as it can when apart.
 
 Parameter files apply as to separate nodes (``/**/simulator`` and ``/**/controller`` blocks each
-reach their node); ``-p NAME:=VALUE`` reaches both, so a value only one node declares belongs in
-its block.
+reach their node); ``-p NAME:=VALUE`` reaches both, and each node accepts a name the other declares
+(``-p realtime_factor:=1.0`` sets the simulator's, ``-p kp_phi:=[9.0]`` the controller's), so a
+mistyped name is still refused.
 """
 from __future__ import annotations
 
@@ -21,15 +22,17 @@ import sys
 from .controller import ControllerNode
 from .runtime import run_node
 from .simulator import SimulatorNode
+from .specs import CONTROLLER
 
 
 class Pair:
     """A simulator and a controller built from the same arguments, run by :func:`run_node`."""
 
     def __init__(self, argv=()):
-        self.simulator = SimulatorNode(argv)
+        # a -p value reaches both nodes: each accepts what the other declares
+        self.simulator = SimulatorNode(argv, partner_keys=CONTROLLER)
         try:
-            self.controller = ControllerNode(argv)
+            self.controller = ControllerNode(argv, partner_keys=self.simulator._parameters)
         except BaseException:
             self.simulator.destroy_node()
             raise

@@ -120,10 +120,12 @@ def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
     return params, scenario, ScenarioSet(block, params, scenario, source=f'{node.get_name()} parameters: scenarios')
 
 
-def reject_unknown(node) -> None:
-    """Raise ValueError naming the first parameter given to ``node`` that it does not declare."""
+def reject_unknown(node, partner_keys=()) -> None:
+    """Raise ValueError naming the first parameter given to ``node`` that it does not declare (nor a
+    node sharing its process, whose ``-p`` values reach it too, declares: ``partner_keys``)."""
     unknown = sorted(k for k in node._parameter_overrides
-                     if not node.has_parameter(k) and k not in STANDARD_KEYS and not k.startswith('qos_overrides.'))
+                     if not node.has_parameter(k) and k not in STANDARD_KEYS and k not in partner_keys
+                     and not k.startswith('qos_overrides.'))
     if unknown:
         raise ValueError(f'unknown parameter {unknown[0]!r} for node {node.get_name()} '
                          f'(known: {", ".join(sorted(node._parameters))})')

@@ -70,14 +70,14 @@ SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Re
 class SimulatorNode(Node):
     """Thin ROS shell around a plant (``plants.make_plant``; the model's ``BatchSimulator`` by default)."""
 
-    def __init__(self, argv=()):
+    def __init__(self, argv=(), partner_keys=()):
         super().__init__('simulator')
         prefer_command_line(self, argv)
         self.params, self.scenario, self.scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
         values = declare_table(self, SIMULATOR)
         self.plant, self.plant_options = values['plant'], declare_plant(self, values['plant'])
-        reject_unknown(self)
+        reject_unknown(self, partner_keys)
         check_simulator(values)
         self.batch_size, self.publish_clock = values['batch_size'], values['publish_clock']
         self.inspect_drone = values['inspect_drone']
