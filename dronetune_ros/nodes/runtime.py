@@ -144,7 +144,15 @@ class SubscriptionWaiter:
         self._sigint = SignalHandlerGuardCondition(node.context)
 
     def take(self, timeout: float):
-        """The next message, or None after ``timeout`` s; ExternalShutdownException on shutdown."""
+        """The next message, or None after ``timeout`` s; ExternalShutdownException on shutdown.
+
+        A message already there is taken without building the wait set (in a pair process the
+        awaited message always is: Fast DDS delivers it within the publish call)."""
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        taken = self._sub.handle.take_message(self._sub.msg_type, self._sub.raw)
+        if taken is not None:
+            return taken[0]
         ws = self._wait_set
         ws.clear_entities()
         ws.add_subscription(self._sub.handle)
