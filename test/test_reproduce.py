@@ -3,6 +3,8 @@ follow from the one verdict rule; the paper's gains, the configuration and the b
 import csv
 import math
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -213,3 +215,14 @@ def test_baselines_paper_gains_and_configuration(out):
     text = (out / 'REPORT.md').read_text()
     assert '## Configuration' in text and 'the match is what fixes T' in text
     assert 'cannot both be right' in text
+
+
+def test_the_reproduction_through_the_nodes_gives_the_same_tables(out, tmp_path):
+    # As a user runs it: the command in a process of its own, its episodes on a pair process.
+    ros = tmp_path / 'ros'
+    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--backend', 'ros',
+                          '--out', str(ros)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    timed = {'runtime.csv', 'claims.csv', 'claim_parts.csv'}   # the thread-timing experiment and its claim
+    tables = sorted(p.name for p in out.glob('*.csv') if p.name not in timed)
+    assert len(tables) > 20 and [n for n in tables if (ros / n).read_bytes() != (out / n).read_bytes()] == []
