@@ -3,7 +3,6 @@ started with ``--ros-args``, driven by service and parameter clients and read by
 this test's process, a second one started beside it, signals to its pid."""
 import signal
 import subprocess
-import sys
 import time
 
 import numba
@@ -17,6 +16,7 @@ from support import QUADROTOR, model_of, start, write_params
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, BatchController, BatchSimulator, rollout
 from dronetune_ros.nodes.messages import RESULT, STATE, result_fields, unpack
+from dronetune_ros.nodes.processes import node_command
 from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
 from dronetune_ros.run import TuningSettings
 from dronetune_ros.tune import config_file
@@ -80,9 +80,7 @@ def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(t
     p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
     reset = p.node.create_client(Trigger, 'simulator/reset')
     _episode(p, reset, results)  # the first pair is past its namespace check
-    second = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args',
-                             *sum((['--params-file', str(f)] for f in files), []), '-r', '__ns:=/taken'],
-                            capture_output=True, text=True, timeout=60)
+    second = subprocess.run(node_command('pair', files, '/taken'), capture_output=True, text=True, timeout=60)
     assert second.returncode == 2, second.stderr
     assert "namespace '/taken' already has another publisher" in second.stderr
     _, _, values = _episode(p, reset, results)
@@ -98,18 +96,16 @@ def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(t
     ({}, ['-p', 'kp_phi:=[-2.0]'], 'kp_phi[0] = -2.0')])
 def test_a_pair_with_a_bad_parameter_names_the_key_and_exits_2(tmp_path, block, extra, named):
     bad = write_params(tmp_path / 'bad.yaml', block)
-    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args', '--params-file',
-                          str(QUADROTOR), '--params-file', str(bad), '-r', '__ns:=/bad', *extra],
-                         capture_output=True, text=True, timeout=60)
+    run = subprocess.run([*node_command('pair', [QUADROTOR, bad], '/bad'), *extra], capture_output=True, text=True,
+                         timeout=60)
     assert run.returncode == 2 and named in run.stderr and 'Traceback' not in run.stderr
 
 
 def test_each_node_of_a_pair_takes_the_command_line_values_it_declares(tmp_path, processes, probe):
     log = tmp_path / 'pair.log'
     with open(log, 'wb') as stream:
-        processes.start([sys.executable, '-m', 'dronetune_ros.nodes.pair', '--ros-args', '--params-file', str(QUADROTOR),
-                         '-r', '__ns:=/cli', '-p', 'realtime_factor:=2.5', '-p', 'kp_phi:=[9.25]',
-                         '-p', 'batch_size:=3'], stdout=stream, stderr=subprocess.STDOUT)
+        processes.start([*node_command('pair', [QUADROTOR], '/cli'), '-p', 'realtime_factor:=2.5',
+                         '-p', 'kp_phi:=[9.25]', '-p', 'batch_size:=3'], stdout=stream, stderr=subprocess.STDOUT)
     p = probe('/cli')
     values = {}
     for node, name in (('simulator', 'realtime_factor'), ('controller', 'kp_phi'), ('simulator', 'batch_size'),

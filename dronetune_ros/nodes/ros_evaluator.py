@@ -502,7 +502,7 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
         config = atomic_write(Path(tmp) / 'parameters.yaml', parameter_file({
             '/**': {**model_block(params, scenario), **scenario_set.describe(), 'batch_size': int(batch_size)},
             '/**/simulator': {'publish_clock': False, **guard, **(simulator or {})}, '/**/controller': guard}))
-        where = (cpu if cpu is None or cpu >= 0 else None) if composed else lockstep_cpu(cpu)
+        where = lockstep_cpu(cpu) if cpu is not None or not composed else None
         procs = [start_node(name, logs, [config], namespace, cpu=where)
                  for name in (('pair',) if composed else ('simulator', 'controller'))]
         localhost_dds()
