@@ -1,9 +1,10 @@
 """A stranger on the domain: publishes well-formed but random lockstep messages into a namespace.
 
-``python rogue.py NAMESPACE BATCH`` publishes, until it is stopped, for every small guessable
-episode id (1-20) in turn, a ``controller/command`` and a ``simulator/state`` batch with a random
-step (0-200) and a ``simulator/episode_result`` batch, each with the layout the nodes accept; at
-SIGINT it prints how many rounds it sent. What another tuning, a replayed bag or a careless script
+``python rogue.py NAMESPACE BATCH [TOPICS]`` publishes, until it is stopped, for every small
+guessable episode id (1-20) in turn, a ``controller/command`` and a ``simulator/state`` batch with a
+random step (0-200) and a ``simulator/episode_result`` batch, each with the layout the nodes accept
+(TOPICS, e.g. ``result``, limits it to some of ``command,state,result``); at SIGINT it prints how
+many rounds it sent. What another tuning, a replayed bag or a careless script
 in the same namespace would send.
 """
 import sys
@@ -25,11 +26,16 @@ ROUND_PAUSE = 0.005
 
 def main() -> None:
     namespace, batch = sys.argv[1], int(sys.argv[2])
+    topics = set((sys.argv[3] if len(sys.argv) > 3 else 'command,state,result').split(','))
     rclpy.init()
     node = Node('stranger', namespace=namespace)
-    commands = node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
-    states = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
-    results = node.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
+
+    def publisher(kind: str, topic: str, qos):
+        return node.create_publisher(Float64MultiArray, topic, qos) if kind in topics else None
+
+    commands = publisher('command', 'controller/command', LOCKSTEP_QOS)
+    states = publisher('state', 'simulator/state', LOCKSTEP_QOS)
+    results = publisher('result', 'simulator/episode_result', RESULT_QOS)
     rng = np.random.default_rng(0)
     rounds = 0
     try:
@@ -37,12 +43,15 @@ def main() -> None:
             for episode in range(1, 21):
                 step = int(rng.integers(0, 201))
                 extra = rng.random(COMMAND.header - 2) * 1e6
-                commands.publish(pack(COMMAND, [episode, step, *extra], rng.normal(0, 5, (batch, 4))))
-                states.publish(pack(STATE, [episode, step], rng.normal(0, 1, (batch, STATE.width))))
+                if commands:
+                    commands.publish(pack(COMMAND, [episode, step, *extra], rng.normal(0, 5, (batch, 4))))
+                if states:
+                    states.publish(pack(STATE, [episode, step], rng.normal(0, 1, (batch, STATE.width))))
                 header = [episode, *(rng.random(RESULT.header - 1) * 1e6)]
                 values = rng.random((batch, RESULT.width))
                 values[:, -2] = 0.0   # not diverged
-                results.publish(pack(RESULT, header, values))
+                if results:
+                    results.publish(pack(RESULT, header, values))
             rounds += 1
             time.sleep(ROUND_PAUSE)
     except KeyboardInterrupt:

@@ -79,15 +79,18 @@ def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_ex
 
 # -- 3. foreign messages ------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize('when', ['before', 'during'])
-def test_a_stranger_publishing_commands_and_states_never_yields_wrong_rows(tmp_path, processes, when):
+@pytest.mark.parametrize('when, topics', [('before', 'command,state,result'), ('during', 'command,state,result'),
+                                          ('during', 'result')])
+def test_a_stranger_publishing_on_the_lockstep_topics_never_yields_wrong_rows(tmp_path, processes, when, topics):
     """The stranger floods from before the nodes start (they refuse to start) or from the middle of
     the run (the simulator aborts its episode and refuses resets, and the run stops after the
-    retries); if the run ends anyway, every row is the in-process one."""
+    retries); if the run ends anyway, every row is the in-process one. A flood of results alone
+    overwrites the awaited result in the optimiser's queue: the optimiser must not wait for it
+    forever (the simulator's status says the episode is over)."""
     exp = experiment(tmp_path, 'stranger', 7, optimiser={'max_retries': 1, 'iterations': 3 if when == 'before' else 30})
     out = tmp_path / 'out'
     run_dir = out / 'stranger_nsbbo_seed7'
-    rogue = (str(HERE / 'rogue.py'), '/stranger', '4')
+    rogue = (str(HERE / 'rogue.py'), '/stranger', '4', topics)
     stranger = processes.python(*rogue) if when == 'before' else None
     tune = processes.python(*tune_command(exp, out, '--namespace', '/stranger'))
     if when == 'during':

@@ -13,7 +13,9 @@ fresh ``gains_id`` through ``set_parameters_atomically``, call ``simulator/reset
 simulator and the controller whose parameters were checked at :meth:`RosEvaluator.connect` and the
 gain set just sent, so no other node's episode, no stale gains and no stranger's message can become
 a row. An episode may take as long as it needs while the simulator reports it running on
-``/diagnostics``; ``episode_timeout`` s without a word from it fail the episode.
+``/diagnostics``; ``episode_timeout`` s without a word from it fail the episode, and so does a
+result still missing :data:`RESULT_WAIT` s after the simulator's status says the episode is over (a
+flood of other messages on the result topic can push it out of the subscription's queue).
 
 A failed episode (aborted, no word in time, a node missing, a result from someone else) goes back
 to the queue for any worker; the worker that failed aborts what it may still run
@@ -63,6 +65,9 @@ RESEND_PERIOD = 1.0
 RETRY_DELAY = 1.0
 #: Seconds to wait, after an aborted episode, for the simulator's status saying why.
 REASON_WAIT = 0.5
+#: Seconds a result may take to arrive after the simulator's status says its episode is over (it is
+#: published just before that status when done, just after it when aborted); then it counts as lost.
+RESULT_WAIT = 2.0
 
 
 class EpisodeError(RuntimeError):
@@ -150,7 +155,8 @@ class Worker:
         self.status_name = node.resolve_service_name(prefix + simulator_node)  # its status on /diagnostics
         self.results = {}
         self.status = (0.0, '', {})  # (monotonic time, message, values) of the simulator's last status
-        node.create_subscription(Float64MultiArray, prefix + 'simulator/episode_result', self._on_result, RESULT_QOS)
+        self._results = node.create_subscription(Float64MultiArray, prefix + 'simulator/episode_result',
+                                                 self._on_result, RESULT_QOS)
         self.batch_size = self.simulator_id = self.controller_id = self._model = self.plant = None
         self.episodes = self.failed_attempts = self.failures_in_a_row = 0
         self.lockstep_seconds = 0.0
@@ -230,11 +236,17 @@ class Worker:
         started = time.monotonic()
         with waiting.lock:
             self.status = (started, *self.status[1:])
+        over = None  # when the simulator's status first said the episode is over
         while not waiting.until(lambda: episode in self.results, 0.2):
-            quiet = time.monotonic() - self.status[0]
-            if quiet > self.episode_timeout:
+            seen, message, values = self.status
+            now = time.monotonic()
+            if now - seen > self.episode_timeout:
                 raise EpisodeError(f'no word from the simulator of {self.name} about episode {episode:.0f} for '
-                                   f'{quiet:.1f} s (episode_timeout {self.episode_timeout} s)')
+                                   f'{now - seen:.1f} s (episode_timeout {self.episode_timeout} s)')
+            if values.get('episode') == f'{episode:.0f}' and values.get('running') == 'false':
+                over = over or now
+                if now - over > RESULT_WAIT:
+                    raise EpisodeError(self._lost(episode, message))
         with waiting.lock:
             header, values = self.results.pop(episode)
         if len(values) == 0:
@@ -260,6 +272,15 @@ class Worker:
                 self.waiting.call(self._abort, Trigger.Request(), time.monotonic() + 2.0, 'aborting', resend=False)
             except EpisodeError:
                 pass
+
+    def _lost(self, episode: float, message: str) -> str:
+        """Why the result of an episode the simulator says is over never came."""
+        topic = self._results.topic_name
+        count = self.waiting.node.count_publishers(topic)
+        who = (f'{count} publishers on {topic!r}: a stranger publishes results in this namespace' if count > 1
+               else f'lost on {topic!r}')
+        return (f'the simulator of {self.name} reports episode {episode:.0f} over ({message}) but its result did '
+                f'not arrive within {RESULT_WAIT} s ({who})')
 
     def _abort_reason(self, episode: float) -> str:
         tag = f'episode {episode:.0f} aborted'

@@ -149,8 +149,8 @@ class SimulatorNode(Node):
             return f'starting: checking namespace {self.get_namespace()!r} for another simulator'
         if self.running:
             return f'episode {self.episode:.0f} is running (step {self.sim.step_index} of {self.scenario.steps})'
-        if reason := self.guard.intruder():
-            return UNTRUSTED + reason  # a second publisher of states: nothing to wait for
+        if reason := self.guard.intruder() or self._stranger_on_results():
+            return UNTRUSTED + reason  # a second publisher of states or results: nothing to wait for
         if reason := self._second_controller():
             return reason  # maybe a killed controller, listed by DDS until its lease ends (20 s): ask again
         if self._state_pub.get_subscription_count() == 0 or self.count_publishers(self._command_topic) == 0:
@@ -181,7 +181,14 @@ class SimulatorNode(Node):
 
     def _intruder(self) -> str | None:
         """Why the lockstep cannot be trusted now: a second publisher on one of its topics."""
-        return self.guard.intruder() or self._second_controller()
+        return self.guard.intruder() or self._stranger_on_results() or self._second_controller()
+
+    def _stranger_on_results(self) -> str | None:
+        count = self.count_publishers(self._result_pub.topic_name)
+        if count <= 1:
+            return None
+        return (f'{count} publishers on {self._result_pub.topic_name!r} (a stranger publishes episode results '
+                'in this namespace)')
 
     def _second_controller(self) -> str | None:
         count = self.count_publishers(self._command_topic)
