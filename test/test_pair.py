@@ -4,6 +4,7 @@ this test's process, a second one started beside it, signals to its pid."""
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -22,6 +23,19 @@ from dronetune_ros.run import TuningSettings
 from dronetune_ros.tune import config_file
 
 
+def _pair(processes, tmp_path, probe, namespace: str, batch: int, model=None):
+    """A pair process of ``batch`` candidates in ``namespace`` (``model`` adds to its ``/**`` block) and a
+    probe there: (parameter files, process, log, probe, reset client, episode results received)."""
+    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
+        '/**': model or {}, '/**/simulator': {'batch_size': batch, 'publish_clock': False},
+        '/**/controller': {'batch_size': batch}})]
+    pair, log = start(processes, tmp_path, 'pair', files, namespace)
+    p = probe(namespace)
+    results = []
+    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
+    return files, pair, log, p, p.node.create_client(Trigger, 'simulator/reset'), results
+
+
 def _episode(p, reset, results, timeout=30.0):
     """Reset until the pair starts an episode, then its result: (episode id, header, rows)."""
     deadline = time.monotonic() + timeout
@@ -35,16 +49,10 @@ def _episode(p, reset, results, timeout=30.0):
 
 
 def test_a_pair_process_runs_the_lockstep_others_can_watch_and_stops_cleanly(tmp_path, processes, probe):
-    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
-        '/**': {'duration': 0.5}, '/**/simulator': {'batch_size': 3, 'publish_clock': False},
-        '/**/controller': {'batch_size': 3}})]
+    files, pair, log, p, reset, results = _pair(processes, tmp_path, probe, '/duo', 3, {'duration': 0.5})
     params, scenario = model_of(*files)
-    pair, log = start(processes, tmp_path, 'pair', files, '/duo')
-    p = probe('/duo')
-    states, results = [], []
+    states = []
     p.node.create_subscription(Float64MultiArray, 'simulator/state', states.append, LOCKSTEP_QOS)
-    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
-    reset = p.node.create_client(Trigger, 'simulator/reset')
     # gains set through the controller's parameter service, as `ros2 param set` does
     gains = np.array([CONVENTIONAL_GAINS, CONVENTIONAL_GAINS * 1.5, CONVENTIONAL_GAINS * 0.7])
     setter = p.node.create_client(SetParameters, 'controller/set_parameters')
@@ -71,14 +79,7 @@ def test_a_pair_process_runs_the_lockstep_others_can_watch_and_stops_cleanly(tmp
 
 
 def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(tmp_path, processes, probe):
-    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
-        '/**': {'duration': 0.2}, '/**/simulator': {'batch_size': 2, 'publish_clock': False},
-        '/**/controller': {'batch_size': 2}})]
-    first, first_log = start(processes, tmp_path, 'pair', files, '/taken')
-    p = probe('/taken')
-    results = []
-    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
-    reset = p.node.create_client(Trigger, 'simulator/reset')
+    files, first, first_log, p, reset, results = _pair(processes, tmp_path, probe, '/taken', 2, {'duration': 0.2})
     _episode(p, reset, results)  # the first pair is past its namespace check
     second = subprocess.run(node_command('pair', files, '/taken'), capture_output=True, text=True, timeout=60)
     assert second.returncode == 2, second.stderr
@@ -92,6 +93,7 @@ def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(t
 @pytest.mark.parametrize('block, extra, named', [
     ({'/**/controller': {'kp_phi': [-1.0]}}, [], 'kp_phi[0] = -1.0'),
     ({'/**/simulator': {'namespace_guard': -1.0}}, [], "'namespace_guard'"),
+    ({'/**/controller': {'threads': 0}}, [], "parameter 'threads' must be an integer >= 1, got 0"),
     ({}, ['-p', 'realtime_factr:=2.0'], "unknown parameter 'realtime_factr' for node simulator"),
     ({}, ['-p', 'kp_phi:=[-2.0]'], 'kp_phi[0] = -2.0')])
 def test_a_pair_with_a_bad_parameter_names_the_key_and_exits_2(tmp_path, block, extra, named):
@@ -118,14 +120,7 @@ def test_each_node_of_a_pair_takes_the_command_line_values_it_declares(tmp_path,
 
 
 def test_a_pair_told_its_namespace_is_new_starts_on_the_first_reset(tmp_path, processes, probe):
-    files = [QUADROTOR, write_params(tmp_path / 'p.yaml', {
-        '/**': {'duration': 0.2, 'namespace_guard': 0.0}, '/**/simulator': {'batch_size': 2, 'publish_clock': False},
-        '/**/controller': {'batch_size': 2}})]
-    start(processes, tmp_path, 'pair', files, '/fresh')
-    p = probe('/fresh')
-    results = []
-    p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
-    reset = p.node.create_client(Trigger, 'simulator/reset')
+    *_, p, reset, results = _pair(processes, tmp_path, probe, '/fresh', 2, {'duration': 0.2, 'namespace_guard': 0.0})
     first = p.call(reset, Trigger.Request(), timeout=60)
     assert first.success, first.message  # with the default guard: 'starting: checking namespace ...'
     p.spin_until(lambda: results, 30, 'the episode result')
@@ -140,19 +135,46 @@ def test_the_node_steps_give_the_same_numbers_on_one_thread_and_on_two():
     gains = CONVENTIONAL_GAINS * np.linspace(0.6, 1.6, 20)[:, None]
 
     def fly(threads):
-        numba.set_num_threads(threads)
         sim = BatchSimulator(scenario_set.params, scenario_set.base, len(gains), scenarios=arrays)
         law = BatchController(scenario_set.params, scenario_set.base, gains, repeat=len(arrays))
+        sim.threads = law.threads = threads
         seen, commands = np.empty((sim.n_drones, 16)), np.zeros((sim.n_drones, 4))
         while not sim.done:
             sim.observe(seen)
             law.command(seen, commands)
             sim.step(commands)
         return sim.result(), sim.states.copy()
-    try:
-        (one, states_one), (two, states_two) = fly(1), fly(2)
-    finally:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    (one, states_one), (two, states_two) = fly(1), fly(2)
     assert np.array_equal(one.metrics, two.metrics, equal_nan=True) and np.array_equal(states_one, states_two,
                                                                                        equal_nan=True)
     assert np.array_equal(one.objectives, rollout(gains, scenarios=arrays).objectives)
+
+
+def _cpu_ticks(pid: int) -> dict:
+    """CPU time (user + system, clock ticks) of each thread of process ``pid``."""
+    ticks = {}
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        fields = (task / 'stat').read_text().rsplit(')', 1)[1].split()
+        ticks[int(task.name)] = int(fields[11]) + int(fields[12])
+    return ticks
+
+
+@pytest.mark.parametrize('threads', [None, 2])
+def test_a_pair_steps_on_one_thread_unless_its_threads_parameter_says_more(tmp_path, processes, probe, threads):
+    # Steps in a parallel region on a pool of two made a pair 5-10 times slower whenever another
+    # process kept a CPU busy: by default, the threads besides the one that steps stay idle.
+    if threads and numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip('one CPU: nothing to split')
+    extra = {'threads': threads} if threads else {}
+    _, pair, _, p, reset, results = _pair(processes, tmp_path, probe, '/threads', 1000, {'namespace_guard': 0.0, **extra})
+    _episode(p, reset, results, timeout=60)
+    before = _cpu_ticks(pair.pid)
+    for _ in range(4):   # 4 x 1,000 steps of 1,000 drones
+        _episode(p, reset, results)
+    used = {tid: t - before.get(tid, 0) for tid, t in _cpu_ticks(pair.pid).items()}
+    main, others = used.pop(pair.pid), sorted(used.values())
+    assert main > 50, used
+    if threads:
+        assert others[-1] > 0.3 * main, (main, others)   # a second thread stepped half the drones
+    else:
+        assert sum(others) < 0.1 * main, (main, others)

@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 
+from .load import busy_cpus
 from .roundtrip import node_in_context
 
 TOPIC = 'simulator/state'
@@ -55,22 +56,20 @@ def discovery_ms(trials: int = 10, busy: bool = False) -> list[float]:
     from ..nodes.processes import node_environment
     env, namespace = node_environment(), f'/dronetune_discovery_{os.getpid()}'
     command = [sys.executable, '-m', __name__]
-    burners = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(os.cpu_count() or 1)] if busy else []
-    older = subprocess.Popen([*command, 'old', namespace], stdout=subprocess.PIPE, text=True, env=env)
-    try:
-        if older.stdout.readline().strip() != 'ready':
-            raise RuntimeError('the older publisher did not start')
-        times = []
-        for _ in range(trials):
-            out = subprocess.run([*command, 'new', namespace], capture_output=True, text=True, env=env, timeout=60)
-            if out.returncode:
-                raise RuntimeError(f'a newcomer failed: {out.stderr.strip().splitlines()[-1:]}')
-            times.append(float(out.stdout.split()[-1]))
-    finally:
-        for proc in (older, *burners):
-            proc.terminate()
-        for proc in (older, *burners):
-            proc.wait(10)
+    with busy_cpus((os.cpu_count() or 1) if busy else 0):
+        older = subprocess.Popen([*command, 'old', namespace], stdout=subprocess.PIPE, text=True, env=env)
+        try:
+            if older.stdout.readline().strip() != 'ready':
+                raise RuntimeError('the older publisher did not start')
+            times = []
+            for _ in range(trials):
+                out = subprocess.run([*command, 'new', namespace], capture_output=True, text=True, env=env, timeout=60)
+                if out.returncode:
+                    raise RuntimeError(f'a newcomer failed: {out.stderr.strip().splitlines()[-1:]}')
+                times.append(float(out.stdout.split()[-1]))
+        finally:
+            older.terminate()
+            older.wait(10)
     if older.returncode != 0:
         raise RuntimeError(f'the older publisher did not stop cleanly on SIGTERM (exit status {older.returncode})')
     return times

@@ -20,11 +20,12 @@ Parts (``--parts``, default all):
 - ``discovery``: how long a newcomer takes to see an older publisher in its namespace
   (:mod:`.discovery`), idle and with every CPU busy, beside the namespace guard's wait.
 - ``reproduce``: the wall time of ``dronetune reproduce --quick`` on each backend (its runs advance
-  together: a lockstep episode carries every run's candidates), and whether the CSVs agree.
+  together: a lockstep episode carries every run's candidates), and whether the CSVs agree; over
+  ROS once more with another process keeping one CPU busy (``reproduce_quick_ros_seconds_one_cpu_busy``).
 - ``robust``: the robust tuning of ``config/robust.yaml`` (50 candidates x 32 scenarios, 30
   generations: 48,000 episodes) in process (numba on every CPU) and through the nodes with 1 pair
-  (anywhere: its steps use every CPU; and ``workers_1_one_cpu``, bound to one) and 2 pairs (one on
-  each CPU; batches of 50 and of 25 candidates), results compared.
+  (anywhere, stepping on one thread; and ``workers_1_threads_2``, the nodes' ``threads: 2``) and 2
+  pairs (one on each CPU; batches of 50 and of 25 candidates), results compared.
 """
 from __future__ import annotations
 
@@ -50,7 +51,7 @@ GOALS = {
     'reproduce_quick_ros_at_most_2x_inprocess': lambda f: f['reproduce_quick_ros_seconds']
                                                           <= 2 * f['reproduce_quick_inprocess_seconds'],
     'robust_2_workers_at_most_0.6x_1_worker': lambda f: f['robust_seconds_workers_2'] <= 0.6 * f['robust_seconds_workers_1'],
-    # the in-process run uses both CPUs, as do the ROS runs with 1 pair anywhere and with 2 pairs
+    # the in-process run uses both CPUs, as do the ROS runs with 2 pairs and with 1 pair on two threads
     'robust_ros_at_most_3x_inprocess': lambda f: f['robust_seconds_ros_best'] <= 3 * f['robust_seconds_inprocess'],
 }
 
@@ -215,43 +216,46 @@ def discovery() -> dict:
 
 
 def reproduce() -> dict:
-    """``dronetune reproduce --quick`` on both backends, as commands: wall seconds, and the CSVs compared."""
+    """``dronetune reproduce --quick`` on both backends, as commands: wall seconds, and the CSVs compared;
+    over ROS once more with one CPU kept busy by another process (``ros_one_cpu_busy``)."""
     from ..nodes.processes import node_environment
+    from .load import busy_cpus
     seconds, dirs = {}, {}
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-reproduce-') as tmp:
-        for backend in ('ros', 'inprocess'):
-            dirs[backend] = Path(tmp) / backend
-            start = time.perf_counter()
-            run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--out',
-                                  str(dirs[backend]), '--backend', backend], capture_output=True, text=True,
-                                 env=node_environment())
-            seconds[backend] = time.perf_counter() - start
+        for label, backend, busy in (('ros', 'ros', 0), ('inprocess', 'inprocess', 0), ('ros_one_cpu_busy', 'ros', 1)):
+            dirs[label] = Path(tmp) / label
+            with busy_cpus(busy):
+                start = time.perf_counter()
+                run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--out',
+                                      str(dirs[label]), '--backend', backend], capture_output=True, text=True,
+                                     env=node_environment())
+                seconds[label] = time.perf_counter() - start
             if run.returncode:
                 raise ValueError(f'reproduce --backend {backend} failed: {run.stderr.strip().splitlines()[-1:]}')
         timed = {'runtime.csv', 'claims.csv', 'claim_parts.csv'}   # the thread-timing experiment and its claim
         differ = sorted(p.name for p in dirs['inprocess'].glob('*.csv') if p.name not in timed
                         and p.read_bytes() != (dirs['ros'] / p.name).read_bytes())
     return {'reproduce_quick_ros_seconds': seconds['ros'], 'reproduce_quick_inprocess_seconds': seconds['inprocess'],
+            'reproduce_quick_ros_seconds_one_cpu_busy': seconds['ros_one_cpu_busy'],
             'reproduce_quick_ratio': seconds['ros'] / seconds['inprocess'], 'reproduce_quick_csvs_differing': differ}
 
 
 def robust() -> dict:
-    """config/robust.yaml in process and through the nodes with 1 and 2 workers."""
+    """config/robust.yaml in process and through the nodes with 1 pair (on one thread, the default,
+    and on two: ``threads: 2``) and 2 pairs."""
     from ..model import read_param_file
-    from ..nodes.processes import lockstep_cpu
     from ..tune import config_file, tune
     figures, tables = {}, {}
     blocks = read_param_file(config_file('robust.yaml'))
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-robust-') as tmp:
-        for label, backend, workers, cpu in (('inprocess', 'inprocess', 1, None), ('workers_1', 'ros', 1, None),
-                                             ('workers_1_one_cpu', 'ros', 1, lockstep_cpu()),
-                                             ('workers_2', 'ros', 2, None)):
+        for label, backend, workers, threads in (('inprocess', 'inprocess', 1, 1), ('workers_1', 'ros', 1, 1),
+                                                 ('workers_1_threads_2', 'ros', 1, 2), ('workers_2', 'ros', 2, 1)):
             batch = -(-blocks['/**/optimiser']['population_size'] // workers)
             experiment = Path(tmp) / f'{label}.yaml'
             experiment.write_text(yaml.safe_dump({node: {'ros__parameters': values} for node, values in {
-                **blocks, '/**/simulator': {'batch_size': batch, 'publish_clock': False},
-                '/**/controller': {'batch_size': batch}}.items()}, sort_keys=False))
-            result = tune(experiment, backend, Path(tmp) / label, cpu=cpu, workers=workers)
+                **blocks, '/**/simulator': {'batch_size': batch, 'publish_clock': False, 'threads': threads},
+                '/**/controller': {'batch_size': batch, 'threads': threads}}.items()}, sort_keys=False))
+            result = tune(experiment, backend, Path(tmp) / label, workers=workers)
             if result.returncode:
                 raise ValueError(f'the robust run ({label}) failed: {result.failure or result.returncode}')
             summary = result.summary()
@@ -264,9 +268,8 @@ def robust() -> dict:
         * blocks['/**']['scenarios']['n_scenarios']
     figures['robust_same_evaluations'] = len(set(tables.values())) == 1
     figures['robust_ratio_workers_2_to_1'] = figures['robust_seconds_workers_2'] / figures['robust_seconds_workers_1']
-    figures['robust_ratio_workers_2_to_1_one_cpu'] = (figures['robust_seconds_workers_2']
-                                                      / figures['robust_seconds_workers_1_one_cpu'])
-    figures['robust_seconds_ros_best'] = min(figures['robust_seconds_workers_1'], figures['robust_seconds_workers_2'])
+    figures['robust_seconds_ros_best'] = min(figures[f'robust_seconds_{label}'] for label in
+                                             ('workers_1', 'workers_1_threads_2', 'workers_2'))
     figures['robust_ratio_ros_to_inprocess'] = figures['robust_seconds_ros_best'] / figures['robust_seconds_inprocess']
     return figures
 
@@ -340,14 +343,15 @@ def run(args) -> int:
               + f' (the namespace guard waits {f["guard_seconds"]:.0f} s)')
     if 'reproduce_quick_ros_seconds' in f:
         print(f'reproduce --quick: ROS {f["reproduce_quick_ros_seconds"]:.1f} s, in process '
-              f'{f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); CSVs that differ '
+              f'{f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); ROS with one '
+              f'CPU kept busy {f["reproduce_quick_ros_seconds_one_cpu_busy"]:.1f} s; CSVs that differ '
               f'(timing aside): {", ".join(f["reproduce_quick_csvs_differing"]) or "none"}')
     if 'robust_seconds_inprocess' in f:
         print(f'robust tuning ({f["robust_episodes"]:,} episodes): in process {f["robust_seconds_inprocess"]:.1f} s, '
-              f'ROS 1 worker {f["robust_seconds_workers_1"]:.1f} s (bound to one CPU '
-              f'{f["robust_seconds_workers_1_one_cpu"]:.1f} s), 2 workers {f["robust_seconds_workers_2"]:.1f} s '
-              f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}, to one CPU {f["robust_ratio_workers_2_to_1_one_cpu"]:.2f}; '
-              f'best ROS / in process {f["robust_ratio_ros_to_inprocess"]:.2f}); '
+              f'ROS 1 worker {f["robust_seconds_workers_1"]:.1f} s (on two threads '
+              f'{f["robust_seconds_workers_1_threads_2"]:.1f} s), 2 workers {f["robust_seconds_workers_2"]:.1f} s '
+              f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}; best ROS / in process '
+              f'{f["robust_ratio_ros_to_inprocess"]:.2f}); '
               f'same evaluations: {f["robust_same_evaluations"]}')
         if 'robust_floor_seconds_workers_1' in f:
             print(f'  the bare round trips of those lockstep steps alone: 1 worker {f["robust_floor_seconds_workers_1"]:.1f} s, '

@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import get_num_threads
 
 from . import kernel, objectives
 from .arrays import ScenarioArrays
@@ -160,9 +159,9 @@ def _result(metrics, status, scenario: Scenario, tr=None) -> RolloutResult:
 DRONES_PER_THREAD = 200
 
 
-def threads(n: int) -> int:
-    """Numba threads for a step of ``n`` drones: this thread's, one per DRONES_PER_THREAD drones."""
-    return max(1, min(get_num_threads(), n // DRONES_PER_THREAD))
+def ranges(n: int, threads: int) -> int:
+    """Ranges a step of ``n`` drones is split into: one per DRONES_PER_THREAD drones, at most ``threads``."""
+    return max(1, min(threads, n // DRONES_PER_THREAD))
 
 
 class BatchSimulator:
@@ -174,7 +173,12 @@ class BatchSimulator:
     setpoints of the current step; ``states`` are the true states. Runs the same kernel
     functions as :func:`rollout`, so a :class:`BatchController` fed with ``measurements`` and
     ``references`` reproduces ``rollout`` bitwise (``kinds`` as there).
+
+    ``threads`` (default 1): a step's drones are split into up to that many ranges, one per
+    DRONES_PER_THREAD drones, for the calling thread's numba threads (``numba.set_num_threads``,
+    which the nodes set from their ``threads`` parameter); the numbers are the same for any value.
     """
+    threads = 1
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, n: int, *, scenarios: ScenarioArrays | None = None,
                  kinds=('iae',)):
@@ -242,9 +246,10 @@ class BatchSimulator:
         """
         u = self._commands(commands)
         a, s = self.arrays, self.scenario
-        kernel.batch_plant_step(self.states, u, self.step_index, self.per, a.controller, a.plant, a.references,
-                                a.wind, a.delays, a.limits, a.objective, self._want, s.dt, s.substeps, self._history,
-                                self._queue, self.rotor_speeds, self._acc, self._status, threads(self.n_drones))
+        args = (self.states, u, self.step_index, self.per, a.controller, a.plant, a.references, a.wind, a.delays,
+                a.limits, a.objective, self._want, s.dt, s.substeps, self._history, self._queue, self.rotor_speeds,
+                self._acc, self._status)
+        kernel.batch_plant_step(*args, ranges(self.n_drones, self.threads))
         self.step_index += 1
         if not self.done:
             self._measure()
@@ -261,8 +266,9 @@ class BatchSimulator:
 
     def _measure(self) -> None:
         a = self.arrays
-        kernel.batch_measure(self.states, self._history, a.initial_states, self.step_index, self.per, a.delays,
-                             a.noise, self.measurements, threads(self.n_drones))
+        args = (self.states, self._history, a.initial_states, self.step_index, self.per, a.delays, a.noise,
+                self.measurements)
+        kernel.batch_measure(*args, ranges(self.n_drones, self.threads))
 
     def result(self) -> RolloutResult:
         """Objectives of the finished episode, one row per drone."""
@@ -281,8 +287,9 @@ class BatchController:
     per candidate; ``repeat`` drones (the scenarios of a set) fly each candidate's gains. A drone
     whose measurement or reference is not finite (a NaN from a sensor or a garbled message) keeps
     its last command (zero before the first) and its integrators, so a bad input never enters the
-    controller's state.
+    controller's state. ``threads`` as for :class:`BatchSimulator`.
     """
+    threads = 1
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, ki=None, *, integral_limit=None,
                  integral_gate=None, repeat: int = 1):
@@ -317,8 +324,8 @@ class BatchController:
         if observed.shape != (n, 16) or out.shape != (n, 4):
             raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
                              f'{observed.shape} and {out.shape}')
-        kernel.batch_control(observed, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt,
-                             out, threads(n))
+        args = (observed, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt, out)
+        kernel.batch_control(*args, ranges(n, self.threads))
 
     def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
         """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""

@@ -25,7 +25,8 @@ from std_msgs.msg import Float64MultiArray
 from ..model import GAIN_NAMES, KI_NAMES, BatchController
 from .messages import COMMAND, STATE, Outbox, unpack
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
-from .runtime import SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn
+from .runtime import (SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn,
+                      step_on)
 from .simulator import LOCKSTEP_QOS
 from .specs import CONTROLLER, WINDUP_NAMES, check_controller, gain_error, windup_error
 
@@ -49,6 +50,7 @@ class ControllerNode(Node):
         self.n_drones = self.batch_size * self.repeat
         self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
                                    repeat=self.repeat, **self._windup())
+        self.threads = self.law.threads = values['threads']
         self.law.command(np.zeros((self.n_drones, 16)), np.zeros((self.n_drones, 4)))  # compile or load the kernel now
         self.gains_id = self.get_parameter('gains_id').value
         self._pending = False  # gains set since the current episode began
@@ -157,6 +159,7 @@ class ControllerNode(Node):
 
     def run(self, executor) -> int:
         """Answer states through the fast waiter while they come, through the executor when idle."""
+        step_on(self.threads)
         waiter = self.state_waiter()
         serve_at = 0.0
         try:

@@ -20,7 +20,7 @@ from __future__ import annotations
 import sys
 
 from .controller import ControllerNode
-from .runtime import run_node
+from .runtime import run_node, step_on
 from .simulator import SimulatorNode
 from .specs import CONTROLLER
 
@@ -41,6 +41,7 @@ class Pair:
     def run(self, executor) -> int:
         """The controller's namespace check, then the simulator's loop, which lets the controller
         answer each state it publishes."""
+        step_on(max(self.simulator.threads, self.controller.threads))  # both step on this thread
         states = self.controller.state_waiter()
         try:
             self.controller.guard.wait(executor)

@@ -14,6 +14,7 @@ import sys
 import threading
 import time
 
+import numba
 import rclpy
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -34,6 +35,13 @@ GUARD_SECONDS = 3.0
 #: asking again until its startup_timeout, as it does while the simulator is busy or sees two
 #: controllers (one may be a killed one that DDS lists until its lease ends).
 UNTRUSTED = 'the lockstep cannot be trusted: '
+
+
+def step_on(threads: int) -> None:
+    """Let the lockstep steps of this thread use ``threads`` numba threads (at most the pool's): a
+    step's parallel region wakes that many whatever its drones, and one that waits for a thread
+    another process keeps off its CPU took 3-10 times longer (docs/ros.md, "The pair process")."""
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
 
 class NamespaceTaken(ValueError):

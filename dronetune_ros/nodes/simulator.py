@@ -49,7 +49,7 @@ from .messages import (COMMAND, RESULT, STATE, Outbox, cost_colours, fill_odomet
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
                          reject_unknown)
 from .runtime import (SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node,
-                      serve_turn)
+                      serve_turn, step_on)
 from .specs import SIMULATOR, check_simulator
 
 #: Reliable keep-last, for states and commands (a few deep, so that a stale command never
@@ -82,7 +82,7 @@ class SimulatorNode(Node):
         self.batch_size, self.publish_clock = values['batch_size'], values['publish_clock']
         self.inspect_drone = values['inspect_drone']
         self.command_timeout, self.realtime_factor = values['command_timeout'], values['realtime_factor']
-        self.visualization_rate = values['visualization_rate']
+        self.visualization_rate, self.threads = values['visualization_rate'], values['threads']
         self.add_on_set_parameters_callback(self._check_set)
 
         self._arrays = self.scenario_set.arrays()
@@ -243,6 +243,8 @@ class SimulatorNode(Node):
         state is published and before waiting for its command: a controller in this process (``pair``)
         answers there, on this thread."""
         self._answer = answer
+        if answer is None:
+            step_on(self.threads)  # a pair sets its own
         waiter = SubscriptionWaiter(self, self._command_sub)
         try:
             self.guard.wait(executor)
@@ -272,8 +274,10 @@ class SimulatorNode(Node):
 
     def _simulator(self, objectives: str):
         """The plant's batch for the metric kinds ``objectives`` asks for (one kind, or ``all``)."""
-        return make_plant(self.plant, self.params, self.scenario, self.batch_size, scenarios=self._arrays,
-                          kinds='all' if objectives == 'all' else (objectives,), options=self.plant_options)
+        sim = make_plant(self.plant, self.params, self.scenario, self.batch_size, scenarios=self._arrays,
+                         kinds='all' if objectives == 'all' else (objectives,), options=self.plant_options)
+        sim.threads = self.threads
+        return sim
 
     def _marker(self, i: int) -> Marker:
         """Drone i as a disc of the rotor span, in the odom frame."""

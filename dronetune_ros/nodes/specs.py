@@ -79,6 +79,9 @@ SIMULATOR = {
                                  'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
                                  'can know yet, such as the random one ros_backend makes for itself',
                             constraints='>= 0'),
+    'threads': Spec(1, 'numba threads a step may use (same numbers for any value); more pays only from several hundred '
+                       'drones on an otherwise idle machine, and costs when other processes keep CPUs busy',
+                    constraints='integer >= 1'),
 }
 
 CONTROLLER = {
@@ -96,6 +99,9 @@ CONTROLLER = {
                                  'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
                                  'can know yet, such as the random one ros_backend makes for itself',
                             constraints='>= 0'),
+    'threads': Spec(1, 'numba threads a step may use (same numbers for any value); more pays only from several hundred '
+                       'drones on an otherwise idle machine, and costs when other processes keep CPUs busy',
+                    constraints='integer >= 1'),
 }
 
 #: The optimiser's own parameters besides the algorithm's and the model's.
@@ -250,10 +256,17 @@ def check_guard(values: dict) -> None:
         raise ValueError(f"parameter 'namespace_guard' must be a finite number >= 0, got {seconds}")
 
 
+def check_threads(values: dict) -> None:
+    threads = values.get('threads', 1)
+    if threads < 1:
+        raise ValueError(f"parameter 'threads' must be an integer >= 1, got {threads}")
+
+
 def check_simulator(values: dict) -> None:
     """The simulator's own checks of its parameters (ValueError naming the first bad one)."""
     check_batch_size(values)
     check_guard(values)
+    check_threads(values)
     timeout, factor = values.get('command_timeout', 1.0), values.get('realtime_factor', 0.0)
     if not timeout > 0:
         raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
@@ -273,6 +286,7 @@ def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
     check_batch_size(values)
     check_guard(values)
+    check_threads(values)
     n = values.get('batch_size', 50)
     for name in (*GAIN_NAMES, *KI_NAMES):
         reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)
