@@ -59,6 +59,17 @@ SCENARIO_PREFIX = 'scenarios.'
 MODEL = {f.name: Spec(getattr(QuadrotorParams(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(QuadrotorParams)}
 MODEL.update({f.name: Spec(getattr(Scenario(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(Scenario)})
 
+#: Parameters the simulator and the controller both have.
+_LOCKSTEP_NODE = {
+    'namespace_guard': Spec(3.0, 'seconds after start spent looking for an older node of this kind in the namespace '
+                                 'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
+                                 'can know yet, such as the random one ros_backend makes for itself',
+                            constraints='>= 0'),
+    'threads': Spec(1, 'numba threads a step may use (same numbers for any value); more pays only from several hundred '
+                       'drones on an otherwise idle machine, and costs when other processes keep CPUs busy',
+                    constraints='integer >= 1'),
+}
+
 SIMULATOR = {
     'plant': Spec('model', "the physics behind the lockstep: model (the paper's), mujoco, rotorpy, or a plant a package "
                            'adds (entry points dronetune_ros.plants); its switches are parameters <plant>.<option>',
@@ -75,13 +86,7 @@ SIMULATOR = {
                        read_only=False, constraints='a kind or all'),
     'visualization_rate': Spec(20.0, 'most poses/markers/state samples per wall second (published only while '
                                      'someone subscribes); 0 turns them off', read_only=False, constraints='>= 0'),
-    'namespace_guard': Spec(3.0, 'seconds after start spent looking for an older node of this kind in the namespace '
-                                 'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
-                                 'can know yet, such as the random one ros_backend makes for itself',
-                            constraints='>= 0'),
-    'threads': Spec(1, 'numba threads a step may use (same numbers for any value); more pays only from several hundred '
-                       'drones on an otherwise idle machine, and costs when other processes keep CPUs busy',
-                    constraints='integer >= 1'),
+    **_LOCKSTEP_NODE,
 }
 
 CONTROLLER = {
@@ -95,13 +100,7 @@ CONTROLLER = {
     **{name: Spec([0.0], f'integral gain {name} (0: PD)', read_only=False, constraints=_GAIN_RULE) for name in KI_NAMES},
     'gains_id': Spec(0.0, 'id of the gain set, echoed in every command (0: set by hand)', read_only=False,
                      constraints='a whole number >= 0'),
-    'namespace_guard': Spec(3.0, 'seconds after start spent looking for an older node of this kind in the namespace '
-                                 'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
-                                 'can know yet, such as the random one ros_backend makes for itself',
-                            constraints='>= 0'),
-    'threads': Spec(1, 'numba threads a step may use (same numbers for any value); more pays only from several hundred '
-                       'drones on an otherwise idle machine, and costs when other processes keep CPUs busy',
-                    constraints='integer >= 1'),
+    **_LOCKSTEP_NODE,
 }
 
 #: The optimiser's own parameters besides the algorithm's and the model's.
