@@ -7,7 +7,8 @@ stdout and stderr in a log file, and gets SIGTERM from the kernel when its paren
 dies (Linux's parent-death signal), so a killed ``dronetune tune`` leaves no node behind.
 
 A ``pair`` process runs the simulator and the controller on one thread (:mod:`.pair`), the default
-of ``dronetune tune``: its lockstep crosses no process, and its steps use the CPUs it may use. Started
+of ``dronetune tune``: its lockstep crosses no process, and it steps on one thread unless its
+``threads`` parameter says more (``--workers`` puts a pair on each CPU instead). Started
 apart, the two take turns (one runs while the other waits), so nothing is lost by putting both on
 one CPU, and much is gained: a wake-up across CPUs costs more than the whole round trip on one
 (measured on a 2-vCPU VM: 0.7 ms against 0.3 ms per lockstep step, see docs/ros.md).

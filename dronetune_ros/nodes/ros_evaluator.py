@@ -508,9 +508,10 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
     with a parameter file of ``params``/``scenario`` and ``scenario_set``, as one ``pair`` process or
     (not ``composed``) two (on ``cpu``; None: a pair anywhere, two nodes on :func:`lockstep_cpu`'s
     CPU; -1: anywhere), in ``namespace`` (default: a random one of this process's own, so that nothing
-    else in the domain answers, and the nodes skip the namespace guard's wait), without a clock, and stopped by pid on exit. ``simulator`` adds to the simulator's
-    parameters (e.g. ``{'plant': 'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go to the evaluator
-    (``objective``, ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
+    else in the domain answers, and the nodes skip the namespace guard's wait), without a clock, and
+    stopped by pid on exit. ``simulator`` adds to the simulator's parameters (e.g. ``{'plant':
+    'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go to the evaluator (``objective``,
+    ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
     """
     params, scenario = params or QuadrotorParams(), scenario or Scenario()
     scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)

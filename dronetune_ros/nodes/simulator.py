@@ -184,17 +184,16 @@ class SimulatorNode(Node):
         return self.guard.intruder() or self._stranger_on_results() or self._second_controller()
 
     def _stranger_on_results(self) -> str | None:
-        count = self.count_publishers(self._result_pub.topic_name)
-        if count <= 1:
-            return None
-        return (f'{count} publishers on {self._result_pub.topic_name!r} (a stranger publishes episode results '
-                'in this namespace)')
+        return self._second_publisher(self._result_pub.topic_name, 'a stranger publishes episode results in this '
+                                                                   'namespace')
 
     def _second_controller(self) -> str | None:
-        count = self.count_publishers(self._command_topic)
-        if count <= 1:
-            return None
-        return f'{count} publishers on {self._command_topic!r} (a second controller, or a stranger on its topic)'
+        return self._second_publisher(self._command_topic, 'a second controller, or a stranger on its topic')
+
+    def _second_publisher(self, topic: str, who: str) -> str | None:
+        """Why ``topic`` has a publisher too many (``who`` it may be), or None."""
+        count = self.count_publishers(topic)
+        return None if count <= 1 else f'{count} publishers on {topic!r} ({who})'
 
     def _serve(self, executor) -> None:
         """Give the executor a turn (services, parameters, status) and check the namespace; at most
