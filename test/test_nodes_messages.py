@@ -6,8 +6,10 @@ import pytest
 from nav_msgs.msg import Odometry
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, rollout
-from dronetune_ros.nodes.messages import (COMMAND, RESULT, STATE, Outbox, fill_odometry, pack, random_id, result_fields,
-                                          result_rows, unpack)
+from rclpy.serialization import serialize_message
+
+from dronetune_ros.nodes.messages import (COMMAND, RESULT, STATE, Inbox, Outbox, fill_odometry, pack, random_id,
+                                          result_fields, result_rows, unpack, wire)
 
 
 def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
@@ -21,6 +23,44 @@ def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
     assert msg.layout.data_offset == 2 and len(msg.data) == 50
     header, values = unpack(msg, STATE, 3)
     assert header.tolist() == [7.0, 42.0] and np.array_equal(values, states)
+
+
+@pytest.mark.parametrize('layout', [STATE, COMMAND, RESULT])
+@pytest.mark.parametrize('rows', [1, 3, 2340])
+def test_an_outbox_holds_the_bytes_rclpy_serializes_with_aligned_views(layout, rows):
+    """The nodes publish their batches serialized: the same bytes as rclpy's serializer writes for the
+    message object (but for padding, which Fast CDR leaves unset), so every subscriber reads them."""
+    box = Outbox(layout, rows)
+    box.header[:] = np.arange(layout.header) + random_id()
+    box.values[:] = np.random.default_rng(rows).normal(size=(rows, layout.width))
+    assert box.values.flags.aligned and box.values.flags.writeable   # numba's usual kernels write into them
+    theirs, spec = serialize_message(pack(layout, box.header, box.values)), wire(layout, rows)
+    assert len(theirs) == len(box.wire) == spec.size
+    assert all(theirs[a:b] == box.wire[a:b] for a, b in spec.spans)
+    assert theirs[len(spec.prefix):] == box.wire[len(spec.prefix):]
+    checked = {i for a, b in spec.spans for i in range(a, b)}
+    assert all(spec.prefix[i] == 0 for i in range(len(spec.prefix)) if i not in checked)   # only padding skipped
+    header, values = unpack(box.msg, layout, rows)
+    assert np.array_equal(header, box.header) and np.array_equal(values, box.values)
+
+
+def test_an_inbox_reads_what_rclpy_serializes_and_refuses_anything_else_with_the_reason():
+    states = np.random.default_rng(1).normal(size=(3, STATE.width))
+    inbox = Inbox(STATE, 3)
+    for raw in (serialize_message(pack(STATE, [5, 9], states)), bytes(Outbox(STATE, 3).wire)):
+        header, values = inbox.read(raw)
+        assert header.shape == (2,) and values.shape == (3, STATE.width)
+    header, values = inbox.read(serialize_message(pack(STATE, [5, 9], states)))
+    assert header.tolist() == [5.0, 9.0] and np.array_equal(values, states)
+    with pytest.raises(ValueError, match='expected 3 drone rows, got 2'):
+        inbox.read(serialize_message(pack(STATE, [5, 9], states[:2])))
+    with pytest.raises(ValueError, match='data_offset 4'):
+        inbox.read(serialize_message(pack(COMMAND, [1, 2, 3, 4], np.ones((3, 4)))))
+    with pytest.raises(ValueError, match='44 bytes that are not a serialized std_msgs/Float64MultiArray'):
+        inbox.read(b'\x00\x01\x00\x00' + b'\xff' * 40)
+    truncated = bytes(Outbox(STATE, 3).wire)[:-8]
+    with pytest.raises(ValueError, match='not a serialized'):
+        inbox.read(truncated)
 
 
 def test_results_with_no_rows_mean_an_aborted_episode():

@@ -21,6 +21,7 @@ import pytest
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, model_of, objectives, start, wait_for,
@@ -138,6 +139,35 @@ def test_a_non_finite_state_never_enters_the_controller(tmp_path, processes, pro
             assert np.array_equal(command[0], expected[0])  # the finite drone is answered as usual
         else:
             assert np.all(np.isfinite(command)) and np.array_equal(command, expected)
+
+
+def test_state_batches_that_are_not_ones_are_ignored_with_the_reason_and_the_next_answered(tmp_path, processes,
+                                                                                            probe):
+    """The controller takes its states serialized and reads them itself: bytes that are no
+    Float64MultiArray, a batch of another size or layout, are refused by name and the node goes on."""
+    files = [QUADROTOR, write_params(tmp_path / 'c.yaml', {'/**/controller': {'batch_size': 2}})]
+    params, scenario = model_of(*files)
+    proc, log = start(processes, tmp_path, 'controller', files, '/junk')
+    p = probe('/junk')
+    got = []
+    p.node.create_subscription(Float64MultiArray, 'controller/command', got.append, LOCKSTEP_QOS)
+    states = p.node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
+    p.spin_until(lambda: states.get_subscription_count() > 0, 30, 'the controller to subscribe')
+    x = np.hstack([np.repeat(scenario.initial_state()[None, :], 3, axis=0), np.tile(scenario.reference, (3, 1))])
+    first = pack(STATE, [12, 0], x[:2])
+    p.spin_until(lambda: got or states.publish(first), 30, 'a first command')
+    for junk in (b'\x00\x01\x00\x00' + b'\xff' * 40, serialize_message(pack(STATE, [12, 1], x)),
+                 serialize_message(pack(COMMAND, [12, 1, 0, 0], np.ones((2, 4))))):
+        states.publish(junk)
+    p.spin_until(log_has(log, 'ignoring a state batch: 44 bytes that are not a serialized std_msgs/Float64MultiArray'),
+                 30, 'the refusal in the log')
+    count = len(got)
+    second = pack(STATE, [12, 1], x[:2])
+    p.spin_until(lambda: len(got) > count or states.publish(second), 30, 'the next good state answered')
+    assert unpack(got[-1], COMMAND, 2)[0][:2].tolist() == [12.0, 1.0] and proc.poll() is None
+    law = BatchController(params, scenario, np.repeat(CONVENTIONAL_GAINS[None, :], 2, axis=0))
+    law.compute(x[:2, :12])  # step 0
+    assert np.array_equal(unpack(got[-1], COMMAND, 2)[1], law.compute(x[:2, :12]))
 
 
 # -- 5. a checkpoint that runs code ------------------------------------------------------------------------

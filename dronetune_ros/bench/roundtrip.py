@@ -5,8 +5,9 @@
 ``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
 else, until SIGTERM (then it exits cleanly: a process killed by the signal's default action leaves
 its Fast DDS shared-memory segment in /dev/shm). :func:`floor` starts it (on the lockstep CPU, as
-the simulator and controller run), sends batches from this process with the same messages, QoS and
-wait-set take as the nodes, and times the round trips. What the simulator and controller add to it (unpacking, the model, the law,
+the simulator and controller run), sends batches from this process as the nodes send them (serialized, with
+:class:`~dronetune_ros.nodes.messages.Outbox` and :class:`~dronetune_ros.nodes.messages.Inbox`), with
+the same QoS and wait-set take, and times the round trips. What the simulator and controller add to it (unpacking, the model, the law,
 bookkeeping) is the cost a cheaper step can cut.
 """
 from __future__ import annotations
@@ -38,20 +39,20 @@ def pong(n: int, namespace: str) -> None:
     from rclpy.executors import ExternalShutdownException
     from std_msgs.msg import Float64MultiArray
 
-    from ..nodes.messages import COMMAND, Outbox
+    from ..nodes.messages import COMMAND, STATE, Inbox, Outbox
     from ..nodes.runtime import SubscriptionWaiter
     from ..nodes.simulator import LOCKSTEP_QOS
     context, node = node_in_context(namespace, signals=True)
     pub = node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
-    sub = node.create_subscription(Float64MultiArray, 'simulator/state', lambda msg: None, LOCKSTEP_QOS)
-    waiter, out = SubscriptionWaiter(node, sub), Outbox(COMMAND, n)
+    sub = node.create_subscription(Float64MultiArray, 'simulator/state', lambda msg: None, LOCKSTEP_QOS, raw=True)
+    waiter, states, out = SubscriptionWaiter(node, sub), Inbox(STATE, n), Outbox(COMMAND, n)
     print('ready', flush=True)
     try:
         while True:
             msg = waiter.take(1.0)
             if msg is not None:
-                out.header[:2] = np.frombuffer(msg.data, dtype=np.float64)[:2]
-                pub.publish(out.msg)
+                out.header[:2] = states.read(msg)[0]
+                out.publish(pub)
     except ExternalShutdownException:
         pass
     finally:
@@ -64,7 +65,7 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
     """Median and mean ms per round trip of ``[n, 16]`` states against ``[n, 4]`` commands."""
     from std_msgs.msg import Float64MultiArray
 
-    from ..nodes.messages import STATE, Outbox
+    from ..nodes.messages import COMMAND, STATE, Inbox, Outbox
     from ..nodes.processes import node_environment
     from ..nodes.runtime import SubscriptionWaiter
     from ..nodes.simulator import LOCKSTEP_QOS
@@ -79,8 +80,9 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
         assert peer.stdout.readline().strip() == 'ready'
         context, node = node_in_context(namespace)
         pub = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
-        sub = node.create_subscription(Float64MultiArray, 'controller/command', lambda msg: None, LOCKSTEP_QOS)
-        waiter, box = SubscriptionWaiter(node, sub), Outbox(STATE, n)
+        sub = node.create_subscription(Float64MultiArray, 'controller/command', lambda msg: None, LOCKSTEP_QOS,
+                                       raw=True)
+        waiter, box, commands = SubscriptionWaiter(node, sub), Outbox(STATE, n), Inbox(COMMAND, n)
         box.values[:] = np.random.default_rng(0).random((n, STATE.width))
         deadline = time.monotonic() + 30
         while pub.get_subscription_count() == 0 or node.count_publishers('controller/command') == 0:
@@ -91,12 +93,12 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
         for k in range(steps + 200):  # the first 200 warm up (and let discovery settle)
             box.header[:] = (1.0, float(k))
             start = time.perf_counter()
-            pub.publish(box.msg)
+            box.publish(pub)
             while True:
                 msg = waiter.take(1.0)
                 if msg is None:
-                    pub.publish(box.msg)  # a message lost to a late match: send again
-                elif np.frombuffer(msg.data, dtype=np.float64)[1] == k:
+                    box.publish(pub)  # a message lost to a late match: send again
+                elif commands.read(msg)[0][1] == k:
                     break
             if k >= 200:
                 times.append(time.perf_counter() - start)
@@ -120,23 +122,24 @@ def floor_one_process(n: int = 50, steps: int = 3000) -> dict:
     from rclpy.node import Node
     from std_msgs.msg import Float64MultiArray
 
-    from ..nodes.messages import COMMAND, STATE, Outbox
+    from ..nodes.messages import COMMAND, STATE, Inbox, Outbox
     from ..nodes.runtime import SubscriptionWaiter
     from ..nodes.simulator import LOCKSTEP_QOS
     namespace = f'/dronetune_floor_{os.getpid()}'
     context, ping = node_in_context(namespace, name='ping')
     pong = Node('pong', namespace=namespace, context=context)
     try:
-        states = ping.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
+        state_pub = ping.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         answers = pong.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
         to_pong = SubscriptionWaiter(pong, pong.create_subscription(Float64MultiArray, 'simulator/state',
-                                                                    lambda msg: None, LOCKSTEP_QOS))
+                                                                    lambda msg: None, LOCKSTEP_QOS, raw=True))
         to_ping = SubscriptionWaiter(ping, ping.create_subscription(Float64MultiArray, 'controller/command',
-                                                                    lambda msg: None, LOCKSTEP_QOS))
+                                                                    lambda msg: None, LOCKSTEP_QOS, raw=True))
         box, out = Outbox(STATE, n), Outbox(COMMAND, n)
+        states, commands = Inbox(STATE, n), Inbox(COMMAND, n)
         box.values[:] = np.random.default_rng(0).random((n, STATE.width))
         deadline = time.monotonic() + 30
-        while states.get_subscription_count() == 0 or answers.get_subscription_count() == 0:
+        while state_pub.get_subscription_count() == 0 or answers.get_subscription_count() == 0:
             if time.monotonic() > deadline:
                 raise RuntimeError('the two nodes of this process did not match')
             time.sleep(0.01)
@@ -144,12 +147,11 @@ def floor_one_process(n: int = 50, steps: int = 3000) -> dict:
         for k in range(steps + 200):
             box.header[:] = (1.0, float(k))
             start = time.perf_counter()
-            states.publish(box.msg)
-            msg = to_pong.take(1.0)
-            out.header[:2] = np.frombuffer(msg.data, dtype=np.float64)[:2]
-            answers.publish(out.msg)
+            box.publish(state_pub)
+            out.header[:2] = states.read(to_pong.take(1.0))[0]
+            out.publish(answers)
             back = to_ping.take(1.0)
-            if back is None or np.frombuffer(back.data, dtype=np.float64)[1] != k:
+            if back is None or commands.read(back)[0][1] != k:
                 raise RuntimeError(f'round trip {k} in one process lost its answer')
             if k >= 200:
                 times.append(time.perf_counter() - start)

@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
 from ..model import GAIN_NAMES, KI_NAMES, BatchController
-from .messages import COMMAND, STATE, Outbox, unpack
+from .messages import COMMAND, STATE, Inbox, Outbox
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import (SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn,
                       step_on)
@@ -58,8 +58,11 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._check_gains)
         self.add_post_set_parameters_callback(self._note_gains)
         self._out = Outbox(COMMAND, self.n_drones)
+        self._in = Inbox(STATE, self.n_drones)
+        self._states = np.zeros((self.n_drones, STATE.width))  # the law's input: aligned and writable
         self._pub = self.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
-        self._sub = self.create_subscription(Float64MultiArray, 'simulator/state', self._on_state, LOCKSTEP_QOS)
+        self._sub = self.create_subscription(Float64MultiArray, 'simulator/state', self._on_state, LOCKSTEP_QOS,
+                                             raw=True)
         self.guard = NamespaceGuard(self, 'controller', 'controller/command', values['namespace_guard'])
         self._last = (math.nan, math.nan)  # (episode, step) last answered
         self._busy_until = 0.0
@@ -114,11 +117,11 @@ class ControllerNode(Node):
             self.law.reset()
         self._out.values[:] = 0.0
 
-    def _on_state(self, msg) -> None:
+    def _on_state(self, msg: bytes) -> None:
         if not self.guard.settled:
             return  # not a word before the namespace is known to be ours
         try:
-            header, states = unpack(msg, STATE, self.n_drones)
+            header, states = self._in.read(msg)
         except ValueError as err:
             self.get_logger().warning(f'ignoring a state batch: {err}', throttle_duration_sec=5.0)
             return
@@ -131,10 +134,11 @@ class ControllerNode(Node):
                 self.get_logger().warning(f'ignoring states of episode {episode:.0f} (step {step:.0f}) whose start '
                                           'this controller did not see', throttle_duration_sec=5.0)
                 return
-            self.law.command(states, self._out.values)  # a drone with a non-finite state keeps its command
+            np.copyto(self._states, states)
+            self.law.command(self._states, self._out.values)  # a drone with a non-finite state keeps its command
             self._out.header[:] = (episode, step, self.instance_id, self.gains_id)
             self._last = (episode, step)
-        self._pub.publish(self._out.msg)
+        self._out.publish(self._pub)
         # After the last step of an episode the next request is for the gains: idle at once.
         if step >= self._last_step:
             self._busy_until = 0.0

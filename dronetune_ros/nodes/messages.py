@@ -21,9 +21,11 @@ from __future__ import annotations
 import array
 import math
 import secrets
+import struct
 from typing import NamedTuple
 
 import numpy as np
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..model.objectives import ROWS
@@ -67,36 +69,20 @@ def random_id() -> float:
     return float(secrets.randbelow(2**52 - 1) + 1)
 
 
-def _set_layout(msg: Float64MultiArray, layout: Layout, rows: int) -> None:
-    msg.layout.dim = [MultiArrayDimension(label=layout.rows, size=rows, stride=rows * layout.width),
-                      MultiArrayDimension(label=layout.columns, size=layout.width, stride=layout.width)]
-    msg.layout.data_offset = layout.header
-
-
-class Outbox:
-    """A reusable outgoing batch message: write ``header`` and ``values`` in place, publish ``msg``.
-
-    The numpy views share memory with the message's ``array('d')`` data, so a step costs one copy
-    and no allocation.
-    """
-
-    def __init__(self, layout: Layout, rows: int):
-        self.msg = Float64MultiArray()
-        _set_layout(self.msg, layout, rows)
-        self.msg.data = array.array('d', bytes(8 * (layout.header + rows * layout.width)))
-        # The setter may copy; view what the message holds.
-        view = np.frombuffer(self.msg.data, dtype=np.float64)
-        self.header = view[:layout.header]
-        self.values = view[layout.header:].reshape(rows, layout.width)
+def _dims(layout: Layout, rows: int) -> tuple:
+    """(label, size, stride) of a batch's two dimensions."""
+    return (layout.rows, rows, rows * layout.width), (layout.columns, layout.width, layout.width)
 
 
 def pack(layout: Layout, header, values) -> Float64MultiArray:
     """A batch message of ``values`` [rows, width] behind ``header``."""
     values = np.asarray(values, dtype=float).reshape(-1, layout.width)
-    box = Outbox(layout, len(values))
-    box.header[:] = header
-    box.values[:] = values
-    return box.msg
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=stride)
+                      for label, size, stride in _dims(layout, len(values))]
+    msg.layout.data_offset = layout.header
+    msg.data = array.array('d', np.concatenate([np.asarray(header, dtype=float), values.ravel()]).tobytes())
+    return msg
 
 
 def unpack(msg: Float64MultiArray, layout: Layout, rows: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -114,6 +100,125 @@ def unpack(msg: Float64MultiArray, layout: Layout, rows: int | None = None) -> t
         raise ValueError(f'{layout.rows} x {layout.columns} batch of {n} rows needs {offset + n * layout.width} '
                          f'values, got {data.size}')
     return data[:offset], data[offset:].reshape(n, layout.width)
+
+
+# -- the lockstep's serialized batches ----------------------------------------------------------------
+#
+# States and commands cross the lockstep every step. rclpy turns a message into Python objects
+# (the message, its layout, two dimensions, an array) on every take and reads them back on every
+# publish: 12-15 us a message whatever its size, more than Fast DDS needs to deliver it. The nodes
+# therefore publish and take these two topics serialized (``raw=True``): the same
+# std_msgs/Float64MultiArray on the wire, so every other subscriber and publisher is unaffected.
+
+#: The CDR encapsulation of a little-endian payload, as rmw_fastrtps writes ROS 2 messages.
+_CDR_LE = b'\x00\x01\x00\x00'
+_FLOAT64 = np.dtype('<f8')
+
+
+class Wire(NamedTuple):
+    """A batch of one layout and size in CDR: the bytes before its float64 data (padding zeroed), the
+    spans of them a reader checks (padding excluded: a sender may leave it unset, as Fast CDR does),
+    and the message's length."""
+
+    prefix: bytes
+    spans: tuple
+    size: int
+
+
+def wire(layout: Layout, rows: int) -> Wire:
+    """How a Float64MultiArray batch of ``rows`` rows of ``layout`` is serialized."""
+    out, spans = bytearray(_CDR_LE), [(0, len(_CDR_LE))]
+
+    def align(to: int) -> None:   # CDR aligns fields within the body, which follows the encapsulation
+        out.extend(bytes(-(len(out) - len(_CDR_LE)) % to))
+
+    def put(data: bytes) -> None:
+        align(4)
+        start = spans.pop()[0] if spans[-1][1] == len(out) else len(out)
+        out.extend(data)
+        spans.append((start, len(out)))
+
+    put(struct.pack('<I', 2))
+    for label, size, stride in _dims(layout, rows):
+        text = label.encode() + b'\0'
+        put(struct.pack('<I', len(text)) + text)
+        put(struct.pack('<II', size, stride))
+    values = layout.header + rows * layout.width
+    put(struct.pack('<II', layout.header, values))   # data_offset, then the length of data
+    align(8)                                           # where the float64s begin
+    return Wire(bytes(out), tuple(spans), len(out) + 8 * values)
+
+
+def _aligned_buffer(size: int, offset: int) -> bytearray:
+    """A zeroed bytearray of ``size`` whose byte ``offset`` lies on an 8-byte boundary.
+
+    CDR puts the doubles 4 bytes off the alignment of the buffer that holds the message; numpy views
+    of them would be unaligned, and numba compiles other kernels for unaligned arrays. Deleting a
+    bytearray's first bytes moves its start within the same allocation (CPython), which aligns them.
+    """
+    buf = bytearray(size + 8)
+    del buf[:-(np.frombuffer(buf, np.uint8).ctypes.data + offset) % 8]
+    del buf[size:]
+    if (np.frombuffer(buf, np.uint8).ctypes.data + offset) % 8:
+        raise RuntimeError('could not align a serialized batch: this Python does not keep a bytearray in place')
+    return buf
+
+
+class Outbox:
+    """A reusable outgoing batch, kept serialized: write ``header`` and ``values`` in place (aligned,
+    writable numpy views of ``wire``), then :meth:`publish` it. A step costs no allocation and no
+    message object."""
+
+    def __init__(self, layout: Layout, rows: int):
+        spec = wire(layout, rows)
+        at = len(spec.prefix)
+        self.wire = _aligned_buffer(spec.size, at)
+        self.wire[:at] = spec.prefix
+        view = np.frombuffer(self.wire, dtype=_FLOAT64, offset=at)
+        self.header = view[:layout.header]
+        self.values = view[layout.header:].reshape(rows, layout.width)
+
+    def publish(self, publisher) -> None:
+        """Send the batch on ``publisher`` (a Float64MultiArray publisher; rclpy's ``publish`` would
+        copy a bytearray to bytes first)."""
+        with publisher.handle:
+            publisher.handle.publish_raw(self.wire)
+
+    @property
+    def msg(self) -> Float64MultiArray:
+        """The batch as a message object, for tools and tests."""
+        return deserialize_message(bytes(self.wire), Float64MultiArray)
+
+
+class Inbox:
+    """Reads serialized batches of one layout and size (messages of a ``raw=True`` subscription).
+
+    One in the encoding this package and rclpy write (little-endian CDR, these dimensions) is read in
+    place: a length check and a comparison of its fixed bytes. Anything else is deserialized and
+    checked field by field by :func:`unpack`, which names what is wrong.
+    """
+
+    def __init__(self, layout: Layout, rows: int):
+        self.layout, self.rows = layout, rows
+        self._wire = wire(layout, rows)
+        self._checks = tuple((a, b, self._wire.prefix[a:b]) for a, b in self._wire.spans)
+        at = len(self._wire.prefix)
+        self._header_at, self._values_at = at, at + 8 * layout.header
+
+    def read(self, raw: bytes) -> tuple[np.ndarray, np.ndarray]:
+        """(header, values [rows, width]) of a serialized batch, read-only views that live as long as
+        ``raw``; ValueError if it is not a batch of this layout and size."""
+        layout, prefix = self.layout, self._wire.prefix
+        if len(raw) == self._wire.size and (raw.startswith(prefix) or  # padding zeroed, as this package sends
+                                            all(raw[a:b] == fixed for a, b, fixed in self._checks)):
+            return (np.ndarray((layout.header,), _FLOAT64, raw, self._header_at),
+                    np.ndarray((self.rows, layout.width), _FLOAT64, raw, self._values_at))
+        try:
+            msg = deserialize_message(raw, Float64MultiArray)
+        except RuntimeError as err:
+            raise ValueError(f'{len(raw)} bytes that are not a serialized std_msgs/Float64MultiArray: '
+                             f'{" ".join(str(err).split())}') from None
+        return unpack(msg, layout, self.rows)
 
 
 def quaternions(attitude: np.ndarray) -> np.ndarray:

@@ -44,8 +44,8 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..plants import make_plant
-from .messages import (COMMAND, RESULT, STATE, Outbox, cost_colours, fill_odometry, fill_poses, pack, random_id,
-                       result_rows, unpack)
+from .messages import (COMMAND, RESULT, STATE, Inbox, Outbox, cost_colours, fill_odometry, fill_poses, pack,
+                       random_id, result_rows)
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
                          reject_unknown)
 from .runtime import (SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node,
@@ -93,6 +93,8 @@ class SimulatorNode(Node):
         self.sim = self._simulator(self.objectives)
         self.sim.step(np.zeros((self.n_drones, 4)))  # compile or load the kernels now, not in episode 1
         self._state = Outbox(STATE, self.n_drones)
+        self._commands = Inbox(COMMAND, self.n_drones)
+        self._command_kept = np.zeros((self.n_drones, COMMAND.width))  # the awaited command, aligned for the plant
         self._state_pub = self.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
         self._result_pub = self.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
         self._odom_pub = self.create_publisher(Odometry, 'simulator/odom', 10)
@@ -102,7 +104,7 @@ class SimulatorNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, 'clock', 10) if self.publish_clock else None
         self._status_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._command_sub = self.create_subscription(Float64MultiArray, 'controller/command', self._on_command,
-                                                     LOCKSTEP_QOS)
+                                                     LOCKSTEP_QOS, raw=True)
         self._command_topic = self._command_sub.topic_name
         self.guard = NamespaceGuard(self, 'simulator', 'simulator/state', values['namespace_guard'])
         self.create_service(Trigger, 'simulator/reset', self._on_reset)
@@ -209,14 +211,14 @@ class SimulatorNode(Node):
             self._abort_reason = self._intruder()
 
     # -- commands -----------------------------------------------------------------------------------
-    def _on_command(self, msg) -> None:
+    def _on_command(self, msg: bytes) -> None:
         """Keep the command of the awaited (episode, step); count and drop the others; abort the episode
         when a command of it comes from another controller or gain set than its first one."""
         if not self.running:
             self.stale_commands += 1
             return
         try:
-            header, commands = unpack(msg, COMMAND, self.n_drones)
+            header, commands = self._commands.read(msg)
         except ValueError as err:
             self.get_logger().warning(f'ignoring a malformed command: {err}', throttle_duration_sec=5.0)
             return
@@ -232,7 +234,8 @@ class SimulatorNode(Node):
                                   f'{self._driver[1]:.0f}, then controller {controller:.0f} with gains {gains:.0f})')
             return
         if step == self.sim.step_index and self._command is None:
-            self._command = commands
+            np.copyto(self._command_kept, commands)
+            self._command = self._command_kept
         else:
             self.stale_commands += 1
 
@@ -260,7 +263,7 @@ class SimulatorNode(Node):
     def _publish_state(self) -> None:
         self._state.header[:] = (self.episode, self.sim.step_index)
         self.sim.observe(self._state.values)
-        self._state_pub.publish(self._state.msg)
+        self._state.publish(self._state_pub)
         if self._clock_pub is not None and self._clock_pub.get_subscription_count():
             self._clock_pub.publish(self._clock_msg)
         if self._odom_pub.get_subscription_count():
@@ -291,7 +294,7 @@ class SimulatorNode(Node):
         """Every drone's pose, marker and state, for RViz/Foxglove and ``ros2 topic echo``."""
         states, stamp = self.sim.states, self._clock_msg.clock
         if self._sample_pub.get_subscription_count():
-            self._sample_pub.publish(self._state.msg)
+            self._state.publish(self._sample_pub)
         if self._poses_pub.get_subscription_count():
             self._poses.header.stamp = stamp
             fill_poses(self._poses.poses, states)
@@ -384,7 +387,7 @@ class SimulatorNode(Node):
             if now >= deadline:
                 return False
             if now >= resend_at:
-                self._state_pub.publish(self._state.msg)
+                self._state.publish(self._state_pub)
                 resend_at = now + RESEND_PERIOD
             if self._answer is not None:
                 self._answer()
