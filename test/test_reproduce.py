@@ -218,11 +218,20 @@ def test_baselines_paper_gains_and_configuration(out):
 
 
 def test_the_reproduction_through_the_nodes_gives_the_same_tables(out, tmp_path):
-    # As a user runs it: the command in a process of its own, its episodes on a pair process.
+    # As a user runs it: the command in a process of its own, its episodes on two pair processes.
     ros = tmp_path / 'ros'
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--backend', 'ros',
-                          '--out', str(ros)], capture_output=True, text=True, timeout=300)
+                          '--workers', '2', '--out', str(ros)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
+    assert '10 lockstep episodes of 1170 drones through the simulator and controller nodes (2 pair processes' in \
+        (ros / 'REPORT.md').read_text()
     timed = {'runtime.csv', 'claims.csv', 'claim_parts.csv'}   # the thread-timing experiment and its claim
     tables = sorted(p.name for p in out.glob('*.csv') if p.name not in timed)
     assert len(tables) > 20 and [n for n in tables if (ros / n).read_bytes() != (out / n).read_bytes()] == []
+
+
+def test_a_reproduction_needs_at_least_one_worker(tmp_path):
+    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--backend', 'ros',
+                          '--workers', '0', '--out', str(tmp_path / 'r')], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and '--workers must be at least 1, got 0' in run.stderr
+    assert not (tmp_path / 'r').exists()

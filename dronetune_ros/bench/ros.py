@@ -26,6 +26,11 @@ Parts (``--parts``, default all):
   generations: 48,000 episodes) in process (numba on every CPU) and through the nodes with 1 pair
   (anywhere, stepping on one thread; and ``workers_1_threads_2``, the nodes' ``threads: 2``) and 2
   pairs (one on each CPU; batches of 50 and of 25 candidates), results compared.
+
+The reproduce and robust parts run each configuration ``--repeats`` times (default 2), in turn, and
+count the best run, as ``bench sim`` does: on this machine the same deterministic robust run through
+the nodes took 9.8 to 15.1 s, others' load on the host being the difference (``*_runs`` keep every
+run's figure).
 """
 from __future__ import annotations
 
@@ -60,6 +65,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     parser.add_argument('--parts', default=','.join(PARTS), help=f'comma-separated, of {", ".join(PARTS)} (default: all)')
     parser.add_argument('--params-file', help='experiment file of the paper part (default: config/paper.yaml)')
+    parser.add_argument('--repeats', type=int, default=2,
+                        help='runs of each configuration of the reproduce and robust parts, alternating; the best '
+                             'counts (default 2)')
     parser.add_argument('--lockstep-cpu', type=int, default=None,
                         help='CPU shared by the simulator and controller (default: the last one; -1: any)')
 
@@ -215,55 +223,66 @@ def discovery() -> dict:
             'guard_seconds': GUARD_SECONDS}
 
 
-def reproduce() -> dict:
-    """``dronetune reproduce --quick`` on both backends, as commands: wall seconds, and the CSVs compared;
-    over ROS once more with one CPU kept busy by another process (``ros_one_cpu_busy``)."""
+def reproduce(repeats: int = 1) -> dict:
+    """``dronetune reproduce --quick`` on both backends, as commands, ``repeats`` times in turn: the best
+    wall seconds of each (``*_runs``: every one), and the CSVs compared; over ROS once more with one
+    CPU kept busy by another process (``ros_one_cpu_busy``)."""
     from ..nodes.processes import node_environment
     from .load import busy_cpus
     seconds, dirs = {}, {}
+    plan = [('ros', 'ros', 0), ('inprocess', 'inprocess', 0)] * repeats + [('ros_one_cpu_busy', 'ros', 1)]
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-reproduce-') as tmp:
-        for label, backend, busy in (('ros', 'ros', 0), ('inprocess', 'inprocess', 0), ('ros_one_cpu_busy', 'ros', 1)):
-            dirs[label] = Path(tmp) / label
+        for k, (label, backend, busy) in enumerate(plan):
+            out = Path(tmp) / f'{label}_{k}'
+            dirs.setdefault(label, out)
             with busy_cpus(busy):
                 start = time.perf_counter()
                 run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--out',
-                                      str(dirs[label]), '--backend', backend], capture_output=True, text=True,
+                                      str(out), '--backend', backend], capture_output=True, text=True,
                                      env=node_environment())
-                seconds[label] = time.perf_counter() - start
+                seconds.setdefault(label, []).append(time.perf_counter() - start)
             if run.returncode:
                 raise ValueError(f'reproduce --backend {backend} failed: {run.stderr.strip().splitlines()[-1:]}')
         timed = {'runtime.csv', 'claims.csv', 'claim_parts.csv'}   # the thread-timing experiment and its claim
         differ = sorted(p.name for p in dirs['inprocess'].glob('*.csv') if p.name not in timed
                         and p.read_bytes() != (dirs['ros'] / p.name).read_bytes())
-    return {'reproduce_quick_ros_seconds': seconds['ros'], 'reproduce_quick_inprocess_seconds': seconds['inprocess'],
-            'reproduce_quick_ros_seconds_one_cpu_busy': seconds['ros_one_cpu_busy'],
-            'reproduce_quick_ratio': seconds['ros'] / seconds['inprocess'], 'reproduce_quick_csvs_differing': differ}
+    best = {label: min(runs) for label, runs in seconds.items()}
+    return {'reproduce_quick_ros_seconds': best['ros'], 'reproduce_quick_inprocess_seconds': best['inprocess'],
+            'reproduce_quick_ros_seconds_runs': seconds['ros'],
+            'reproduce_quick_inprocess_seconds_runs': seconds['inprocess'],
+            'reproduce_quick_ros_seconds_one_cpu_busy': best['ros_one_cpu_busy'],
+            'reproduce_quick_ratio': best['ros'] / best['inprocess'], 'reproduce_quick_csvs_differing': differ}
 
 
-def robust() -> dict:
+def robust(repeats: int = 1) -> dict:
     """config/robust.yaml in process and through the nodes with 1 pair (on one thread, the default,
-    and on two: ``threads: 2``) and 2 pairs."""
+    and on two: ``threads: 2``) and 2 pairs, ``repeats`` times in turn: the best run seconds of each
+    (``*_runs``: every one), and the evaluations compared."""
     from ..model import read_param_file
     from ..tune import config_file, tune
-    figures, tables = {}, {}
+    figures, tables, seconds, walls = {}, {}, {}, {}
     blocks = read_param_file(config_file('robust.yaml'))
+    plan = (('inprocess', 'inprocess', 1, 1), ('workers_1', 'ros', 1, 1), ('workers_1_threads_2', 'ros', 1, 2),
+            ('workers_2', 'ros', 2, 1)) * repeats
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-robust-') as tmp:
-        for label, backend, workers, threads in (('inprocess', 'inprocess', 1, 1), ('workers_1', 'ros', 1, 1),
-                                                 ('workers_1_threads_2', 'ros', 1, 2), ('workers_2', 'ros', 2, 1)):
+        for k, (label, backend, workers, threads) in enumerate(plan):
             batch = -(-blocks['/**/optimiser']['population_size'] // workers)
             experiment = Path(tmp) / f'{label}.yaml'
             experiment.write_text(yaml.safe_dump({node: {'ros__parameters': values} for node, values in {
                 **blocks, '/**/simulator': {'batch_size': batch, 'publish_clock': False, 'threads': threads},
                 '/**/controller': {'batch_size': batch, 'threads': threads}}.items()}, sort_keys=False))
-            result = tune(experiment, backend, Path(tmp) / label, workers=workers)
+            result = tune(experiment, backend, Path(tmp) / f'{label}_{k}', workers=workers)
             if result.returncode:
                 raise ValueError(f'the robust run ({label}) failed: {result.failure or result.returncode}')
             summary = result.summary()
-            figures[f'robust_seconds_{label}'] = summary['seconds']['run']
+            seconds.setdefault(label, []).append(summary['seconds']['run'])
             if backend == 'ros':
                 figures[f'robust_lockstep_steps_{label}'] = summary['evaluator']['lockstep_steps']
-            figures[f'robust_wall_seconds_{label}'] = result.wall_seconds
-            tables[label] = (result.run_dir / 'evaluations.csv').read_text()
+            walls.setdefault(label, []).append(result.wall_seconds)
+            tables[label, k] = (result.run_dir / 'evaluations.csv').read_text()
+    for label, runs in seconds.items():
+        figures[f'robust_seconds_{label}'], figures[f'robust_seconds_{label}_runs'] = min(runs), runs
+        figures[f'robust_wall_seconds_{label}'] = min(walls[label])
     figures['robust_episodes'] = blocks['/**/optimiser']['population_size'] * blocks['/**/optimiser']['iterations'] \
         * blocks['/**']['scenarios']['n_scenarios']
     figures['robust_same_evaluations'] = len(set(tables.values())) == 1
@@ -274,7 +293,7 @@ def robust() -> dict:
     return figures
 
 
-def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
+def measure(experiment: Path, cpu: int | None, parts=PARTS, repeats: int = 1) -> dict:
     """The figures of ``parts``, and which goals they meet."""
     unknown = sorted(set(parts) - set(PARTS))
     if unknown:
@@ -287,9 +306,9 @@ def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
     if 'discovery' in parts:
         figures.update(discovery())
     if 'reproduce' in parts:
-        figures.update(reproduce())
+        figures.update(reproduce(repeats))
     if 'robust' in parts:
-        figures.update(robust())
+        figures.update(robust(repeats))
     for workers in (1, 2):   # the workers step side by side
         steps = figures.get(f'robust_lockstep_steps_workers_{workers}')
         ms = steps and figures.get(f'floor_ms_per_step_{robust_batch(workers)}_one_process')
@@ -306,12 +325,18 @@ def measure(experiment: Path, cpu: int | None, parts=PARTS) -> dict:
     return figures
 
 
+def _runs(seconds: list) -> str:
+    return ', '.join(f'{x:.1f}' for x in seconds)
+
+
 def run(args) -> int:
     from ..nodes.processes import lockstep_cpu
     from ..tune import config_file
     experiment = Path(args.params_file) if args.params_file else config_file('paper.yaml')
     cpu = lockstep_cpu(args.lockstep_cpu)
-    figures = measure(experiment, cpu, [p.strip() for p in args.parts.split(',') if p.strip()])
+    if args.repeats < 1:
+        raise ValueError(f'--repeats must be at least 1, got {args.repeats}')
+    figures = measure(experiment, cpu, [p.strip() for p in args.parts.split(',') if p.strip()], args.repeats)
     if args.json:
         print(json.dumps(figures))
         return 0
@@ -342,7 +367,8 @@ def run(args) -> int:
             for label, key in (('idle:', 'discovery_ms_idle'), ('every CPU busy:', 'discovery_ms_busy')))
               + f' (the namespace guard waits {f["guard_seconds"]:.0f} s)')
     if 'reproduce_quick_ros_seconds' in f:
-        print(f'reproduce --quick: ROS {f["reproduce_quick_ros_seconds"]:.1f} s, in process '
+        print(f'reproduce --quick (best of {_runs(f["reproduce_quick_ros_seconds_runs"])} and '
+              f'{_runs(f["reproduce_quick_inprocess_seconds_runs"])} s): ROS {f["reproduce_quick_ros_seconds"]:.1f} s, in process '
               f'{f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); ROS with one '
               f'CPU kept busy {f["reproduce_quick_ros_seconds_one_cpu_busy"]:.1f} s; CSVs that differ '
               f'(timing aside): {", ".join(f["reproduce_quick_csvs_differing"]) or "none"}')
@@ -353,6 +379,8 @@ def run(args) -> int:
               f'(2 / 1: {f["robust_ratio_workers_2_to_1"]:.2f}; best ROS / in process '
               f'{f["robust_ratio_ros_to_inprocess"]:.2f}); '
               f'same evaluations: {f["robust_same_evaluations"]}')
+        print('  runs: ' + '; '.join(f'{label} {_runs(f[f"robust_seconds_{label}_runs"])} s' for label in
+                                     ('inprocess', 'workers_1', 'workers_1_threads_2', 'workers_2')))
         if 'robust_floor_seconds_workers_1' in f:
             print(f'  the bare round trips of those lockstep steps alone: 1 worker {f["robust_floor_seconds_workers_1"]:.1f} s, '
                   f'2 workers {f["robust_floor_seconds_workers_2"]:.1f} s')

@@ -89,6 +89,11 @@ def _die_with(parent: int, cpu: int | None):
     return arm
 
 
+#: Seconds between the starts of two pair processes. Started in the same instant, the second of two pairs
+#: was seen by the optimiser 2.3-3.6 s late (Fast DDS, localhost discovery range); 0.25 s apart, 0.05-0.6 s.
+PAIR_STAGGER = 0.25
+
+
 def worker_cpus(workers: int) -> list:
     """Distinct CPUs for ``workers`` simulator/controller pairs, the last CPUs first (None: no affinity)."""
     if not hasattr(os, 'sched_getaffinity'):

@@ -53,9 +53,10 @@ from ..results import atomic_write, model_block, parameter_file, ros_value
 from ..scenarios import ScenarioSet, flatten
 from ..scenarios.evaluate import SetResult, aggregate, check_aggregate
 from .messages import RESULT, random_id, result_fields, unpack
-from .processes import localhost_dds, lockstep_cpu, start_node, stop_all
+from .processes import PAIR_STAGGER, localhost_dds, lockstep_cpu, start_node, stop_all, worker_cpus
 from .runtime import UNTRUSTED, Spinner
 from .simulator import RESULT_QOS
+from .specs import worker_namespaces
 
 
 #: Seconds after which an unanswered idempotent service request is sent again.
@@ -501,7 +502,7 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
                 namespace: str | None = None, episode_timeout: float = 10.0, max_retries: int = 3,
                 log_dir: str | Path | None = None, cpu: int | None = None,
                 scenario_set: ScenarioSet | None = None, simulator: dict | None = None, composed: bool = True,
-                **options):
+                workers: int = 1, **options):
     """A connected :class:`RosEvaluator` over simulator and controller processes started for it.
 
     For callers that are not ROS nodes (reports, validate, scripts, tests): the two nodes are started
@@ -509,7 +510,8 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
     (not ``composed``) two (on ``cpu``; None: a pair anywhere, two nodes on :func:`lockstep_cpu`'s
     CPU; -1: anywhere), in ``namespace`` (default: a random one of this process's own, so that nothing
     else in the domain answers, and the nodes skip the namespace guard's wait), without a clock, and
-    stopped by pid on exit. ``simulator`` adds to the simulator's parameters (e.g. ``{'plant':
+    stopped by pid on exit. ``workers`` > 1 starts that many pair processes instead, one on each CPU
+    (``w0`` ... under the namespace), each running ``batch_size`` drones. ``simulator`` adds to the simulator's parameters (e.g. ``{'plant':
     'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go to the evaluator (``objective``,
     ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
     """
@@ -524,9 +526,18 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
         config = atomic_write(Path(tmp) / 'parameters.yaml', parameter_file({
             '/**': {**model_block(params, scenario), **scenario_set.describe(), 'batch_size': int(batch_size)},
             '/**/simulator': {'publish_clock': False, **guard, **(simulator or {})}, '/**/controller': guard}))
-        where = lockstep_cpu(cpu) if cpu is not None or not composed else None
-        procs = [start_node(name, logs, [config], namespace, cpu=where)
-                 for name in (('pair',) if composed else ('simulator', 'controller'))]
+        if workers > 1:
+            if not composed:
+                raise ValueError('workers > 1 runs pair processes: composed must be True')
+            procs = []
+            for w, where in zip(worker_namespaces(workers), worker_cpus(workers)):
+                if procs:
+                    time.sleep(PAIR_STAGGER)
+                procs.append(start_node('pair', logs / w, [config], f'{namespace}/{w}', cpu=where))
+        else:
+            where = lockstep_cpu(cpu) if cpu is not None or not composed else None
+            procs = [start_node(name, logs, [config], namespace, cpu=where)
+                     for name in (('pair',) if composed else ('simulator', 'controller'))]
         localhost_dds()
         context = rclpy.Context()
         rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -540,7 +551,8 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
                 if not proc.running:
                     raise ValueError(proc.ending())
         try:
-            evaluator = RosEvaluator(node, episode_timeout, max_retries, **options)
+            evaluator = RosEvaluator(node, episode_timeout, max_retries, workers=worker_namespaces(workers)
+                                     if workers > 1 else (), **options)
             evaluator.connect(params, scenario, check, scenario_set)
             yield evaluator
         finally:

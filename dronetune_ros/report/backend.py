@@ -7,11 +7,12 @@ BACKENDS = ('inprocess', 'ros')
 
 
 @contextmanager
-def open_problem(backend: str, params, scenario, batch_size: int):
+def open_problem(backend: str, params, scenario, batch_size: int, workers: int = 1):
     """Yield a DroneTuningProblem whose episodes run on ``backend``.
 
-    'ros' starts a simulator and a controller node for ``batch_size`` drones (each generation of up to
-    that many candidates is one lockstep episode) and stops them on exit.
+    'ros' starts ``workers`` pair processes (simulator and controller nodes), one per CPU, for
+    ``batch_size`` drones each (a generation's candidates are lockstep episodes of up to that many,
+    spread over the pairs) and stops them on exit.
     """
     from ..optim.drone import DroneTuningProblem
 
@@ -22,7 +23,7 @@ def open_problem(backend: str, params, scenario, batch_size: int):
             from ..nodes.ros_evaluator import ros_backend
         except ImportError as err:
             raise ValueError(f'--backend ros needs ROS 2 (rclpy) in this environment: {err}') from None
-        with ros_backend(params, scenario, batch_size=batch_size) as evaluator:
+        with ros_backend(params, scenario, batch_size=batch_size, workers=workers) as evaluator:
             yield DroneTuningProblem(params, scenario, evaluator=evaluator)
     else:
         raise ValueError(f'unknown backend {backend!r}; choose one of {", ".join(BACKENDS)}')

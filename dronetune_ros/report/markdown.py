@@ -32,8 +32,10 @@ def _backend(meta: dict) -> str:
     if meta['backend'] == 'inprocess':
         return 'inprocess: the batched model in this process'
     ls = meta['lockstep']
+    pairs = ls.get('workers', 1)
     return (f'ros: {ls["episodes"]:,} lockstep episodes of {ls["batch_size"]} drones through the simulator and '
-            f'controller nodes ({ls["lockstep_steps_per_s"]:,.0f} steps/s, {ls["failed_attempts"]} failed attempts); '
+            f'controller nodes ({pairs} pair process{"es" if pairs > 1 else ""}, '
+            f'{ls["lockstep_steps_per_s"]:,.0f} steps/s, {ls["failed_attempts"]} failed attempts); '
             'trajectories and the thread timing re-simulated in-process (the paths give identical numbers)')
 
 

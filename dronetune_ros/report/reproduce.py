@@ -18,6 +18,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('--quick', action='store_true',
                         help='a smoke-sized plan (fewer trials, smaller budgets): the same files in well under a minute')
     parser.add_argument('--params-file', help='ROS parameter file with the /** quadrotor block (default: the paper)')
+    parser.add_argument('--workers', type=int, default=None,
+                        help='with --backend ros: simulator/controller pairs, one per CPU (default: one for each CPU '
+                             'this process may use, as the in-process run uses them all)')
 
 
 def _progress(i: int, n: int, run, seconds: float) -> None:
@@ -35,13 +38,17 @@ def run(args) -> int:
     from .runner import execute, time_threads
 
     plan = Plan.quick() if args.quick else Plan.full()
+    workers = len(os.sched_getaffinity(0)) if args.workers is None else args.workers
+    if workers < 1:
+        raise ValueError(f'--workers must be at least 1, got {workers}')
     params, scenario = load_config(args.params_file)
     load_at_start = os.getloadavg()
     start = time.perf_counter()
     # The runs advance together: a generation of all of them is one evaluation, over ROS one lockstep
     # episode per batch of up to MAX_BATCH candidates.
     together = sum(r.params['population_size'] for r in plan.runs())
-    with open_problem(args.backend, params, scenario, batch_size=min(together, MAX_BATCH)) as problem:
+    with open_problem(args.backend, params, scenario, batch_size=-(-min(together, MAX_BATCH) // workers),
+                      workers=workers) as problem:
         runs = execute(plan.runs(), problem, _progress)
         lockstep = problem.evaluator.stats() if args.backend == 'ros' else None
     experiments = time.perf_counter() - start
