@@ -3,10 +3,10 @@
 The same two nodes, topics, services and parameters as ``simulator`` and ``controller`` started
 apart, composed in one process as ros2/examples' ``composed.py`` composes its talker and listener:
 one executor serves both. What changes is the lockstep's round trip. Between two processes each
-step wakes the other process and crosses shared memory (0.18 ms a step for 50 drones, 0.46 ms for
-1,600 on this machine); here Fast DDS delivers a message to a reader of its own process during the
+step wakes the other process and crosses shared memory (0.07-0.12 ms a step for 50 drones, 0.33-0.45
+ms for 1,600 on this machine); here Fast DDS delivers a message to a reader of its own process during the
 publish call, so the simulator publishes a state, lets the controller answer it on the same thread
-(:meth:`ControllerNode.answer_waiting`) and takes the command: 0.04 and 0.08 ms (docs/ros.md,
+(:meth:`ControllerNode.answer_waiting`) and takes the command: 0.014 and 0.043 ms (docs/ros.md,
 "Speed"). Tools in other processes still see every topic. The price is that the two nodes live and
 die together: a controller cannot be restarted under a running simulator, as it can when apart.
 
