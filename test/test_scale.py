@@ -55,3 +55,12 @@ def test_a_worker_killed_mid_run_leaves_the_results_as_they_would_be(tmp_path, p
     log = (tmp_path / 'ros' / 'logs' / 'dying' / 'optimiser.log').read_text()
     assert '/dying/w1' in log and 'giving up after 2 attempts' in log  # w1 was given up, w0 did the rest
     assert not leftovers(tmp_path)
+
+
+@pytest.mark.parametrize('workers, composed', [(0, True), (1.5, True), (2, False)])
+def test_ros_backend_refuses_a_pool_it_cannot_start_before_any_process_starts(workers, composed, tmp_path):
+    from dronetune_ros.nodes.ros_evaluator import ros_backend
+    with pytest.raises(ValueError, match='workers'):
+        with ros_backend(workers=workers, composed=composed, log_dir=tmp_path):
+            pass
+    assert leftovers(tmp_path) == [] and not any(tmp_path.iterdir())

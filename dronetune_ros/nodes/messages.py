@@ -106,7 +106,8 @@ def unpack(msg: Float64MultiArray, layout: Layout, rows: int | None = None) -> t
 #
 # States and commands cross the lockstep every step. rclpy turns a message into Python objects
 # (the message, its layout, two dimensions, an array) on every take and reads them back on every
-# publish: 12-15 us a message whatever its size, more than Fast DDS needs to deliver it. The nodes
+# publish: about 12 us a take and 4 us a publish whatever the size, more than Fast DDS needs to
+# deliver a small batch within a process (measured: docs/ros.md, "The lockstep loop"). The nodes
 # therefore publish and take these two topics serialized (``raw=True``): the same
 # std_msgs/Float64MultiArray on the wire, so every other subscriber and publisher is unaffected.
 

@@ -511,9 +511,10 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
     CPU; -1: anywhere), in ``namespace`` (default: a random one of this process's own, so that nothing
     else in the domain answers, and the nodes skip the namespace guard's wait), without a clock, and
     stopped by pid on exit. ``workers`` > 1 starts that many pair processes instead, one on each CPU
-    (``w0`` ... under the namespace), each running ``batch_size`` drones. ``simulator`` adds to the simulator's parameters (e.g. ``{'plant':
-    'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go to the evaluator (``objective``,
-    ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``, ``objectives``).
+    (``w0`` ... under the namespace), each running ``batch_size`` drones. ``simulator`` adds to the
+    simulator's parameters (e.g. ``{'plant': 'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go
+    to the evaluator (``objective``, ``aggregate``, ``cvar_alpha``, ``integral_limit``,
+    ``integral_gate``, ``objectives``).
     """
     params, scenario = params or QuadrotorParams(), scenario or Scenario()
     scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)
@@ -526,6 +527,8 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
         config = atomic_write(Path(tmp) / 'parameters.yaml', parameter_file({
             '/**': {**model_block(params, scenario), **scenario_set.describe(), 'batch_size': int(batch_size)},
             '/**/simulator': {'publish_clock': False, **guard, **(simulator or {})}, '/**/controller': guard}))
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f'workers must be an integer >= 1, got {workers!r}')
         if workers > 1:
             if not composed:
                 raise ValueError('workers > 1 runs pair processes: composed must be True')

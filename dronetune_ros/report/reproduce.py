@@ -44,8 +44,8 @@ def run(args) -> int:
     params, scenario = load_config(args.params_file)
     load_at_start = os.getloadavg()
     start = time.perf_counter()
-    # The runs advance together: a generation of all of them is one evaluation, over ROS one lockstep
-    # episode per batch of up to MAX_BATCH candidates.
+    # The runs advance together: a generation of all of them is one evaluation, over ROS lockstep
+    # episodes of up to MAX_BATCH candidates in all, split over the pairs.
     together = sum(r.params['population_size'] for r in plan.runs())
     with open_problem(args.backend, params, scenario, batch_size=-(-min(together, MAX_BATCH) // workers),
                       workers=workers) as problem:
