@@ -49,9 +49,11 @@ def test_an_inbox_reads_what_rclpy_serializes_and_refuses_anything_else_with_the
     inbox = Inbox(STATE, 3)
     for raw in (serialize_message(pack(STATE, [5, 9], states)), bytes(Outbox(STATE, 3).wire)):
         header, values = inbox.read(raw)
-        assert header.shape == (2,) and values.shape == (3, STATE.width)
-    header, values = inbox.read(serialize_message(pack(STATE, [5, 9], states)))
+        assert header.shape == (2,) and values.shape == (3, STATE.width) and values.base is raw   # in place
+    theirs = serialize_message(pack(STATE, [5, 9], states))
+    header, values = inbox.read(theirs)
     assert header.tolist() == [5.0, 9.0] and np.array_equal(values, states)
+    assert values.base is theirs   # read in place: rclpy's bytes pass the check despite their padding
     with pytest.raises(ValueError, match='expected 3 drone rows, got 2'):
         inbox.read(serialize_message(pack(STATE, [5, 9], states[:2])))
     with pytest.raises(ValueError, match='data_offset 4'):
