@@ -368,8 +368,8 @@ def run(args) -> int:
               + f' (the namespace guard waits {f["guard_seconds"]:.0f} s)')
     if 'reproduce_quick_ros_seconds' in f:
         print(f'reproduce --quick (best of {_runs(f["reproduce_quick_ros_seconds_runs"])} and '
-              f'{_runs(f["reproduce_quick_inprocess_seconds_runs"])} s): ROS {f["reproduce_quick_ros_seconds"]:.1f} s, in process '
-              f'{f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); ROS with one '
+              f'{_runs(f["reproduce_quick_inprocess_seconds_runs"])} s): ROS {f["reproduce_quick_ros_seconds"]:.1f} s, '
+              f'in process {f["reproduce_quick_inprocess_seconds"]:.1f} s (ratio {f["reproduce_quick_ratio"]:.2f}); ROS with one '
               f'CPU kept busy {f["reproduce_quick_ros_seconds_one_cpu_busy"]:.1f} s; CSVs that differ '
               f'(timing aside): {", ".join(f["reproduce_quick_csvs_differing"]) or "none"}')
     if 'robust_seconds_inprocess' in f:

@@ -5,10 +5,11 @@
 ``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
 else, until SIGTERM (then it exits cleanly: a process killed by the signal's default action leaves
 its Fast DDS shared-memory segment in /dev/shm). :func:`floor` starts it (on the lockstep CPU, as
-the simulator and controller run), sends batches from this process as the nodes send them (serialized, with
-:class:`~dronetune_ros.nodes.messages.Outbox` and :class:`~dronetune_ros.nodes.messages.Inbox`), with
-the same QoS and wait-set take, and times the round trips. What the simulator and controller add to it (unpacking, the model, the law,
-bookkeeping) is the cost a cheaper step can cut.
+the simulator and controller run), sends batches from this process as the nodes send them
+(serialized, with :class:`~dronetune_ros.nodes.messages.Outbox` and
+:class:`~dronetune_ros.nodes.messages.Inbox`), with the same QoS and wait-set take, and times the
+round trips. What the simulator and controller add to it (reading, the model, the law, bookkeeping)
+is the cost a cheaper step can cut.
 """
 from __future__ import annotations
 
