@@ -256,6 +256,17 @@ def test_every_node_exits_cleanly_on_sigint_and_sigterm_mid_episode(tmp_path, pr
     assert (run_dir / 'checkpoint.npz').exists() and not (run_dir / 'front.csv').exists()
 
 
+def test_a_node_that_crashes_in_native_code_leaves_its_python_stacks_in_its_log(tmp_path, processes):
+    """A SIGSEGV (seen once from the optimiser at shutdown in a suite run, not reproduced since) is
+    reported with where every thread was, not just as exit status -11."""
+    proc, log = start(processes, tmp_path, 'controller', [QUADROTOR], '/crash')
+    wait_for(log_has(log, 'gains of candidate 0'), 60, 'the controller to start')
+    proc.send_signal(signal.SIGSEGV)
+    assert proc.wait(20) == -signal.SIGSEGV
+    text = log.read_text()
+    assert 'Fatal Python error: Segmentation fault' in text and 'Current thread' in text, text
+
+
 @pytest.mark.parametrize('sig, resume', [(signal.SIGINT, True), (signal.SIGTERM, False)])
 def test_tune_interrupted_then_resumed_ends_with_the_uninterrupted_front(tmp_path, processes, sig, resume):
     exp = experiment(tmp_path, 'resume', 6, simulator={'realtime_factor': 2.5},

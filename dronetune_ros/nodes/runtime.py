@@ -9,6 +9,7 @@ every :data:`SERVICE_PERIOD` of wall time whatever the steps do.
 """
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 import threading
@@ -183,6 +184,7 @@ def run_node(name: str, make_node, argv=None) -> int:
     e.g. a bad parameter file) stops the process at start with one line naming the key, exit status
     2; ``run`` returns the exit status otherwise.
     """
+    faulthandler.enable()  # a crash in native code (rclpy, DDS, numba) leaves the Python stacks in the log
     args = sys.argv if argv is None else argv
     plain = args[1:args.index('--ros-args')] if '--ros-args' in args else args[1:]
     if '--help' in plain or '-h' in plain:
