@@ -239,7 +239,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     the nodes (the checkpoint stays) and gives an interrupted result instead of an exception. Bad
     input raises ValueError before any node starts.
     """
-    from .nodes.processes import PAIR_STAGGER, start_node, stop_all, worker_cpus
+    from .nodes.processes import staggered, start_node, stop_all, worker_cpus
     from .nodes.specs import worker_namespaces
 
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -261,9 +261,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
         try:
             if backend == 'ros':
                 cpus = [cpu] if workers == 1 else worker_cpus(workers)
-                for pair, where in zip(pairs, cpus):
-                    if pairs_of:
-                        time.sleep(PAIR_STAGGER)
+                for pair, where in staggered(zip(pairs, cpus)):
                     pair_logs = logs / pair[len(namespace):].strip('/') if pair != namespace else logs
                     pairs_of.append([start_node(name, pair_logs, files, None if pair == '/' else pair, cpu=where)
                                      for name in (('simulator', 'controller') if separate else ('pair',))])

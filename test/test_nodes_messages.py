@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import Float64MultiArray
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, rollout
-from rclpy.serialization import serialize_message
-
 from dronetune_ros.nodes.messages import (COMMAND, RESULT, STATE, Inbox, Outbox, fill_odometry, pack, random_id,
                                           result_fields, result_rows, unpack, wire)
 
@@ -17,7 +17,7 @@ def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
     states = np.arange(48.0).reshape(3, 16)
     box.header[:] = (7, 42)
     box.values[:] = states
-    msg = box.msg
+    msg = deserialize_message(bytes(box.wire), Float64MultiArray)
     assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [('drone', 3, 48),
                                                                      ('measurement_setpoint', 16, 16)]
     assert msg.layout.data_offset == 2 and len(msg.data) == 50
@@ -40,7 +40,7 @@ def test_an_outbox_holds_the_bytes_rclpy_serializes_with_aligned_views(layout, r
     assert theirs[len(spec.prefix):] == box.wire[len(spec.prefix):]
     checked = {i for a, b in spec.spans for i in range(a, b)}
     assert all(spec.prefix[i] == 0 for i in range(len(spec.prefix)) if i not in checked)   # only padding skipped
-    header, values = unpack(box.msg, layout, rows)
+    header, values = unpack(deserialize_message(bytes(box.wire), Float64MultiArray), layout, rows)
     assert np.array_equal(header, box.header) and np.array_equal(values, box.values)
 
 

@@ -185,11 +185,6 @@ class Outbox:
         with publisher.handle:
             publisher.handle.publish_raw(self.wire)
 
-    @property
-    def msg(self) -> Float64MultiArray:
-        """The batch as a message object, for tools and tests."""
-        return deserialize_message(bytes(self.wire), Float64MultiArray)
-
 
 class Inbox:
     """Reads serialized batches of one layout and size (messages of a ``raw=True`` subscription).

@@ -21,6 +21,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from ..results import atomic_write, parameter_file
@@ -92,6 +93,14 @@ def _die_with(parent: int, cpu: int | None):
 #: Seconds between the starts of two pair processes. Started in the same instant, the second of two pairs
 #: was seen by the optimiser 2.3-3.6 s late (Fast DDS, localhost discovery range); 0.25 s apart, 0.05-0.6 s.
 PAIR_STAGGER = 0.25
+
+
+def staggered(pairs):
+    """The items of ``pairs``, PAIR_STAGGER seconds apart: start one pair process per item."""
+    for k, pair in enumerate(pairs):
+        if k:
+            time.sleep(PAIR_STAGGER)
+        yield pair
 
 
 def worker_cpus(workers: int) -> list:

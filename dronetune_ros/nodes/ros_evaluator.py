@@ -53,7 +53,7 @@ from ..results import atomic_write, model_block, parameter_file, ros_value
 from ..scenarios import ScenarioSet, flatten
 from ..scenarios.evaluate import SetResult, aggregate, check_aggregate
 from .messages import RESULT, random_id, result_fields, unpack
-from .processes import PAIR_STAGGER, localhost_dds, lockstep_cpu, start_node, stop_all, worker_cpus
+from .processes import localhost_dds, lockstep_cpu, staggered, start_node, stop_all, worker_cpus
 from .runtime import UNTRUSTED, Spinner
 from .simulator import RESULT_QOS
 from .specs import worker_namespaces
@@ -532,11 +532,8 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
         if workers > 1:
             if not composed:
                 raise ValueError('workers > 1 runs pair processes: composed must be True')
-            procs = []
-            for w, where in zip(worker_namespaces(workers), worker_cpus(workers)):
-                if procs:
-                    time.sleep(PAIR_STAGGER)
-                procs.append(start_node('pair', logs / w, [config], f'{namespace}/{w}', cpu=where))
+            procs = [start_node('pair', logs / w, [config], f'{namespace}/{w}', cpu=where)
+                     for w, where in staggered(zip(worker_namespaces(workers), worker_cpus(workers)))]
         else:
             where = lockstep_cpu(cpu) if cpu is not None or not composed else None
             procs = [start_node(name, logs, [config], namespace, cpu=where)
