@@ -113,6 +113,15 @@ def test_a_stranger_publishing_on_the_lockstep_topics_never_yields_wrong_rows(tm
 
 # -- 4. a NaN in a state ------------------------------------------------------------------------------------
 
+def answer(commands: list, episode: float, step: int):
+    """(header, command) of the last of ``commands`` (2 drones) that answers (episode, step), or None."""
+    for msg in reversed(commands):
+        header, command = unpack(msg, COMMAND, 2)
+        if header[:2].tolist() == [episode, step]:
+            return header, command
+    return None
+
+
 def test_a_non_finite_state_never_enters_the_controller(tmp_path, processes, probe):
     files = [QUADROTOR, write_params(tmp_path / 'c.yaml', {'/**/controller': {'batch_size': 2}})]
     params, scenario = model_of(*files)
@@ -128,11 +137,11 @@ def test_a_non_finite_state_never_enters_the_controller(tmp_path, processes, pro
     setpoints = np.tile(scenario.reference, (2, 1))
     law = BatchController(params, scenario, np.repeat(CONVENTIONAL_GAINS[None, :], 2, axis=0))  # never given the NaN
     for step, batch in enumerate((x, poisoned, x)):
-        count = len(got)
-        # Sent again until answered: the controller may ignore states while it checks its namespace.
+        # Sent again until answered: the controller may ignore states while it checks its namespace, and
+        # answers each copy, so answers to the previous step's copies may still come in.
         message = pack(STATE, [11, step], np.hstack([batch, setpoints]))
-        p.spin_until(lambda: len(got) > count or states.publish(message), 30, f'command {step}')
-        header, command = unpack(got[-1], COMMAND, 2)
+        p.spin_until(lambda: answer(got, 11, step) is not None or states.publish(message), 30, f'command {step}')
+        header, command = answer(got, 11, step)
         assert header[:2].tolist() == [11.0, float(step)]
         expected = law.compute(x)
         if step == 1:
@@ -161,13 +170,13 @@ def test_state_batches_that_are_not_ones_are_ignored_with_the_reason_and_the_nex
         states.publish(junk)
     p.spin_until(log_has(log, 'ignoring a state batch: 44 bytes that are not a serialized std_msgs/Float64MultiArray'),
                  30, 'the refusal in the log')
-    count = len(got)
     second = pack(STATE, [12, 1], x[:2])
-    p.spin_until(lambda: len(got) > count or states.publish(second), 30, 'the next good state answered')
-    assert unpack(got[-1], COMMAND, 2)[0][:2].tolist() == [12.0, 1.0] and proc.poll() is None
+    p.spin_until(lambda: answer(got, 12, 1) is not None or states.publish(second), 30, 'the next good state answered')
+    header, command = answer(got, 12, 1)
+    assert header[:2].tolist() == [12.0, 1.0] and proc.poll() is None
     law = BatchController(params, scenario, np.repeat(CONVENTIONAL_GAINS[None, :], 2, axis=0))
     law.compute(x[:2, :12])  # step 0
-    assert np.array_equal(unpack(got[-1], COMMAND, 2)[1], law.compute(x[:2, :12]))
+    assert np.array_equal(command, law.compute(x[:2, :12]))
 
 
 # -- 5. a checkpoint that runs code ------------------------------------------------------------------------
