@@ -10,6 +10,13 @@ import pytest
 if not os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', '').strip():  # empty is no choice: rmw reads SUBNET
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
+# A suite started in the background of a shell without job control (`make test &`, some CI runners)
+# inherits SIGINT ignored, and so would every process it starts: Python then installs no Ctrl-C
+# handler and the tests that interrupt a command would see it finish instead. The tests send the
+# SIGINT a terminal would, so their processes start with SIGINT's default disposition.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 
 def _domain() -> int:
     """A DDS domain of this test run's own, and of its xdist worker's own, so that concurrent runs on

@@ -14,6 +14,7 @@ from dronetune_ros.model import read_param_file, split_config
 from dronetune_ros.nodes.processes import node_command
 from dronetune_ros.results import OBJECTIVE_COLUMNS, atomic_write, parameter_file, read_csv
 from dronetune_ros.run import Tuning, TuningSettings
+from patience import patience
 
 QUADROTOR = Path(__file__).resolve().parents[1] / 'config' / 'quadrotor.yaml'
 
@@ -61,7 +62,8 @@ def start(processes, tmp_path: Path, node: str, files, namespace: str):
 
 
 def wait_for(predicate, timeout: float, what: str):
-    deadline = time.monotonic() + timeout
+    """Wait until ``predicate()``; ``timeout`` (s on a quiet machine, scaled by patience) guards a hang."""
+    deadline = time.monotonic() + patience(timeout)
     while not predicate():
         assert time.monotonic() < deadline, f'timed out waiting for {what}'
         time.sleep(0.05)
@@ -95,7 +97,7 @@ class Probe:
         self.executor.add_node(self.node)
 
     def spin_until(self, predicate, timeout: float = 20.0, what: str = 'a condition'):
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + patience(timeout)
         while not predicate():
             assert time.monotonic() < deadline, f'timed out waiting for {what}'
             self.executor.spin_once(timeout_sec=0.05)

@@ -6,6 +6,7 @@ import sys
 import pytest
 
 from dronetune_ros import cli
+from patience import patience
 
 ROW_KEYS = {'problem', 'algorithm', 'family', 'evaluations', 'hv_median', 'hv_iqr', 'igd_plus_median',
             'overhead_s_per_10k', 'overhead_ratio'}
@@ -16,7 +17,7 @@ def test_bench_moo_json_rows_families_and_drone_figures():
     out = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'bench', 'moo', '--json', '--seeds', '2',
                           '--evaluations', '200,400', '--population', '20', '--problems', 'zdt4,drone',
                           '--algorithms', 'nsbbo,nsga2,moead_loopwise,random_search,cmaes', '--target-cap', '1000',
-                          '--jobs', '2'], capture_output=True, text=True, timeout=300)
+                          '--jobs', '2'], capture_output=True, text=True, timeout=patience(300))
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     rows = report['rows']

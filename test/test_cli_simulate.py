@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from dronetune_ros import cli
+from patience import patience
 
 UPPER = '20,10,10,10,10,10,3,3'
 
@@ -76,7 +77,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, fragment):
 
 def test_console_script_exit_code():
     exe = Path(sys.executable).with_name('dronetune')
-    proc = subprocess.run([str(exe), 'simulate', '--gains', '1,2'], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([str(exe), 'simulate', '--gains', '1,2'], capture_output=True, text=True, timeout=patience(120))
     assert proc.returncode == 2 and proc.stdout == ''
     assert proc.stderr.count('\n') == 1 and 'needs 8 comma-separated values' in proc.stderr
 

@@ -16,6 +16,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+from patience import patience
 from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, model_of, objectives, start, wait_for,
                      write_params)
 
@@ -31,7 +32,7 @@ from dronetune_ros.results import gains_block
 
 def _start_episode(p, reset, refused_with=None):
     """Reset until the simulator (past its namespace check) starts an episode; returns its id."""
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + patience(30)
     while not (answer := p.call(reset, Trigger.Request())).success:
         assert time.monotonic() < deadline, answer.message
         if refused_with is not None and not answer.message.startswith('starting'):
@@ -164,7 +165,7 @@ def test_a_malformed_parameter_file_stops_the_node_naming_the_key(tmp_path, proc
     else:
         write_params(path, blocks)
     proc = processes.start(node_command(node, [QUADROTOR, path], '/bad'))
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=patience(60))
     assert proc.returncode == 2
     assert words in err and f'{node}: error' in err and 'Traceback' not in err
 
@@ -177,7 +178,7 @@ def test_two_tunings_in_two_namespaces_match_the_inprocess_path(tmp_path, proces
                                  '--out', str(tmp_path / 'inprocess'), '--backend', 'inprocess')
     errors = []
     for proc in [*tunes, inprocess]:
-        out, err = proc.communicate(timeout=120)
+        out, err = proc.communicate(timeout=patience(120))
         assert proc.returncode == 0, err
         assert 'results: ' in out and 'Traceback' not in err
         errors.append(err)
@@ -218,7 +219,7 @@ def test_controller_killed_mid_episode_is_retried_once_it_is_back(tmp_path, proc
     wait_for(log_has(tmp_path / 'simulator.log', 'aborted'), 30, 'the simulator to give up waiting')
     wait_for(log_has(log, 'retry 1 of 4'), 30, 'the optimiser to report the failed episode')
     start(processes, tmp_path, 'controller', files, '/fault')
-    assert optimiser.wait(60) == 0, log.read_text()
+    assert optimiser.wait(patience(60)) == 0, log.read_text()
     got = tmp_path / 'out' / 'fault_nsbbo_seed3'
     want = expected_run(exp, tmp_path / 'expected')
     assert np.array_equal(objectives(got), objectives(want.run_dir))
@@ -229,7 +230,7 @@ def test_controller_killed_mid_episode_is_retried_once_it_is_back(tmp_path, proc
 def test_controller_that_stays_away_stops_the_run_with_a_message_and_no_partial_results(tmp_path, processes, probe):
     _, _, optimiser, log = _killed_mid_episode(tmp_path, processes, probe, 'gone',
                                                {'episode_timeout': 1.5, 'max_retries': 1, 'startup_timeout': 3.0})
-    assert optimiser.wait(60) == 1
+    assert optimiser.wait(patience(60)) == 1
     text = log.read_text()
     assert 'retry 1 of 1' in text and 'giving up after 2 attempts (max_retries 1)' in text
     assert 'Traceback' not in text
@@ -250,7 +251,7 @@ def test_every_node_exits_cleanly_on_sigint_and_sigterm_mid_episode(tmp_path, pr
     for node, sig in signals.items():  # the next episode is under way
         procs[node][0].send_signal(sig)
     for node, (proc, log) in procs.items():
-        assert proc.wait(20) == 0, log.read_text()
+        assert proc.wait(patience(20)) == 0, log.read_text()
         assert 'Traceback' not in log.read_text()
     assert 'interrupted at generation 1: checkpoint' in procs['optimiser'][1].read_text()
     assert (run_dir / 'checkpoint.npz').exists() and not (run_dir / 'front.csv').exists()
@@ -262,7 +263,7 @@ def test_a_node_that_crashes_in_native_code_leaves_its_python_stacks_in_its_log(
     proc, log = start(processes, tmp_path, 'controller', [QUADROTOR], '/crash')
     wait_for(log_has(log, 'gains of candidate 0'), 60, 'the controller to start')
     proc.send_signal(signal.SIGSEGV)
-    assert proc.wait(20) == -signal.SIGSEGV
+    assert proc.wait(patience(20)) == -signal.SIGSEGV
     text = log.read_text()
     assert 'Fatal Python error: Segmentation fault' in text and 'Current thread' in text, text
 
@@ -277,7 +278,7 @@ def test_tune_interrupted_then_resumed_ends_with_the_uninterrupted_front(tmp_pat
                             '--namespace', '/resume')
     wait_for(lambda: (run_dir / 'history.csv').exists(), 60, 'the first checkpoint')
     tune.send_signal(sig)
-    _, err = tune.communicate(timeout=30)
+    _, err = tune.communicate(timeout=patience(30))
     assert tune.returncode == 130 and 'interrupted' in err and 'Traceback' not in err
     assert (run_dir / 'checkpoint.npz').exists() and not (run_dir / 'front.csv').exists()
     assert not leftovers(tmp_path)
@@ -285,7 +286,7 @@ def test_tune_interrupted_then_resumed_ends_with_the_uninterrupted_front(tmp_pat
         return
     resumed = processes.python('-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out', str(out),
                                '--namespace', '/resume', '--resume')
-    text, err = resumed.communicate(timeout=120)
+    text, err = resumed.communicate(timeout=patience(120))
     assert resumed.returncode == 0, err
     assert f'results: {run_dir}' in text
     assert 'resuming nsbbo at generation' in (out / 'logs' / 'resume' / 'optimiser.log').read_text()
@@ -341,7 +342,7 @@ def test_bench_ros_json_has_the_documented_keys(tmp_path, processes):
     exp = experiment(tmp_path, 'bench', 8, optimiser={'population_size': 4, 'iterations': 2})
     bench = processes.python('-m', 'dronetune_ros.cli', 'bench', 'ros', '--json', '--params-file', str(exp),
                              '--parts', 'paper,floor')
-    out, err = bench.communicate(timeout=120)
+    out, err = bench.communicate(timeout=patience(120))
     assert bench.returncode == 0, err
     figures = json.loads(out)
     assert figures['lockstep_steps'] == 2 * 100 and figures['episodes'] == 8

@@ -13,6 +13,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+from patience import patience
 from support import QUADROTOR, model_of, start, write_params
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, BatchController, BatchSimulator, rollout
@@ -38,7 +39,7 @@ def _pair(processes, tmp_path, probe, namespace: str, batch: int, model=None):
 
 def _episode(p, reset, results, timeout=30.0):
     """Reset until the pair starts an episode, then its result: (episode id, header, rows)."""
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + patience(timeout)
     while not (answer := p.call(reset, Trigger.Request())).success:
         assert time.monotonic() < deadline, answer.message
         time.sleep(0.1)
@@ -74,20 +75,20 @@ def test_a_pair_process_runs_the_lockstep_others_can_watch_and_stops_cleanly(tmp
     assert p.call(get, GetParameters.Request(names=['batch_size'])).values[0].integer_value == 3
 
     pair.send_signal(signal.SIGTERM)
-    assert pair.wait(20) == 0, log.read_text()
+    assert pair.wait(patience(20)) == 0, log.read_text()
     assert 'Traceback' not in log.read_text()
 
 
 def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(tmp_path, processes, probe):
     files, first, first_log, p, reset, results = _pair(processes, tmp_path, probe, '/taken', 2, {'duration': 0.2})
     _episode(p, reset, results)  # the first pair is past its namespace check
-    second = subprocess.run(node_command('pair', files, '/taken'), capture_output=True, text=True, timeout=60)
+    second = subprocess.run(node_command('pair', files, '/taken'), capture_output=True, text=True, timeout=patience(60))
     assert second.returncode == 2, second.stderr
     assert "namespace '/taken' already has another publisher" in second.stderr
     _, _, values = _episode(p, reset, results)
     assert values.shape[0] == 2 and first.poll() is None
     first.send_signal(signal.SIGINT)
-    assert first.wait(20) == 0, first_log.read_text()
+    assert first.wait(patience(20)) == 0, first_log.read_text()
 
 
 @pytest.mark.parametrize('block, extra, named', [
@@ -99,7 +100,7 @@ def test_a_second_pair_in_the_namespace_refuses_to_start_and_the_first_goes_on(t
 def test_a_pair_with_a_bad_parameter_names_the_key_and_exits_2(tmp_path, block, extra, named):
     bad = write_params(tmp_path / 'bad.yaml', block)
     run = subprocess.run([*node_command('pair', [QUADROTOR, bad], '/bad'), *extra], capture_output=True, text=True,
-                         timeout=60)
+                         timeout=patience(60))
     assert run.returncode == 2 and named in run.stderr and 'Traceback' not in run.stderr
 
 

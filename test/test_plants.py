@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from rcl_interfaces.srv import GetParameters
 from scipy.spatial.transform import Rotation
+from patience import patience
 from support import QUADROTOR, model_of, objectives, write_params
 
 from dronetune_ros import cli
@@ -284,7 +285,7 @@ def test_a_tuning_through_a_rotorpy_simulator_node_scores_as_the_plant_in_proces
     options = {'aero': True, 'motor_lag': True, 'wind': False}
     exp = rotorpy_experiment(tmp_path, {'plant': 'rotorpy', 'rotorpy': options})
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out',
-                          str(tmp_path / 'out'), '--namespace', '/rotorpy'], capture_output=True, text=True, timeout=300)
+                          str(tmp_path / 'out'), '--namespace', '/rotorpy'], capture_output=True, text=True, timeout=patience(300))
     assert run.returncode == 0, run.stderr
     got = tmp_path / 'out' / 'rp'
     assert json.loads((got / 'summary.json').read_text())['evaluator']['plant'] == 'rotorpy'
@@ -306,11 +307,11 @@ def test_a_simulator_node_refuses_an_unknown_plant_or_option_naming_it(tmp_path,
                             ({'plant': 'rotorpy', 'rotorpy': {'lag': True}}, "rotorpy.lag: unknown option of plant 'rotorpy'")):
         exp = rotorpy_experiment(tmp_path, simulator)
         run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out',
-                              str(tmp_path / 'out')], capture_output=True, text=True, timeout=60)
+                              str(tmp_path / 'out')], capture_output=True, text=True, timeout=patience(60))
         assert run.returncode == 2 and said in run.stderr and not (tmp_path / 'out').exists(), run.stderr
     node = processes.start(node_command('simulator', [QUADROTOR], '/bad') + ['-p', 'plant:=xplane'],
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    out, _ = node.communicate(timeout=60)
+    out, _ = node.communicate(timeout=patience(60))
     assert node.returncode != 0 and "plant must be one of model, mujoco, rotorpy, got 'xplane'" in out
 
 
@@ -324,7 +325,7 @@ def test_a_simulator_node_runs_the_options_of_its_own_plant_and_names_the_others
     p = probe('/mj')
     client = p.node.create_client(GetParameters, 'simulator/get_parameters')
     reply = p.call(client, GetParameters.Request(names=['plant', 'mujoco.integrator', 'mujoco.drag', 'rotorpy.aero']),
-                   timeout=60)
+                   timeout=patience(60))
     assert [v.string_value for v in reply.values[:2]] == ['mujoco', 'RK4']
     assert reply.values[2].bool_value is False and reply.values[3].bool_value is False
     assert proc.poll() is None
@@ -338,7 +339,7 @@ def test_validate_on_a_plant_through_the_nodes_prints_the_inprocess_figures():
     for backend in ('inprocess', 'ros'):
         run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'validate', '--plant', 'rotorpy',
                               '--params-file', str(CHECK), '--gains', 'conventional', '--json', '--backend', backend],
-                             capture_output=True, text=True, timeout=180)
+                             capture_output=True, text=True, timeout=patience(180))
         assert run.returncode == 0, run.stderr
         runs[backend] = json.loads(run.stdout)
     assert runs['ros'] == runs['inprocess'] and runs['ros']['plant'] == 'rotorpy'

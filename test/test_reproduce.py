@@ -14,6 +14,7 @@ from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, GAIN_UPPER
 from dronetune_ros.report.experiments import BASELINE, MOO, POPULATION_SIZES, Plan
 from dronetune_ros.report.response import step_metrics
 from dronetune_ros.report.verdict import ALPHA, VERDICTS
+from patience import patience
 
 TABLES = ('configuration', 'cost_vs_duration', 'paper_gains', 'paper_gains_response', 'gains', 'final_cost',
           'convergence', 'trajectories', 'response', 'response_runs', 'runtime', 'repeatability', 'population',
@@ -221,7 +222,7 @@ def test_the_reproduction_through_the_nodes_gives_the_same_tables(out, tmp_path)
     # As a user runs it: the command in a process of its own, its episodes on two pair processes.
     ros = tmp_path / 'ros'
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--backend', 'ros',
-                          '--workers', '2', '--out', str(ros)], capture_output=True, text=True, timeout=300)
+                          '--workers', '2', '--out', str(ros)], capture_output=True, text=True, timeout=patience(300))
     assert run.returncode == 0, run.stderr
     assert '10 lockstep episodes of 1170 drones through the simulator and controller nodes (2 pair processes' in \
         (ros / 'REPORT.md').read_text()
@@ -232,6 +233,6 @@ def test_the_reproduction_through_the_nodes_gives_the_same_tables(out, tmp_path)
 
 def test_a_reproduction_needs_at_least_one_worker(tmp_path):
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'reproduce', '--quick', '--backend', 'ros',
-                          '--workers', '0', '--out', str(tmp_path / 'r')], capture_output=True, text=True, timeout=60)
+                          '--workers', '0', '--out', str(tmp_path / 'r')], capture_output=True, text=True, timeout=patience(60))
     assert run.returncode == 2 and '--workers must be at least 1, got 0' in run.stderr
     assert not (tmp_path / 'r').exists()

@@ -32,7 +32,7 @@ def small_robust(tmp_path):
 
 def tune(tmp_path, exp, out, *extra):
     return subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'tune', '--params-file', str(exp), '--out',
-                           str(out), *extra], capture_output=True, text=True, timeout=180)
+                           str(out), *extra], capture_output=True, text=True, timeout=patience(180))
 
 
 def test_a_robust_pid_tuning_through_the_nodes_equals_the_inprocess_one(tmp_path, processes, probe):
@@ -66,7 +66,7 @@ def test_validate_through_the_nodes_prints_the_inprocess_figures(tmp_path):
     for backend in ('inprocess', 'ros'):
         run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'validate', '--gains', 'conventional',
                               '--gains', str(gains), '--scenarios', str(QUADROTOR.parent / 'holdout.yaml'), '--n', '12',
-                              '--json', '--backend', backend], capture_output=True, text=True, timeout=180)
+                              '--json', '--backend', backend], capture_output=True, text=True, timeout=patience(180))
         assert run.returncode == 0, run.stderr
         runs[backend] = json.loads(run.stdout)
     assert runs['ros'] == runs['inprocess']

@@ -15,6 +15,7 @@ from rcl_interfaces.srv import GetParameters
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+from patience import patience
 from support import QUADROTOR, experiment, model_of, start, write_params
 from visualization_msgs.msg import MarkerArray
 
@@ -32,7 +33,7 @@ def test_command_line_overrides_win_over_the_optimiser_block(tmp_path):
     command = [sys.executable, '-m', 'dronetune_ros.nodes.optimiser', '--ros-args', '--params-file', str(QUADROTOR),
                '--params-file', str(PAPER), '-p', 'seed:=7', '-p', f'output_dir:={tmp_path / "x"}',
                '-p', 'backend:=inprocess', '-p', 'iterations:=2', '-r', '__ns:=/cli']
-    run = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    run = subprocess.run(command, capture_output=True, text=True, timeout=patience(120), cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     run_dir = tmp_path / 'x' / 'cli_aggregate_bbo_seed7'
     assert (run_dir / 'summary.json').exists()
@@ -143,7 +144,7 @@ def test_record_writes_a_rosbag2_bag_of_each_generations_best_episode(tmp_path):
 @pytest.mark.parametrize('node', ['simulator', 'controller', 'optimiser'])
 def test_node_executables_answer_help_with_their_parameters(node):
     run = subprocess.run([sys.executable, '-m', f'dronetune_ros.nodes.{node}', '--help'], capture_output=True,
-                         text=True, timeout=60)
+                         text=True, timeout=patience(60))
     assert run.returncode == 0 and f'ros2 run dronetune_ros {node}' in run.stdout
     expected = {'simulator': 'command_timeout', 'controller': 'kp_phi', 'optimiser': 'episode_timeout'}[node]
     assert expected in run.stdout and 'mass' in run.stdout

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from patience import patience
 from support import expected_run, experiment, leftovers, wait_for
 
 
@@ -26,7 +27,7 @@ def test_a_campaign_on_a_pool_of_workers_gives_every_run_its_own_results(tmp_pat
     over_ros = tune(processes, exp, tmp_path / 'ros', '--namespace', '/pool', '--runs', '2', '--workers', '2')
     in_process = tune(processes, exp, tmp_path / 'inprocess', '--backend', 'inprocess', '--runs', '2')
     for proc in (over_ros, in_process):
-        _, err = proc.communicate(timeout=180)
+        _, err = proc.communicate(timeout=patience(180))
         assert proc.returncode == 0, err
     for seed in (1, 2):
         want = alone(tmp_path, exp, seed)
@@ -48,7 +49,7 @@ def test_a_worker_killed_mid_run_leaves_the_results_as_they_would_be(tmp_path, p
     victim = [pid for pid in leftovers(tmp_path) if b'__ns:=/dying/w1' in Path(f'/proc/{pid}/cmdline').read_bytes()
               and victim_module in Path(f'/proc/{pid}/cmdline').read_bytes()]
     os.kill(victim[0], signal.SIGKILL)
-    _, err = run.communicate(timeout=180)
+    _, err = run.communicate(timeout=patience(180))
     assert run.returncode == 0, err
     got = (tmp_path / 'ros' / 'dying_nsbbo_seed1' / 'evaluations.csv').read_text()
     assert got == alone(tmp_path, exp, 1)

@@ -24,6 +24,7 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
+from patience import patience
 from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, model_of, objectives, start, wait_for,
                      write_params)
 
@@ -54,10 +55,10 @@ def test_nodes_die_with_a_killed_tune_and_the_next_run_is_exact(tmp_path, proces
     first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/orphan'))
     wait_for(lambda: (tmp_path / 'first' / 'orphan_nsbbo_seed5' / 'history.csv').exists(), 90, 'the first generation')
     first.send_signal(sig)  # the terminal closed (SIGHUP) or the process was killed (SIGKILL)
-    first.wait(30)
+    first.wait(patience(30))
     wait_for(lambda: not leftovers(tmp_path), 10, 'every node of the killed run to end')
     second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/orphan'))
-    _, err = second.communicate(timeout=120)
+    _, err = second.communicate(timeout=patience(120))
     assert second.returncode == 0, err
     same_rows_as_inprocess(exp, tmp_path / 'second' / 'orphan_nsbbo_seed5', tmp_path)
 
@@ -69,11 +70,11 @@ def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_ex
     first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/twice'))
     wait_for(lambda: (tmp_path / 'first' / 'twice_nsbbo_seed6' / 'history.csv').exists(), 90, 'the first generation')
     second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/twice'))
-    _, err2 = second.communicate(timeout=120)
+    _, err2 = second.communicate(timeout=patience(120))
     assert second.returncode != 0
     assert "namespace '/twice'" in err2 and 'already' in err2, err2
     assert not (tmp_path / 'second' / 'twice_nsbbo_seed6' / 'evaluations.csv').exists()
-    _, err1 = first.communicate(timeout=120)
+    _, err1 = first.communicate(timeout=patience(120))
     assert first.returncode == 0, err1
     same_rows_as_inprocess(exp, tmp_path / 'first' / 'twice_nsbbo_seed6', tmp_path)
 
@@ -97,10 +98,10 @@ def test_a_stranger_publishing_on_the_lockstep_topics_never_yields_wrong_rows(tm
     if when == 'during':
         wait_for(lambda: (run_dir / 'history.csv').exists() or tune.poll() is not None, 120, 'a first generation')
         stranger = processes.python(*rogue)
-    _, err = tune.communicate(timeout=180)
+    _, err = tune.communicate(timeout=patience(180))
     assert stranger.poll() is None, 'the stranger stopped before the tuning ended'
     stranger.send_signal(signal.SIGINT)
-    sent, why = stranger.communicate(timeout=30)
+    sent, why = stranger.communicate(timeout=patience(30))
     assert stranger.returncode == 0 and int(sent.split()[-1]) >= 10, (sent, why)   # it flooded until the end
     if tune.returncode == 0:
         same_rows_as_inprocess(exp, run_dir, tmp_path)
@@ -220,14 +221,14 @@ def _stopped_inprocess_run(tmp_path, processes, seed: int, sig) -> tuple:
     tune = processes.python(*tune_command(exp, out, '--backend', 'inprocess'))
     wait_for(lambda: (run_dir / 'history.csv').exists(), 60, 'a checkpoint')
     tune.send_signal(sig)
-    tune.communicate(timeout=60)
+    tune.communicate(timeout=patience(60))
     return exp, out, run_dir
 
 
 def test_resume_from_the_data_only_checkpoint_is_bit_identical(tmp_path, processes):
     exp, out, run_dir = _stopped_inprocess_run(tmp_path, processes, 3, signal.SIGINT)
     resumed = processes.python(*tune_command(exp, out, '--backend', 'inprocess', '--resume'))
-    _, err = resumed.communicate(timeout=60)
+    _, err = resumed.communicate(timeout=patience(60))
     assert resumed.returncode == 0, err
     assert not list(run_dir.glob('*.pkl'))
     same_rows_as_inprocess(exp, run_dir, tmp_path)
@@ -299,7 +300,7 @@ def test_services_are_answered_during_an_episode_and_a_reset_then_is_refused(tmp
     p.node.create_subscription(Float64MultiArray, 'simulator/episode_result', results.append, RESULT_QOS)
     reset = p.node.create_client(Trigger, 'simulator/reset')
     get = {node: p.node.create_client(GetParameters, f'{node}/get_parameters') for node in ('simulator', 'controller')}
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + patience(60)
     while not (answer := p.call(reset, Trigger.Request())).success:  # refused until the controller is there
         assert time.monotonic() < deadline, answer.message
         time.sleep(0.2)
@@ -350,7 +351,7 @@ def test_an_empty_discovery_range_keeps_dds_on_loopback(tmp_path, processes):
     capture.start()
     try:
         tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/range'), env=env)
-        _, err = tune.communicate(timeout=120)
+        _, err = tune.communicate(timeout=patience(120))
     finally:
         done.set()
         capture.join()
@@ -385,7 +386,7 @@ def test_episodes_longer_than_the_episode_timeout_finish(tmp_path, processes):
     exp = experiment(tmp_path, 'slow', 10, simulator={'realtime_factor': 0.4},
                      optimiser={'population_size': 4, 'iterations': 2, 'episode_timeout': 1.0, 'max_retries': 1})
     tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/slow'))
-    _, err = tune.communicate(timeout=120)
+    _, err = tune.communicate(timeout=patience(120))
     assert tune.returncode == 0, err
     same_rows_as_inprocess(exp, tmp_path / 'out' / 'slow_nsbbo_seed10', tmp_path)
 
@@ -429,7 +430,7 @@ BAD_CASES = {
 def test_bad_input_is_one_line_and_exit_2_before_any_node_starts(tmp_path, case):
     exp, out, extra = _bad(tmp_path, case)
     run = subprocess.run([sys.executable, *tune_command(exp, out, *extra)], capture_output=True, text=True,
-                         timeout=60, env=dict(os.environ))
+                         timeout=patience(60), env=dict(os.environ))
     assert run.returncode == 2, run.stderr
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('dronetune: error:') and BAD_CASES[case] in lines[0], run.stderr
@@ -454,7 +455,7 @@ def test_a_killed_node_is_reported_as_killed(tmp_path, processes, layout, module
     wait_for(lambda: (tmp_path / 'out' / 'killed_nsbbo_seed12' / 'history.csv').exists(), 90, 'the first generation')
     victim = [pid for pid in leftovers(tmp_path) if module in Path(f'/proc/{pid}/cmdline').read_bytes()]
     os.kill(victim[0], signal.SIGKILL)
-    _, err = tune.communicate(timeout=60)
+    _, err = tune.communicate(timeout=patience(60))
     assert tune.returncode == 1
     assert f'{named} was killed by SIGKILL' in err, err
 
@@ -464,16 +465,16 @@ def test_a_killed_node_is_reported_as_killed(tmp_path, processes, layout, module
 def test_simulate_refuses_an_absurd_duration_and_stops_on_ctrl_c(tmp_path, processes):
     huge = write_params(tmp_path / 'huge.yaml', {'/**': {'duration': 1.0e7}})
     run = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'simulate', '--params-file', str(huge)],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=patience(60))
     assert run.returncode == 2 and 'duration' in run.stderr
     long = write_params(tmp_path / 'long.yaml', {'/**': {'duration': 3600.0, 'dt': 1.0e-4}})
     sim = processes.python('-m', 'dronetune_ros.cli', 'simulate', '--params-file', str(long))
     time.sleep(3.0)
     sim.send_signal(signal.SIGINT)
     start_wait = time.monotonic()
-    out, err = sim.communicate(timeout=60)
+    out, err = sim.communicate(timeout=patience(60))
     assert sim.returncode == 130 and 'interrupted' in err and 'cost' not in out
-    assert time.monotonic() - start_wait < 5.0
+    assert time.monotonic() - start_wait < patience(5.0)   # not the hour the episode would take
 
 
 def test_an_interrupt_during_the_final_writes_never_leaves_a_complete_summary(tmp_path, monkeypatch):
@@ -499,7 +500,7 @@ def test_stale_temporary_files_of_a_killed_run_are_cleaned_up(tmp_path, processe
     exp, out, run_dir = _stopped_inprocess_run(tmp_path, processes, 4, signal.SIGKILL)
     (run_dir / '.history.csv.x1y2.tmp').write_text('half a file')  # what a SIGKILL mid-write leaves
     resumed = processes.python(*tune_command(exp, out, '--backend', 'inprocess', '--resume'))
-    _, err = resumed.communicate(timeout=60)
+    _, err = resumed.communicate(timeout=patience(60))
     assert resumed.returncode == 0, err
     assert not list(run_dir.glob('.*.tmp'))
 
@@ -514,6 +515,6 @@ def test_overwrite_keeps_the_old_run_until_the_new_one_has_a_generation(tmp_path
     node = subprocess.run([sys.executable, '-m', 'dronetune_ros.nodes.optimiser', '--ros-args', '--params-file',
                            str(QUADROTOR), '--params-file', str(exp), '-p', f'output_dir:={out}', '-p', 'overwrite:=true',
                            '-p', 'startup_timeout:=1.0', '-p', 'run_id:=nsbbo_seed2', '-r', '__ns:=/nobody_here'],
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=patience(60))
     assert node.returncode == 1 and 'no /nobody_here/simulator/reset' in node.stderr, node.stderr
     assert {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()} == before

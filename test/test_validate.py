@@ -12,6 +12,7 @@ import yaml
 from dronetune_ros import cli
 from dronetune_ros.model import CONVENTIONAL_GAINS, rollout
 from dronetune_ros.results import atomic_write, gains_block, parameter_file
+from patience import patience
 
 SMALL_SET = {'/**': {'ros__parameters': {
     'rotor_model': True, 'rotor_speed_max': 877.7, 'rotor_speed_min': 100.0, 'max_distance': 100.0,
@@ -95,12 +96,12 @@ def test_validate_runs_as_its_own_process(files, tmp_path):
     env = {**os.environ, 'PYTHONPATH': str(Path(__file__).resolve().parents[1])}
     proc = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'validate', '--gains', str(pid),
                            '--scenarios', str(scenarios), '--json'], capture_output=True, text=True, env=env,
-                          timeout=300)
+                          timeout=patience(300))
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data['episodes'] == 6 and 0.0 <= data['success_rate'] <= 1.0
     simulate = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'simulate', '--gains', str(pid), '--json'],
-                              capture_output=True, text=True, env=env, timeout=300)
+                              capture_output=True, text=True, env=env, timeout=patience(300))
     assert simulate.returncode == 0 and json.loads(simulate.stdout)['diverged'] is False
 
 
