@@ -16,6 +16,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack
+from dronetune_ros.nodes.runtime import init
 from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
 
 #: Seconds between rounds (60 messages): about 12,000 messages/s. A tighter loop starves the process's
@@ -27,7 +28,7 @@ ROUND_PAUSE = 0.005
 def main() -> None:
     namespace, batch = sys.argv[1], int(sys.argv[2])
     topics = set((sys.argv[3] if len(sys.argv) > 3 else 'command,state,result').split(','))
-    rclpy.init()
+    init()   # SIGINT handled on this thread: rclpy's own handler crashed this process once at SIGINT
     node = Node('stranger', namespace=namespace)
 
     def publisher(kind: str, topic: str, qos):
@@ -56,9 +57,6 @@ def main() -> None:
             time.sleep(ROUND_PAUSE)
     except KeyboardInterrupt:
         pass
-    except Exception:
-        if rclpy.ok():
-            raise  # a failure, not SIGINT's shutdown racing a publish
     finally:
         print(f'rounds {rounds}', flush=True)
         node.destroy_node()

@@ -16,6 +16,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
@@ -24,7 +25,7 @@ from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds, load_f
 from .messages import front_layout, pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
-from .runtime import NamespaceGuard, Spinner, run_node
+from .runtime import NamespaceGuard, Spinner, run_node, stopping
 from .simulator import RESULT_QOS
 from .specs import OPTIMISER, check_optimiser, hint, optimiser_table, worker_namespaces
 
@@ -98,18 +99,13 @@ class OptimiserNode(Node):
         checkpoints = ', '.join(str(t.files.checkpoint) for t in tunings)
         try:
             outcomes = campaign.run(on_generation=lambda infos: self._on_generation(campaign, infos),
-                                    should_stop=lambda: not self.context.ok())
+                                    should_stop=lambda: stopping() or not self.context.ok())
         except EpisodeError as err:
             log.error(f'stopping at generation {self._generation(campaign)}: {err}. The checkpoint {checkpoints} '
                       f'holds the generations done; continue with {hint(rec["launcher"], "resume")}')
             self._publish_progress(campaign, 'failed', {}, level=DiagnosticStatus.ERROR, message=str(err))
             return 1
-        except KeyboardInterrupt:
-            outcomes = None
-        except Exception:
-            # SIGINT/SIGTERM shut the context down under a wait (ExternalShutdownException) or a publish.
-            if self.context.ok():
-                raise
+        except (KeyboardInterrupt, ExternalShutdownException):   # SIGINT/SIGTERM (runtime.Stop)
             outcomes = None
         if outcomes is None:
             log.info(f'interrupted at generation {self._generation(campaign)}: checkpoint {checkpoints}; '

@@ -54,7 +54,7 @@ from ..scenarios import ScenarioSet, flatten
 from ..scenarios.evaluate import SetResult, aggregate, check_aggregate
 from .messages import RESULT, random_id, result_fields, unpack
 from .processes import localhost_dds, lockstep_cpu, staggered, start_node, stop_all, worker_cpus
-from .runtime import UNTRUSTED, Spinner
+from .runtime import UNTRUSTED, Spinner, stopping
 from .simulator import RESULT_QOS
 from .specs import worker_namespaces
 
@@ -84,7 +84,7 @@ class _Waiting:
         self.lock = threading.Condition()
 
     def alive(self) -> None:
-        if not self.node.context.ok():
+        if stopping() or not self.node.context.ok():
             raise ExternalShutdownException()
 
     def until(self, predicate, timeout: float) -> bool:
@@ -463,10 +463,15 @@ class RosEvaluator:
             threads = [threading.Thread(target=work, args=(w,), daemon=True) for w in live]
             for thread in threads:
                 thread.start()
-            for thread in threads:
-                while thread.is_alive():
-                    thread.join(0.1)
-                    self.waiting.alive()
+            try:
+                for thread in threads:
+                    while thread.is_alive():
+                        thread.join(0.1)
+                        self.waiting.alive()
+            finally:   # a signal: no worker may touch its nodes once the main thread destroys them
+                stop.set()
+                for thread in threads:
+                    thread.join(10.0)   # each sees the stop within a wait of 0.1 s
         errors = [f for f in failures if isinstance(f, BaseException)]
         if errors:
             raise errors[0]

@@ -1,5 +1,5 @@
-"""What the three nodes share at run time: a fast wait on one subscription, the namespace guard,
-a background spinner, and ``main``.
+"""What the three nodes share at run time: signals handled on the main thread, a fast wait on one
+subscription, the namespace guard, a background spinner, and ``main``.
 
 The lockstep loop (design §5) is one DDS round trip per step; rclpy's executor rebuilds its wait
 set over every entity of the node on each ``spin_once``, which costs more than the round trip
@@ -10,6 +10,7 @@ every :data:`SERVICE_PERIOD` of wall time whatever the steps do.
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
 import threading
@@ -18,8 +19,9 @@ import time
 import numba
 import rclpy
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor, TimeoutException
+from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.signals import SignalHandlerGuardCondition
+from rclpy.signals import SignalHandlerOptions
 
 #: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); an
 #: idle turn costs about 0.2 ms, so this is about 1 % of the time for answers within about 20 ms.
@@ -36,6 +38,67 @@ GUARD_SECONDS = 3.0
 #: asking again until its startup_timeout, as it does while the simulator is busy or sees two
 #: controllers (one may be a killed one that DDS lists until its lease ends).
 UNTRUSTED = 'the lockstep cannot be trusted: '
+
+
+class Stop:
+    """SIGINT and SIGTERM stop this process on its main thread, which alone then tears ROS down.
+
+    rclpy's own handlers shut the context down from a thread of their own while the main thread may
+    be publishing, taking or destroying a node: nodes died of SIGSEGV or never exited at a signal
+    (docs/ros.md, "Signals"). Here the first signal raises KeyboardInterrupt in the main thread (later
+    ones are ignored, so clean-up runs to its end), and a thread of this class wakes the waits the
+    main thread may be in (:attr:`guard`, the executors of :meth:`watch`), so that it does so at once.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self, context):
+        self.signal, self.context = None, context
+        self.received = threading.Event()   # set on the first signal, for threads other than the main one
+        self.guard = GuardCondition(None, None, context)
+        self._executors = []
+        read, write = os.pipe()
+        os.set_blocking(write, False)
+        signal.set_wakeup_fd(write, warn_on_full_buffer=False)
+        for sig in self.SIGNALS:
+            signal.signal(sig, self._handle)
+        threading.Thread(target=self._wake, args=(read,), name='signals', daemon=True).start()
+
+    def watch(self, executor) -> None:
+        """Wake ``executor``'s waits at a signal too."""
+        self._executors.append(executor)
+
+    def _handle(self, signum, frame) -> None:
+        if self.signal is None:
+            self.signal = signum
+            raise KeyboardInterrupt
+
+    def _wake(self, fd: int) -> None:
+        while data := os.read(fd, 64):
+            if not any(sig in data for sig in self.SIGNALS):
+                continue
+            self.received.set()
+            for trigger in (self.guard.trigger, *(e.wake for e in self._executors)):
+                try:
+                    trigger()
+                except Exception:  # noqa: BLE001 - destroyed by the main thread's clean-up
+                    pass
+
+
+_STOP: Stop | None = None
+
+
+def init(args=None) -> Stop:
+    """``rclpy.init`` with SIGINT and SIGTERM handled by :class:`Stop` instead of rclpy's handlers."""
+    global _STOP
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    _STOP = Stop(rclpy.get_default_context())
+    return _STOP
+
+
+def stopping() -> bool:
+    """Whether this process received SIGINT or SIGTERM (for threads other than the main one)."""
+    return _STOP is not None and _STOP.received.is_set()
 
 
 def step_on(threads: int) -> None:
@@ -150,7 +213,7 @@ class SubscriptionWaiter:
         self._sub = subscription
         self._context = node.context
         self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)
-        self._sigint = SignalHandlerGuardCondition(node.context)
+        self._stop = _STOP.guard if _STOP is not None and _STOP.context is node.context else None
 
     def take(self, timeout: float):
         """The next message, or None after ``timeout`` s; ExternalShutdownException on shutdown.
@@ -165,7 +228,8 @@ class SubscriptionWaiter:
         ws = self._wait_set
         ws.clear_entities()
         ws.add_subscription(self._sub.handle)
-        ws.add_guard_condition(self._sigint.handle)
+        if self._stop is not None:
+            ws.add_guard_condition(self._stop.handle)
         ws.wait(max(0, int(timeout * 1e9)))
         if not self._context.ok():
             raise ExternalShutdownException()
@@ -173,7 +237,7 @@ class SubscriptionWaiter:
         return None if taken is None else taken[0]
 
     def destroy(self) -> None:
-        self._sigint.destroy()
+        self._wait_set = None
 
 
 def run_node(name: str, make_node, argv=None) -> int:
@@ -192,7 +256,7 @@ def run_node(name: str, make_node, argv=None) -> int:
         print(help_text(name))
         return 0
     try:
-        rclpy.init(args=args)
+        stop = init(args)
     except _rclpy.RCLError as err:
         print(f'{name}: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
@@ -201,6 +265,7 @@ def run_node(name: str, make_node, argv=None) -> int:
     try:
         built = make_node(args)
         executor = SingleThreadedExecutor()
+        stop.watch(executor)
         for node in getattr(built, 'nodes', (built,)):
             executor.add_node(node)
         status = built.run(executor)
@@ -209,15 +274,9 @@ def run_node(name: str, make_node, argv=None) -> int:
         status = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:
-        if rclpy.ok():
-            raise
-        # A take or publish raced the shutdown of a SIGINT/SIGTERM: that is a clean exit too.
     finally:
-        # A terminal's Ctrl-C reaches a launched node twice (from the terminal and from launch): once
-        # stopping, a second SIGINT or SIGTERM must not cut the clean-up (or the interpreter's exit) short.
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.SIG_IGN)
+        # A terminal's Ctrl-C reaches a launched node twice (from the terminal and from launch): Stop
+        # ignores the second, so it cannot cut the clean-up (or the interpreter's exit) short.
         for node in getattr(built, 'nodes', (built,)) if built is not None else ():
             node.destroy_node()
         rclpy.try_shutdown()
