@@ -50,6 +50,19 @@ def test_params_file_changes_the_plant(tmp_path, capsys):
     assert json.loads(out)['cost'] != pytest.approx(json.loads(run(capsys, '--json')[1])['cost'])
 
 
+def test_a_block_the_nodes_accept_is_accepted_here_too(tmp_path, capsys):
+    """The ROS parameters every node takes (one list: model.params.ROS_STANDARD_KEYS) stand in ``/**``."""
+    from dronetune_ros.model.params import ROS_STANDARD_KEYS
+    from dronetune_ros.nodes.specs import SIMULATOR, check_block
+    path = tmp_path / 'standard.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    use_sim_time: false\n    start_type_description_service: true\n'
+                    '    qos_overrides./parameter_events.publisher.depth: 10\n')
+    code, out, err = run(capsys, '--json', '--params-file', str(path))
+    assert (code, err) == (0, '')
+    assert json.loads(out)['cost'] == json.loads(run(capsys, '--json')[1])['cost']
+    check_block('simulator', {k: True for k in ROS_STANDARD_KEYS}, SIMULATOR)
+
+
 @pytest.mark.parametrize('argv,fragment', [
     (['--gains', '1,2,3'], 'needs 8 comma-separated values'),
     (['--gains', '6,1.75,6,1.75,6,1.75,1.5,fast'], "kd_z is not a number: 'fast'"),

@@ -28,8 +28,9 @@ GAIN_UPPER = np.array([20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0])
 
 #: How the controller's torques act on the body (``QuadrotorParams.torque_input``).
 TORQUE_INPUTS = ('euler', 'body')
-#: ROS parameters that may stand in a ``/**`` block without being ours.
-_ROS_STANDARD_KEYS = frozenset({'use_sim_time'})
+#: ROS parameters every node takes without declaring them itself (rclpy's), so they may stand in a
+#: ``/**`` block; with them, any ``qos_overrides.`` key (rclpy's QoS overrides).
+ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
 #: Longest episode a scenario may ask for, and most control steps (a sane bound on a run's work).
 MAX_DURATION = 3600.0
 MAX_STEPS = 100_000_000
@@ -198,6 +199,11 @@ PHYSICAL_KEYS = tuple(f.name for f in fields(QuadrotorParams))
 SCENARIO_KEYS = tuple(f.name for f in fields(Scenario))
 
 
+def is_ros_standard(key: str) -> bool:
+    """Whether ``key`` is a parameter of ROS's own, not ours (:data:`ROS_STANDARD_KEYS`, QoS overrides)."""
+    return key in ROS_STANDARD_KEYS or key.startswith('qos_overrides.')
+
+
 def split_config(mapping: dict, source: str = 'parameters') -> tuple[QuadrotorParams, Scenario]:
     """Build (params, scenario) from a flat mapping of known keys; unknown keys are an error."""
     if not isinstance(mapping, dict):
@@ -208,7 +214,7 @@ def split_config(mapping: dict, source: str = 'parameters') -> tuple[QuadrotorPa
             physical[key] = value
         elif key in SCENARIO_KEYS:
             scenario[key] = value
-        elif key not in _ROS_STANDARD_KEYS:
+        elif not is_ros_standard(key):
             raise ValueError(f'{source}: unknown parameter {key!r}')
     try:
         return QuadrotorParams(**physical), Scenario(**scenario)

@@ -13,10 +13,10 @@ from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.parameter import Parameter
 
 from ..model import QuadrotorParams, Scenario, split_config
-from ..model.params import RclLoader
+from ..model.params import RclLoader, is_ros_standard
 from ..results import ros_value
 from ..scenarios import ScenarioSet, nest
-from .specs import MODEL, SCENARIO_PREFIX, STANDARD_KEYS, TYPE_NAMES, Spec
+from .specs import MODEL, SCENARIO_PREFIX, TYPE_NAMES, Spec
 
 #: ``--ros-args`` options that take a value (the value is not an argument of its own).
 _WITH_VALUE = {'-r', '--remap', '--params-file', '-e', '--enclave', '--log-level', '--log-config-file',
@@ -124,8 +124,7 @@ def reject_unknown(node, partner_keys=()) -> None:
     """Raise ValueError naming the first parameter given to ``node`` that it does not declare (nor a
     node sharing its process, whose ``-p`` values reach it too, declares: ``partner_keys``)."""
     unknown = sorted(k for k in node._parameter_overrides
-                     if not node.has_parameter(k) and k not in STANDARD_KEYS and k not in partner_keys
-                     and not k.startswith('qos_overrides.'))
+                     if not node.has_parameter(k) and not is_ros_standard(k) and k not in partner_keys)
     if unknown:
         raise ValueError(f'unknown parameter {unknown[0]!r} for node {node.get_name()} '
                          f'(known: {", ".join(sorted(node._parameters))})')

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
-from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS, split_config
+from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS, is_ros_standard, split_config
 from ..results import ros_value
 from ..scenarios import ScenarioSet
 from ..run import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
@@ -195,9 +195,6 @@ def check_optimiser(values: dict) -> None:
     if values.get('launcher', 'ros2 run') not in LAUNCHERS:
         raise ValueError(f"parameter 'launcher' must be one of {', '.join(LAUNCHERS)}, got {values['launcher']!r}")
 
-#: Parameters every node may be given without declaring them itself.
-STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
-
 TYPE_NAMES = {float: 'a double (write 1.0, not 1)', int: 'an integer', bool: 'true or false',
               str: 'a string', list: 'a list of doubles (write 1.0, not 1)'}
 
@@ -317,7 +314,7 @@ def check_block(node: str, values: dict, own: dict, check=None) -> None:
         check_plant(values)
         groups = names()
     for key, value in values.items():
-        if key in STANDARD_KEYS or key.startswith('qos_overrides.') or key == 'scenarios':
+        if is_ros_standard(key) or key == 'scenarios':
             continue
         if key.split('.', 1)[0] in groups:   # plant options: the running plant's are checked, others' unused
             continue
