@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import yaml
 from rcl_interfaces.srv import GetParameters
+from patience import patience
 from support import QUADROTOR, objectives, start, write_params
 
 from dronetune_ros.model import GAIN_NAMES, KI_NAMES, read_param_file
@@ -71,3 +72,20 @@ def test_validate_through_the_nodes_prints_the_inprocess_figures(tmp_path):
         runs[backend] = json.loads(run.stdout)
     assert runs['ros'] == runs['inprocess']
     assert [r['episodes'] for r in runs['ros']['results']] == [12, 12]
+
+
+def test_a_pid_tuning_without_bounds_or_seeds_runs_on_their_12_gain_defaults(tmp_path):
+    """``tune_integral: true`` alone: the bounds and initial gains default to the 12 of a PID tuning in the
+    node as in the command's pre-flight (the node once refused it: 8 defaults for 12 gains)."""
+    from dronetune_ros.optim.drone import conventional, default_bounds
+    exp = write_params(tmp_path / 'pid.yaml', {
+        '/**': {'duration': 2.0},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 4, 'iterations': 2, 'tune_integral': True,
+                          'run_id': 'pid'}})
+    run = tune(tmp_path, exp, tmp_path / 'out', '--backend', 'inprocess')
+    assert run.returncode == 0, run.stderr
+    values = read_param_file(tmp_path / 'out' / 'pid' / 'parameters.yaml')['/**/optimiser']
+    lower, upper = default_bounds(True)
+    assert (values['lower_bounds'], values['upper_bounds']) == (list(lower), list(upper))
+    assert values['initial_gains'] == list(conventional(True))
+    assert set(read_param_file(tmp_path / 'out' / 'pid' / 'best_gains.yaml')['/**/controller']) >= set(KI_NAMES)

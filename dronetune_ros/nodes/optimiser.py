@@ -37,8 +37,11 @@ class OptimiserNode(Node):
         prefer_command_line(self, argv)
         self.params, self.scenario, self.scenario_set = declare_model(self)
         algorithm = declare(self, 'algorithm', OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description)
-        table = optimiser_table(algorithm)
-        record = {'algorithm': algorithm, **declare_table(self, {k: v for k, v in table.items() if k != 'algorithm'})}
+        tune_integral = declare(self, 'tune_integral', OPTIMISER['tune_integral'].default,
+                                OPTIMISER['tune_integral'].description)
+        table = optimiser_table(algorithm, tune_integral is True)   # the search box's defaults follow it
+        record = {'algorithm': algorithm, 'tune_integral': tune_integral,
+                  **declare_table(self, {k: v for k, v in table.items() if k not in ('algorithm', 'tune_integral')})}
         reject_unknown(self)
         check_optimiser(record)
         self.record = record

@@ -28,6 +28,7 @@ class Spec:
 
 
 _ORDER = 'GAIN_NAMES order: ' + ' '.join(GAIN_NAMES)
+_PID_ORDER = _ORDER + ' then ' + ' '.join(KI_NAMES)
 _GAIN_RULE = '1 value (all drones) or batch_size values (one per drone), each finite and >= 0'
 
 MODEL_DESCRIPTIONS = {
@@ -170,10 +171,12 @@ def _rule(param) -> str:
     return '; '.join(parts)
 
 
-def optimiser_table(algorithm: str) -> dict:
+def optimiser_table(algorithm: str, tune_integral: bool = False) -> dict:
     """The optimiser's parameters when it runs ``algorithm``: the algorithm's own (its aggregation
-    weights are the model's ``weights``), then the node's. ValueError for an unknown algorithm."""
+    weights are the model's ``weights``), then the node's, whose search box and initial gains default
+    to the 12 of a PID tuning with ``tune_integral``. ValueError for an unknown algorithm."""
     from ..optim import ALGORITHMS
+    from ..optim.drone import conventional, default_bounds
     if algorithm not in ALGORITHMS:
         raise ValueError(f"parameter 'algorithm' must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
     table = {'algorithm': Spec(OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description,
@@ -181,6 +184,11 @@ def optimiser_table(algorithm: str) -> dict:
     table.update({name: Spec(param.default, param.help, constraints=_rule(param))
                   for name, param in ALGORITHMS[algorithm].parameter_specs().items() if name != 'weights'})
     table.update({name: spec for name, spec in OPTIMISER.items() if name != 'algorithm'})
+    if tune_integral:
+        defaults = dict(zip(('lower_bounds', 'upper_bounds'), default_bounds(True)),
+                        initial_gains=conventional(True))
+        table.update({name: replace(table[name], default=list(value), description=table[name].description.replace(
+            _ORDER, _PID_ORDER).replace('8 values', '12 values')) for name, value in defaults.items()})
     return table
 
 
