@@ -15,7 +15,7 @@ from .run import Outcome, Tuning
 def _evaluation(s) -> tuple:
     """What the evaluation of a run's candidates depends on (the same for every run of a campaign)."""
     return (s.params, s.scenario, s.scenario_set.describe(), s.objective, s.aggregate, s.cvar_alpha, s.tune_integral,
-            s.integral_limit, s.integral_gate)
+            s.integral_limit, s.integral_gate, s.plant, s.plant_options)
 
 
 class Campaign:
@@ -28,7 +28,7 @@ class Campaign:
         for tuning in tunings[1:]:
             if _evaluation(tuning.settings) != first:
                 raise ValueError(f'run {tuning.settings.run_id} is evaluated otherwise than {tunings[0].settings.run_id} '
-                                 '(model, scenarios, objective, aggregation or anti-windup): a campaign evaluates all '
+                                 '(model, scenarios, objective, aggregation, anti-windup or plant): a campaign evaluates all '
                                  'its runs in one batch')
         ids = [t.settings.run_id for t in tunings]
         if len(set(ids)) != len(ids):

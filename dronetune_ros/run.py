@@ -66,7 +66,8 @@ class TuningSettings:
     it by ``aggregate`` (``cvar`` with ``cvar_alpha``). ``run_id`` defaults to
     ``<algorithm>_seed<seed>``, so that a stopped run resumes under the same name, behind the ROS
     ``namespace`` of the optimiser (``/w0`` gives ``w0_<algorithm>_seed<seed>``), so that tunings
-    side by side never share a directory.
+    side by side never share a directory. ``plant`` and ``plant_options`` name the physics the episodes
+    fly (the simulator's: the model by default); the conventional gains' reference is flown on it too.
     """
 
     algorithm: str = 'aggregate_bbo'
@@ -88,6 +89,8 @@ class TuningSettings:
     integral_gate: tuple = DEFAULT_INTEGRAL_GATE
     scenarios: dict = field(default_factory=dict)
     namespace: str = '/'
+    plant: str = 'model'
+    plant_options: dict = field(default_factory=dict)
     scenario_set: ScenarioSet = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -203,6 +206,9 @@ class TuningSettings:
         out = {k: v for k, v in self.parameters().items() if k not in RUN_KEYS or k in keep}
         out.update(model_block(self.params, self.scenario))
         out.update(self.scenario_set.describe())
+        if self.plant != 'model':   # so that a run on the model keeps the fingerprint it always had
+            out.update({'plant': self.plant, **{f'{self.plant}.{k}': ros_value(v) for k, v in
+                                                sorted(self.plant_options.items())}})
         return out
 
 
@@ -237,7 +243,8 @@ class Tuning:
                                           tune_integral=s.tune_integral, scenarios=s.scenario_set,
                                           objective=s.objective, aggregate=s.aggregate, cvar_alpha=s.cvar_alpha,
                                           integral_limit=s.integral_limit if s.tune_integral else None,
-                                          integral_gate=s.integral_gate if s.tune_integral else None)
+                                          integral_gate=s.integral_gate if s.tune_integral else None,
+                                          plant=s.plant, plant_options=s.plant_options)
         self.evaluator = self.problem.evaluator
         self.weights = np.array(s.scenario.weights)
         self.seconds = {'run': 0.0, 'evaluation': 0.0}

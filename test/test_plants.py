@@ -298,6 +298,13 @@ def test_a_tuning_through_a_rotorpy_simulator_node_scores_as_the_plant_in_proces
     # ... and not the model's numbers: the plant really is RotorPy
     assert np.abs(objectives(got) / rollout(np.array([r.gains for r in rows]), params, scenario).objectives - 1).max() > 0.01
     assert 'plant rotorpy: 8 candidates x 1 scenarios' in (tmp_path / 'out' / 'logs' / 'rotorpy' / 'pair.log').read_text()
+    # the conventional reference (hypervolume, "conventional" figures) is flown on RotorPy too, not on the model
+    summary = json.loads((got / 'summary.json').read_text())
+    reference = plant_rollout('rotorpy', CONVENTIONAL_GAINS, ScenarioArrays.nominal(params, scenario), options=options)
+    assert list(summary['reference_point'].values()) == list(reference.objectives[0])
+    assert summary['reference_cost'] == pytest.approx(float(reference.cost[0]), rel=1e-12)
+    assert f'(conventional {summary["reference_cost"]:.6g})' in run.stdout
+    assert rollout(CONVENTIONAL_GAINS, params, scenario).cost[0] != pytest.approx(summary['reference_cost'], rel=1e-3)
 
 
 def test_a_simulator_node_refuses_an_unknown_plant_or_option_naming_it(tmp_path, processes):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -82,19 +83,22 @@ class OptimiserNode(Node):
                                      objective=s.objective, aggregate=s.aggregate, cvar_alpha=s.cvar_alpha,
                                      integral_limit=s.integral_limit if s.tune_integral else None,
                                      integral_gate=s.integral_gate if s.tune_integral else None)
-        try:
-            tunings = [Tuning(s, evaluator, rec['resume'], rec['overwrite'], record={**rec, 'seed': s.seed})
-                       for s in self.settings]
-        except RunDirectoryError as err:
-            keys = ('resume', 'overwrite') if 'already holds' in str(err) else ()
-            raise ValueError(f'{err}' + (f': run {hint(rec["launcher"], *keys)}' if keys else '')) from None
-        campaign = Campaign(tunings)
+        settings = self.settings
         if evaluator is not None:
             try:
                 evaluator.connect(self.params, self.scenario, scenario_set=self.scenario_set)
             except EpisodeError as err:
                 log.error(str(err))
                 return 1
+            # the run flies the simulator's plant: its fingerprint and the conventional reference say so
+            settings = [replace(s, plant=evaluator.plant, plant_options=evaluator.plant_options) for s in settings]
+        try:
+            tunings = [Tuning(s, evaluator, rec['resume'], rec['overwrite'], record={**rec, 'seed': s.seed})
+                       for s in settings]
+        except RunDirectoryError as err:
+            keys = ('resume', 'overwrite') if 'already holds' in str(err) else ()
+            raise ValueError(f'{err}' + (f': run {hint(rec["launcher"], *keys)}' if keys else '')) from None
+        campaign = Campaign(tunings)
         for t in tunings:
             log.info(f'{"resuming" if t.resumed else "starting"} {t.settings.algorithm} at generation {t.generation} '
                      f'of {t.settings.budget[0]} ({rec["backend"]} backend); results in {t.files.dir}')

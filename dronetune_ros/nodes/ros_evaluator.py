@@ -159,6 +159,7 @@ class Worker:
         self._results = node.create_subscription(Float64MultiArray, prefix + 'simulator/episode_result',
                                                  self._on_result, RESULT_QOS)
         self.batch_size = self.simulator_id = self.controller_id = self._model = self.plant = None
+        self.plant_options = {}
         self.episodes = self.failed_attempts = self.failures_in_a_row = 0
         self.lockstep_seconds = 0.0
 
@@ -174,6 +175,7 @@ class Worker:
         self._model = model
         sim, ctrl = self._checked('simulator', deadline, ('plant',)), self._checked('controller', deadline)
         self.plant = sim['plant']
+        self.plant_options = self._plant_options(deadline)
         for node, client in self._list.items():
             names = set(self.waiting.call(client, ListParameters.Request(prefixes=['scenarios']), deadline,
                                           f'{node} parameters').result.names)
@@ -206,6 +208,20 @@ class Worker:
                 raise ValueError(f'the {node} node has {key} = {values[key]!r}, the optimiser {value!r}: '
                                  'give all nodes the same /** block')
         return values
+
+    def _plant_options(self, deadline: float) -> dict:
+        """The simulator's plant options (its ``<plant>.<option>`` parameters), checked as the node checks them."""
+        from ..plants import check_options, options_table
+        table = options_table(self.plant)
+        names = [f'{self.plant}.{name}' for name in table]
+        if not names:
+            return {}
+        reply = self.waiting.call(self._get['simulator'], GetParameters.Request(names=names), deadline,
+                                  'simulator plant options')
+        if len(reply.values) != len(names):
+            raise EpisodeError(f'the simulator node answered {len(reply.values)} of {len(names)} plant options')
+        given = {n: ros_value(parameter_value_to_python(v)) for n, v in zip(table, reply.values)}
+        return check_options(self.plant, table, given)
 
     def _replaced(self, node: str, seen: float) -> bool:
         """Whether the node now answering as ``node`` is the one with id ``seen`` and passes the checks
@@ -369,6 +385,7 @@ class RosEvaluator:
         self._by_status = {w.status_name: w for w in self.workers}
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_status, 10)
         self.batch_size = self.steps = self.scenario_set = self.plant = None
+        self.plant_options = {}
 
     def connect(self, params: QuadrotorParams, scenario: Scenario, check=None,
                 scenario_set: ScenarioSet | None = None) -> None:
@@ -381,10 +398,11 @@ class RosEvaluator:
         sizes = {w.name: w.batch_size for w in self.workers}
         if len(set(sizes.values())) != 1:
             raise ValueError(f'the workers have different batch sizes: {sizes}')
-        plants = {w.name: w.plant for w in self.workers}
-        if len(set(plants.values())) != 1:
+        plants = {w.name: (w.plant, w.plant_options) for w in self.workers}
+        if any(p != plants[self.workers[0].name] for p in plants.values()):
             raise ValueError(f'the workers fly different plants: {plants}')
         self.batch_size, self.steps, self.plant = self.workers[0].batch_size, scenario.steps, self.workers[0].plant
+        self.plant_options = self.workers[0].plant_options
 
     def __call__(self, X) -> np.ndarray:
         """Objectives [N, 4] of candidates X [N, 8 or 12] (PD gains, then the integral gains)."""

@@ -5,6 +5,8 @@ candidate flies every scenario and each axis's objective is aggregated over them
 """
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
@@ -43,11 +45,13 @@ class InProcessEvaluator:
     every candidate flies every scenario of ``scenarios`` (default: the nominal scenario of
     ``params`` and ``scenario``), and its ``objective`` per axis is aggregated over them.
     ``integral_limit`` and ``integral_gate`` are the law's anti-windup (see ``model.rollout``).
+    ``plant`` (with its ``plant_options``) flies the episodes: the model, or another plant in process.
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None, *,
                  scenarios: ScenarioSet | None = None, objective: str = 'iae', aggregate: str = 'mean',
-                 cvar_alpha: float = 0.25, integral_limit=None, integral_gate=None):
+                 cvar_alpha: float = 0.25, integral_limit=None, integral_gate=None, plant: str = 'model',
+                 plant_options: dict | None = None):
         if objective not in KINDS:
             raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {objective!r}')
         check_aggregate(aggregate, cvar_alpha)
@@ -55,7 +59,12 @@ class InProcessEvaluator:
         self.params, self.scenario = self.scenario_set.params, self.scenario_set.base
         self.objective, self.aggregate, self.cvar_alpha = objective, aggregate, cvar_alpha
         self.integral_limit, self.integral_gate = integral_limit, integral_gate
-        self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,))
+        if plant == 'model':
+            self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,))
+        else:
+            from ..plants import plant_rollout
+            self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,),
+                                            rollout=partial(plant_rollout, plant, options=plant_options))
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
@@ -73,8 +82,8 @@ class DroneTuningProblem(Problem):
     ``tune_integral`` the variables are the 8 PD gains and the 4 integral gains. Bounds default
     to the paper's (and KI_LOWER/KI_UPPER). ``reference_point`` is the objective vector of the
     conventional gains, so hypervolume measures how much of "better than hand-tuned" a front
-    covers; it is a property of the model, so it is always computed in process (a remote
-    evaluator gives the same numbers and need not spend an episode on it).
+    covers; it is computed in process on the plant the run flies (``plant``, ``plant_options``: a
+    remote evaluator over that plant gives the same numbers and need not spend an episode on it).
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None,
