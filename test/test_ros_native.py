@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import yaml
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
@@ -21,7 +22,7 @@ from visualization_msgs.msg import MarkerArray
 
 from dronetune_ros.model import GAIN_NAMES, KI_NAMES, read_param_file, rollout
 from dronetune_ros.nodes.messages import STATE, quaternions, unpack
-from dronetune_ros.nodes.recording import TOPICS
+from dronetune_ros.nodes.recording import TOPICS, WHAT
 from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, SAMPLE_QOS
 from dronetune_ros.results import read_csv
 
@@ -139,6 +140,23 @@ def test_record_writes_a_rosbag2_bag_of_each_generations_best_episode(tmp_path):
                 break
         else:
             pytest.fail('the state of generation 1, step 10 is missing')
+    assert 'the episode the run flew' in yaml.safe_load((bag / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']['custom_data'][WHAT]
+
+
+def test_a_recording_of_a_robust_run_says_it_is_a_replay_in_the_base_scenario(tmp_path):
+    """With a scenario set the bag cannot hold the episodes the run flew: its metadata and the log say so."""
+    from dronetune_ros.cli import main
+    exp = write_params(tmp_path / 'rec.yaml', {
+        '/**': {'duration': 0.5, 'scenarios': {'n_scenarios': 3, 'seed': 2, 'mass': [0.9, 1.1]}},
+        '/**/optimiser': {'algorithm': 'aggregate_bbo', 'population_size': 4, 'iterations': 2, 'seed': 4}})
+    out = tmp_path / 'out'
+    assert main(['tune', '--backend', 'inprocess', '--params-file', str(exp), '--out', str(out), '--record']) == 0
+    meta = yaml.safe_load((out / 'aggregate_bbo_seed4' / 'episodes' / 'metadata.yaml').read_text())
+    what = meta['rosbag2_bagfile_information']['custom_data'][WHAT]
+    assert 'flown again on the model in the base scenario, not the episodes the run flew (3 scenarios' in what
+    log = (out / 'logs' / 'root' / 'optimiser.log').read_text()
+    assert 'WARN' in log and 'not the episodes the run flew' in log, log
 
 
 @pytest.mark.parametrize('node', ['simulator', 'controller', 'optimiser'])

@@ -142,13 +142,16 @@ class OptimiserNode(Node):
 
     def _record(self, tuning: Tuning) -> None:
         """The bag of each generation's best episode, ``<run_dir>/episodes`` (``record: true``)."""
-        from .recording import best_of_generations, write_bag
+        from .recording import best_of_generations, what_is_recorded, write_bag
         result, s = tuning.algorithm.result(), tuning.settings
         sizes = np.diff([0] + [h['evaluations'] for h in result.history])
         gains = best_of_generations(result.X_evaluated, result.F_evaluated, sizes, s.scenario.weights)
         windup = (s.integral_limit, s.integral_gate) if s.tune_integral else (None, None)
-        path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace(), *windup)
-        self.get_logger().info(f'recorded the best episode of each of {len(gains)} generations in {path}')
+        exact, what = what_is_recorded(s.plant, s.scenario_set)
+        path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace(), *windup,
+                         what=what)
+        log = self.get_logger().info if exact else self.get_logger().warning
+        log(f'recorded in {path} {what} ({len(gains)} generations)')
 
     def _on_generation(self, campaign: Campaign, entries: list) -> None:
         keys = ('best_cost', 'mean_cost', 'front_size', 'hypervolume')

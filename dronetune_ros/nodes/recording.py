@@ -2,12 +2,15 @@
 and PlotJuggler.
 
 For every generation, the candidate with the lowest weighted cost is simulated again in process
-(``model.rollout`` with traces: the episode the ROS path ran, bit for bit) and its steps are written
+(``model.rollout`` with traces) and its steps are written
 as the live system publishes them: ``simulator/state`` and ``controller/command`` (one-drone
 batches behind headers ``[generation, step]`` and ``[generation, step, 0, 0]``; the state is the
 true state with the setpoints, in the base scenario of the run), ``simulator/odom``,
 ``simulator/poses`` and ``clock``, stamped in simulated time, the generations one after another.
 Messages are rclpy's own, serialised by rclpy; the bag is written by the ``rosbags`` library.
+For a run on the model in its base scenario alone that is the episode the ROS path ran, bit for bit;
+for a scenario set or another plant it is not, and the bag's metadata (``custom_data``, key
+:data:`WHAT`) and the optimiser's log say so (:func:`what_is_recorded`).
 """
 from __future__ import annotations
 
@@ -31,6 +34,20 @@ TOPICS = {'state': ('simulator/state', 'std_msgs/msg/Float64MultiArray'),
           'clock': ('clock', 'rosgraph_msgs/msg/Clock')}
 
 
+#: The key of the bag's ``custom_data`` that says what its episodes are.
+WHAT = 'dronetune_ros.episodes'
+
+
+def what_is_recorded(plant: str, scenario_set) -> tuple[bool, str]:
+    """(whether the bag holds the episodes the run flew, the sentence that says what it holds)."""
+    scenarios = len(scenario_set)
+    if plant == 'model' and scenario_set.is_nominal:
+        return True, "each generation's best candidate: the episode the run flew"
+    flew = f'{scenarios} scenario{"s" if scenarios > 1 else ""} on plant {plant}'
+    return False, (f"each generation's best candidate flown again on the model in the base scenario, not the "
+                   f'episodes the run flew ({flew})')
+
+
 def best_of_generations(X: np.ndarray, F: np.ndarray, sizes, weights) -> np.ndarray:
     """The gains [G, 8] of each generation's lowest weighted cost."""
     bounds = np.cumsum([0, *sizes])
@@ -39,9 +56,9 @@ def best_of_generations(X: np.ndarray, F: np.ndarray, sizes, weights) -> np.ndar
 
 
 def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = '/', integral_limit=None,
-              integral_gate=None) -> Path:
+              integral_gate=None, what: str = '') -> Path:
     """Write the episodes of ``gains`` [G, 8 or 12] (one per generation; PD, then the integral gains with
-    their anti-windup) as a bag directory at ``path``.
+    their anti-windup) as a bag directory at ``path``, with ``what`` they are in its metadata.
 
     The bag is written beside ``path`` and renamed into place when complete; an older bag there is replaced.
     """
@@ -63,6 +80,8 @@ def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = 
     odom.header.frame_id = poses.header.frame_id = 'odom'
     writer = Writer(partial, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)  # zstd chunks, as ros2 bag's presets
+    if what:
+        writer.set_custom_data(WHAT, what)
     with writer:
         connections = {key: writer.add_connection(prefix + topic, kind, typestore=store)
                        for key, (topic, kind) in TOPICS.items()}
@@ -91,4 +110,4 @@ def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = 
     return path
 
 
-__all__ = ['TOPICS', 'best_of_generations', 'write_bag']
+__all__ = ['TOPICS', 'WHAT', 'best_of_generations', 'what_is_recorded', 'write_bag']
