@@ -20,7 +20,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <!-- From PyPI through setup.py (no rosdep keys): numba, moocore, pymoo (>= 0.6.2), cmaes, rosbags, control. -->
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- No rosdep keys: the PyPI packages of requirements.txt (python3 -m pip install -r requirements.txt). -->
 
   <test_depend>python3-pytest</test_depend>
 

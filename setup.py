@@ -1,9 +1,13 @@
 """ament_python package definition for dronetune_ros."""
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 PACKAGE = 'dronetune_ros'
+#: What rosdep cannot install (requirements.txt, the workspace user's `pip install -r`).
+PYPI = [line.strip() for line in (Path(__file__).parent / 'requirements.txt').read_text().splitlines()
+        if line.strip() and not line.startswith('#')]
 
 setup(
     name=PACKAGE,
@@ -11,14 +15,13 @@ setup(
     packages=find_packages(exclude=['test', 'test.*']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
-        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE, ['package.xml', 'requirements.txt']),
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('share/' + PACKAGE + '/launch', glob('launch/*')),
     ],
     python_requires='>=3.10',
-    # pymoo (>= 0.6.2: seeded Generators throughout) and cmaes are registry algorithms' run-time needs.
-    install_requires=['numpy', 'scipy', 'pyyaml', 'numba', 'moocore', 'matplotlib', 'rosbags', 'control', 'pymoo>=0.6.2',
-                      'cmaes'],
+    # The rosdep keys of package.xml, then requirements.txt (pymoo >= 0.6.2: seeded Generators throughout).
+    install_requires=['numpy', 'scipy', 'pyyaml', 'matplotlib', *PYPI],
     extras_require={
         # The PyPI ROS 2 Jazzy wheels, for machines without a ROS install; a colcon build in a
         # real ROS workspace never pulls them.
