@@ -358,7 +358,9 @@ def rollout_kernel(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, dela
                    substeps, acc, status, metrics, trace_s, trace_u, trace_w):
     """Fused closed-loop episodes, in parallel over drones; drone i flies candidate i // per in scenario i % per."""
     for i in prange(acc.shape[0]):
-        _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+        # np.int64: the parfor lowers i as uint64 where typing saw int64, and _rollout_drone was compiled
+        # twice (19 s and 45 s of a first run's 70 s; 25 s with one compilation)
+        _rollout_drone(np.int64(i), per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                        substeps, acc, status, trace_s, trace_u, trace_w)
         objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
 
