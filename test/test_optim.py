@@ -1,8 +1,14 @@
 """Optimisers: interface, validation, determinism, checkpoint replay, and quality floors on real runs."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from dronetune_ros.metrics import hypervolume, igd_plus, nondominated
+from dronetune_ros.metrics import hypervolume, nondominated
 from dronetune_ros.optim import (ALGORITHMS, PARETO_ALGORITHMS, Problem, algorithm_parameters, make_algorithm,
                                  minimize)
 from dronetune_ros.optim.archive import Archive
@@ -10,12 +16,11 @@ from dronetune_ros.optim.bbo import emigration_rates, polynomial_mutation
 from dronetune_ros.optim.reference_directions import reference_directions, spread_directions
 from dronetune_ros.optim.repository import GridRepository
 from dronetune_ros.optim.survival import truncate
-from dronetune_ros.optim.test_problems import DTLZ1, DTLZ2, ZDT1, ZDT3, ZDT4, Sphere
+from dronetune_ros.optim.test_problems import DTLZ2, ZDT1, Sphere
+from floors import FLOORS
+from patience import patience
 
 SMALL = dict(population_size=12, iterations=6)
-# The documented options that lift the BBO family beyond the paper's operators (docs/algorithms.md).
-BBO_OPTIONS = dict(elites=100, mutation='gaussian', mutation_scale=0.1, mutation_probability=1 / 30,
-                   archive_size=100)
 
 
 def _problem_for(name):
@@ -189,12 +194,6 @@ def test_blend_one_and_no_mutation_copies_the_parents():
     assert np.array_equal(np.sort(algo.ask(), axis=0), np.sort(algo.X, axis=0))
 
 
-def test_sinusoidal_emigration_optimises_too():
-    result = minimize(Sphere(4), make_algorithm('aggregate_bbo', emigration='sinusoidal', mutation='gaussian',
-                                                mutation_probability=0.2, mutation_scale=0.02), seed=0)
-    assert result.cost < 0.05 < result.history[0]['best_cost']
-
-
 def test_test_problems_fronts():
     zdt, dtlz = ZDT1(), DTLZ2()
     X = np.random.default_rng(0).random((50, 12))
@@ -236,63 +235,7 @@ def test_vepso_needs_a_swarm_per_objective_and_splits_round_robin():
     assert algo.swarm.tolist() == [0, 1, 2, 0, 1, 2, 0]
 
 
-@pytest.mark.parametrize('name, floor, options', [
-    ('nsbbo', 0.80, BBO_OPTIONS),
-    ('nspso', 0.80, dict(repository_size=100)),
-    ('vebbo', 0.60, BBO_OPTIONS),
-    ('vepso', 0.60, dict(repository_size=100)),
-])
-def test_zdt1_quality_floor_at_10000_evaluations(name, floor, options):
-    problem = ZDT1()
-    result = minimize(problem, make_algorithm(name, population_size=100, iterations=100, **options), seed=1)
-    assert result.n_evals == 10_000
-    assert hypervolume(result.f, problem.reference_point) >= floor
-
-
-def test_pso_family_reaches_the_floor_with_the_papers_repository():
-    problem = ZDT1()
-    result = minimize(problem, make_algorithm('nspso', population_size=100, iterations=100), seed=1)
-    assert len(result.f) == 20 and hypervolume(result.f, 1.1) >= 0.80
-
-
-def test_zdt3_disconnected_front_is_found():
-    problem = ZDT3()
-    result = minimize(problem, make_algorithm('nsbbo', population_size=100, iterations=100, **BBO_OPTIONS), seed=1)
-    assert hypervolume(result.f, 1.1) >= 1.25
-
-
-@pytest.mark.parametrize('name, options', [
-    ('aggregate_bbo', dict(mutation='gaussian', mutation_probability=0.1, mutation_scale=0.02)),
-    ('aggregate_pso', {}),
-])
-def test_sphere_below_1e_3_within_10000_evaluations(name, options):
-    result = minimize(Sphere(10), make_algorithm(name, population_size=50, iterations=200, **options), seed=1)
-    assert result.n_evals == 10_000 and result.cost < 1e-3
-
-
-def test_papers_plain_bbo_operators_stall_on_the_sphere():
-    """Why the Gaussian option exists: copy migration and uniform redraws cannot refine."""
-    result = minimize(Sphere(10), make_algorithm('aggregate_bbo', population_size=50, iterations=200), seed=1)
-    assert result.cost > 1e-3
-
-
 # -- issue 12: the options beyond the paper, and the wrapped algorithms ----------------------------
-def _pymoo_hv(problem, F):
-    """Hypervolume in pymoo's convention: normalised by the true front's ideal and nadir, reference 1.1."""
-    return hypervolume((np.atleast_2d(F) - problem.ideal) / (problem.nadir - problem.ideal), 1.1)
-
-
-PLUS = dict(population_size=100, elites=100, archive_size=100, mutation_probability=0.1)
-
-
-def test_polynomial_mutation_refines_where_a_fixed_gaussian_step_cannot():
-    """ZDT4, 10,000 evaluations: one fixed 0.1 x range step neither explores nor refines enough."""
-    problem = ZDT4()
-    poly, gauss = (minimize(problem, make_algorithm('nsbbo', iterations=100, mutation=kind, **PLUS), seed=1)
-                   for kind in ('polynomial', 'gaussian'))
-    assert _pymoo_hv(problem, poly.f) >= 0.70 > 0.65 >= _pymoo_hv(problem, gauss.f)
-
-
 def test_polynomial_mutation_keeps_the_box_and_mixes_scales():
     rng = np.random.default_rng(0)
     Z = np.full((20000, 1), 0.9)
@@ -300,59 +243,6 @@ def test_polynomial_mutation_keeps_the_box_and_mixes_scales():
     steps = np.abs(out - Z)
     assert np.all((out >= 0) & (out <= 1))
     assert np.median(steps) < 0.05 < 0.25 < steps.max()      # mostly small, with a heavy tail
-
-
-@pytest.mark.parametrize('problem, iterations, floor, ceiling', [(DTLZ2(n_obj=5), 60, 1.17, 0.5),
-                                                                  (DTLZ1(), 250, 1.11, 1.09)])
-def test_reference_direction_survival_where_crowding_fails(problem, iterations, floor, ceiling):
-    """Beyond two objectives crowding distance loses convergence and spread (issue 12).
-
-    DTLZ2 (5 obj), 6,000 evaluations: with the lattice of 126 directions for 100 survivors this run
-    reached 1.154; with 100 spread directions (one niche per survivor) 1.198. DTLZ1 at 10,000
-    evaluations (the former floor 1.0) is bimodal by seed, a local front or not, whichever
-    directions: seeds 1-3 gave 1.063, 0.173, 1.102 with the lattice and 0.209, 0.723, 0.188 with
-    spread directions; at 25,000 both converge (lattice 1.1167, 1.1039, 1.1115; spread 1.1164,
-    1.1172, 1.1169) and crowding stays behind (1.0806, 1.0419, 1.0678).
-    """
-    niching, crowding = (minimize(problem, make_algorithm('nsbbo', iterations=iterations, mutation='polynomial',
-                                                          survival=s, truncation=t, **PLUS), seed=1)
-                         for s, t in (('reference_directions', 'auto'), ('crowding', 'crowding')))
-    assert _pymoo_hv(problem, niching.f) >= floor > ceiling > _pymoo_hv(problem, crowding.f)
-
-
-def test_differential_step_refines_where_copy_migration_stalls():
-    """Copied features and polynomial steps of ~1/20 of the range leave g above its optimum (issue 12).
-
-    The differential step scales with the islands' spread, so it keeps refining as they converge.
-    Seeds 1-3 at 15,000 evaluations: ZDT4's median hypervolume 0.868 against 0.797 without it;
-    DTLZ1's front at a median g of 6e-5 to 3e-4 against 3e-3 to 0.09.
-    """
-    def runs(problem, p):
-        return [minimize(problem, make_algorithm('nsbbo', iterations=150, mutation='polynomial', survival='auto',
-                                                 truncation='auto', differential_probability=p, **PLUS), seed=seed)
-                for seed in (1, 2, 3)]
-    zdt4 = ZDT4()
-    with_step, without = (np.median([_pymoo_hv(zdt4, r.f) for r in runs(zdt4, p)]) for p in (0.3, 0.0))
-    assert with_step >= 0.865 > 0.85 > without
-    g = {p: [np.median(2 * r.f.sum(axis=1) - 1) for r in runs(DTLZ1(), p)] for p in (0.3, 0.0)}   # sum f = (1 + g)/2
-    assert max(g[0.3]) < 1e-3 < 2e-3 < min(g[0.0])
-
-
-def test_benchmark_options_take_the_differential_step_on_zdt4_and_dtlz1():
-    """NSBBO's bench_options take DE/BBO's step on a tenth of the immigrating features (issue 12).
-
-    Seeds 1-3, 15,000 evaluations: ZDT4 0.859, 0.868, 0.864 against 0.836, 0.797, 0.782 without
-    the step; DTLZ1 1.119, 1.117, 1.121 against 0.991, 1.088, 1.110. At the benchmark's 25,000 it is
-    what lifts NSBBO above NSGA-II on ZDT4 and SMS-EMOA on DTLZ1 (docs/algorithms.md).
-    """
-    from dronetune_ros.bench.moo import bench_options
-    def median_hv(problem, options):
-        return np.median([_pymoo_hv(problem, minimize(problem, make_algorithm(
-            'nsbbo', population_size=100, iterations=150, **options), seed=seed).f) for seed in (1, 2, 3)])
-    for problem, floor, ceiling in ((ZDT4(), 0.86, 0.83), (DTLZ1(), 1.115, 1.10)):
-        options = bench_options('nsbbo', problem.n_var, 100)
-        with_step, without = median_hv(problem, options), median_hv(problem, dict(options, differential_probability=0.0))
-        assert with_step >= floor > ceiling > without
 
 
 def test_truncations_keep_what_they_promise():
@@ -370,25 +260,6 @@ def test_truncations_keep_what_they_promise():
     assert np.array_equal(truncate(G, 15, 'auto'), truncate(G, 15, 'hypervolume'))
     H = DTLZ2(n_obj=5).pareto_front()
     assert np.array_equal(truncate(H, 30, 'auto'), truncate(H, 30, 'reference_directions'))
-
-
-def test_smpso_scheme_keeps_the_pso_repository_from_collapsing():
-    """ZDT4: the paper's grid repository shrinks to a few points and stalls far from the front."""
-    problem = ZDT4()
-    paper = minimize(problem, make_algorithm('nspso', population_size=100, iterations=100, repository_size=100),
-                     seed=1)
-    smpso = minimize(problem, make_algorithm('nspso', population_size=100, iterations=100, repository_size=100,
-                                             repository='archive', velocity='smpso', turbulence='polynomial'),
-                     seed=1)
-    front = (problem.pareto_front(),)
-    assert len(paper.f) < 10 and len(smpso.f) >= 50
-    assert igd_plus(smpso.f, *front) < 5.0 < 10.0 < igd_plus(paper.f, *front)
-
-
-def test_pymoo_nsga2_through_the_registry_reaches_its_floor():
-    problem = ZDT1()
-    result = minimize(problem, make_algorithm('nsga2', population_size=100, iterations=100), seed=1)
-    assert result.n_evals == 10_000 and hypervolume(result.f, 1.1) >= 0.80
 
 
 def test_spread_directions_exactly_n_on_the_simplex_and_better_spread_than_a_lattice():
@@ -415,7 +286,21 @@ def test_reference_directions_exact_or_lattice():
         reference_directions(3, 10, 'roughly')
 
 
-def test_cmaes_beats_random_search_on_the_sphere():
-    cma, rs = (minimize(Sphere(10), make_algorithm(name, population_size=20, iterations=100), seed=1)
-               for name in ('cmaes', 'random_search'))
-    assert cma.cost < 1e-5 and rs.cost > 1.0
+# -- quality floors: medians over seeds, under this CPU's dispatch and without AVX-512 (test/floors.py) --------
+@pytest.mark.parametrize('case', FLOORS, ids=lambda case: case.name)
+def test_quality_floor_over_seeds(case):
+    values = case.values()
+    assert case.holds(np.median(values)), (case.floor, case.ceiling, values)
+
+
+@pytest.mark.skipif(not np._core._multiarray_umath.__cpu_features__.get('AVX512F'),
+                    reason='this CPU has no AVX-512: its dispatch is the baseline one, which the floors above ran')
+def test_quality_floors_hold_without_avx512_too():
+    """The same floors with numpy's AVX-512 kernels off and numba's generic CPU: the dispatch a CPU of
+    this kind without AVX-512 runs, where seeded runs differ in the last bits and then in their path."""
+    env = dict(os.environ, NPY_DISABLE_CPU_FEATURES='X86_V4 AVX512_ICL', NUMBA_CPU_NAME='generic')
+    run = subprocess.run([sys.executable, str(Path(__file__).parent / 'floors.py')], capture_output=True, text=True,
+                         env=env, timeout=patience(300))
+    assert run.returncode == 0, run.stderr
+    rows = [json.loads(line) for line in run.stdout.splitlines()]
+    assert len(rows) == len(FLOORS) and not [r for r in rows if not r['holds']], [r for r in rows if not r['holds']]
