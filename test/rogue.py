@@ -39,6 +39,7 @@ def main() -> None:
     results = publisher('result', 'simulator/episode_result', RESULT_QOS)
     rng = np.random.default_rng(0)
     rounds = 0
+    print('flooding', flush=True)   # the test waits for this: a SIGINT before init() would kill the process
     try:
         while rclpy.ok():
             for episode in range(1, 21):

@@ -8,6 +8,7 @@ import json
 import math
 import os
 import pickle
+import select
 import signal
 import socket
 import subprocess
@@ -93,11 +94,20 @@ def test_a_stranger_publishing_on_the_lockstep_topics_never_yields_wrong_rows(tm
     out = tmp_path / 'out'
     run_dir = out / 'stranger_nsbbo_seed7'
     rogue = (str(HERE / 'rogue.py'), '/stranger', '4', topics)
-    stranger = processes.python(*rogue) if when == 'before' else None
+
+    def flooding():
+        # Until it floods, a SIGINT (the test's, once the run is over) would end it before its handler is in
+        # place: seen once, exit -2 with no output, when the run ended while the stranger was starting.
+        stranger = processes.python(*rogue)
+        ready, _, _ = select.select([stranger.stdout], [], [], patience(60))
+        assert ready and stranger.stdout.readline().strip() == 'flooding', 'the stranger did not start'
+        return stranger
+
+    stranger = flooding() if when == 'before' else None
     tune = processes.python(*tune_command(exp, out, '--namespace', '/stranger'))
     if when == 'during':
         wait_for(lambda: (run_dir / 'history.csv').exists() or tune.poll() is not None, 120, 'a first generation')
-        stranger = processes.python(*rogue)
+        stranger = flooding()
     _, err = tune.communicate(timeout=patience(180))
     assert stranger.poll() is None, 'the stranger stopped before the tuning ended'
     stranger.send_signal(signal.SIGINT)
