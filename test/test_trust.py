@@ -296,6 +296,44 @@ def test_every_writable_parameter_of_every_node_can_be_set_while_it_runs(tmp_pat
         assert procs[node].poll() is None, node
 
 
+#: Numeric parameters whose range the schema states, by node, with (from, to) as ROS states it.
+RANGED = {
+    'simulator': {'dt': (math.nextafter(0.0, 1.0), math.inf), 'duration': (math.nextafter(0.0, 1.0), 3600.0),
+                  'batch_size': (1, 2 ** 63 - 1), 'visualization_rate': (0.0, math.inf),
+                  'command_timeout': (math.nextafter(0.0, 1.0), math.inf), 'substeps': (1, 2 ** 63 - 1)},
+    'controller': {'dt': (math.nextafter(0.0, 1.0), math.inf), 'batch_size': (1, 2 ** 63 - 1),
+                   'threads': (1, 2 ** 63 - 1), 'gains_id': (0.0, math.inf)},
+    'optimiser': {'population_size': (2, 2 ** 63 - 1), 'cvar_alpha': (math.nextafter(0.0, 1.0), 1.0),
+                  'episode_timeout': (math.nextafter(0.0, 1.0), math.inf), 'max_tilt': (math.nextafter(0.0, 1.0),
+                                                                                    math.nextafter(math.pi / 2, 0.0))},
+}
+
+
+def test_the_nodes_describe_their_ranges_and_refuse_a_set_outside_one(tmp_path, processes, probe):
+    """``ros2 param describe`` shows each range of the schema, and rcl refuses a value outside it while the
+    node goes on (issue 21)."""
+    exp = experiment(tmp_path, 'ranges', 8, simulator={'realtime_factor': 1.0},
+                     optimiser={'output_dir': str(tmp_path / 'out')})
+    procs = {node: start(processes, tmp_path, node, [QUADROTOR, exp], '/ranges')[0]
+             for node in ('simulator', 'controller', 'optimiser')}
+    p = probe('/ranges')
+    wait_for(log_has(tmp_path / 'optimiser.log', 'starting nsbbo'), 60, 'the tuning to start')
+    for node, ranges in RANGED.items():
+        described = p.call(p.node.create_client(DescribeParameters, f'{node}/describe_parameters'),
+                           DescribeParameters.Request(names=list(ranges))).descriptors
+        got = {d.name: ((d.integer_range[0].from_value, d.integer_range[0].to_value) if d.integer_range else
+                        (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value)
+                        if d.floating_point_range else None) for d in described}
+        assert got == ranges, node
+    for node, name, value in (('simulator', 'visualization_rate', -1.0), ('simulator', 'command_timeout', 0.0),
+                              ('controller', 'gains_id', -2.0)):
+        setter = p.node.create_client(SetParameters, f'{node}/set_parameters')
+        reply = p.call(setter, SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()]))
+        assert not reply.results[0].successful and 'range' in reply.results[0].reason, (node, name, reply)
+    time.sleep(0.5)
+    assert all(proc.poll() is None for proc in procs.values()), {n: proc.poll() for n, proc in procs.items()}
+
+
 # -- 7. services during an episode -------------------------------------------------------------------------
 
 def test_services_are_answered_during_an_episode_and_a_reset_then_is_refused(tmp_path, processes, probe):

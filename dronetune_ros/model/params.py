@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Range
+
 GAIN_NAMES = ('kp_phi', 'kd_phi', 'kp_theta', 'kd_theta', 'kp_psi', 'kd_psi', 'kp_z', 'kd_z')
 KI_NAMES = ('ki_phi', 'ki_theta', 'ki_psi', 'ki_z')
 OBJECTIVE_NAMES = ('phi', 'theta', 'psi', 'z')
@@ -34,6 +36,15 @@ ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'}
 #: Longest episode a scenario may ask for, and most control steps (a sane bound on a run's work).
 MAX_DURATION = 3600.0
 MAX_STEPS = 100_000_000
+#: The range of each numeric model key (of each element, for a list), checked here and stated in the
+#: nodes' parameter descriptors. max_tilt stays below pi/2, the 1/cos singularity of the Euler angles.
+RANGES = {
+    'mass': POSITIVE, 'gravity': NON_NEGATIVE, 'arm_length': POSITIVE, 'inertia': POSITIVE, 'drag': NON_NEGATIVE,
+    'thrust_coefficient': POSITIVE, 'torque_coefficient': POSITIVE, 'rotor_speed_min': NON_NEGATIVE,
+    'rotor_speed_max': POSITIVE, 'dt': POSITIVE, 'duration': Range(0.0, MAX_DURATION, low_open=True),
+    'substeps': AT_LEAST_ONE, 'weights': NON_NEGATIVE, 'max_tilt': Range(0.0, math.pi / 2, True, True),
+    'max_yaw_error': POSITIVE, 'max_distance': POSITIVE,
+}
 
 
 class RclLoader(yaml.SafeLoader):
@@ -60,17 +71,12 @@ def _number(name: str, value, condition: str) -> float:
     return number
 
 
-def _positive(name: str, value) -> float:
-    number = _number(name, value, ' > 0')
-    if number <= 0.0:
-        raise ValueError(f'{name} must be a finite number > 0, got {number!r}')
-    return number
-
-
-def _non_negative(name: str, value) -> float:
-    number = _number(name, value, ' >= 0')
-    if number < 0.0:
-        raise ValueError(f'{name} must be a finite number >= 0, got {number!r}')
+def _ranged(name: str, value, rng: Range | None = None) -> float:
+    """``value`` as a finite float in ``rng`` (default: the range of ``name`` in RANGES), else a ValueError."""
+    rng = RANGES[name.split('[')[0]] if rng is None else rng
+    number = _number(name, value, ' ' + rng.words())
+    if not rng.contains(number):
+        raise ValueError(f'{name} must be a finite number {rng.words()}, got {number!r}')
     return number
 
 
@@ -109,17 +115,17 @@ class QuadrotorParams:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, 'mass', _positive('mass', self.mass))
-        set_(self, 'gravity', _non_negative('gravity', self.gravity))
-        set_(self, 'arm_length', _positive('arm_length', self.arm_length))
-        set_(self, 'inertia', _vector('inertia', self.inertia, 3, _positive))
-        set_(self, 'drag', _vector('drag', self.drag, 3, _non_negative))
+        set_(self, 'mass', _ranged('mass', self.mass))
+        set_(self, 'gravity', _ranged('gravity', self.gravity))
+        set_(self, 'arm_length', _ranged('arm_length', self.arm_length))
+        set_(self, 'inertia', _vector('inertia', self.inertia, 3, _ranged))
+        set_(self, 'drag', _vector('drag', self.drag, 3, _ranged))
         if not isinstance(self.rotor_model, (bool, np.bool_)):
             raise ValueError(f'rotor_model must be true or false, got {self.rotor_model!r}')
-        set_(self, 'thrust_coefficient', _positive('thrust_coefficient', self.thrust_coefficient))
-        set_(self, 'torque_coefficient', _positive('torque_coefficient', self.torque_coefficient))
-        set_(self, 'rotor_speed_min', _non_negative('rotor_speed_min', self.rotor_speed_min))
-        set_(self, 'rotor_speed_max', _positive('rotor_speed_max', self.rotor_speed_max))
+        set_(self, 'thrust_coefficient', _ranged('thrust_coefficient', self.thrust_coefficient))
+        set_(self, 'torque_coefficient', _ranged('torque_coefficient', self.torque_coefficient))
+        set_(self, 'rotor_speed_min', _ranged('rotor_speed_min', self.rotor_speed_min))
+        set_(self, 'rotor_speed_max', _ranged('rotor_speed_max', self.rotor_speed_max))
         if self.rotor_speed_max <= self.rotor_speed_min:
             raise ValueError(f'rotor_speed_max ({self.rotor_speed_max}) must exceed '
                              f'rotor_speed_min ({self.rotor_speed_min})')
@@ -149,27 +155,24 @@ class Scenario:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, 'dt', _positive('dt', self.dt))
-        set_(self, 'duration', _positive('duration', self.duration))
-        if self.duration > MAX_DURATION:
-            raise ValueError(f'duration must be at most {MAX_DURATION:g} s, got {self.duration!r}')
+        set_(self, 'dt', _ranged('dt', self.dt))
+        set_(self, 'duration', _ranged('duration', self.duration))
         steps = self.duration / self.dt
         if steps > MAX_STEPS:
             raise ValueError(f'duration {self.duration} with dt {self.dt} is {steps:.3g} steps; at most {MAX_STEPS:,}')
         if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
             raise ValueError(f'duration {self.duration} is not a whole number of steps of dt {self.dt}')
-        if not isinstance(self.substeps, (int, np.integer)) or isinstance(self.substeps, bool) or self.substeps < 1:
-            raise ValueError(f'substeps must be an integer >= 1, got {self.substeps!r}')
+        if not isinstance(self.substeps, (int, np.integer)) or isinstance(self.substeps, bool) or \
+                not RANGES['substeps'].contains(self.substeps):
+            raise ValueError(f"substeps must be an integer {RANGES['substeps'].words()}, got {self.substeps!r}")
         set_(self, 'substeps', int(self.substeps))
         set_(self, 'initial_position', _vector('initial_position', self.initial_position, 3))
         set_(self, 'initial_attitude', _vector('initial_attitude', self.initial_attitude, 3))
         set_(self, 'reference', _vector('reference', self.reference, 4))
-        set_(self, 'weights', _vector('weights', self.weights, 4, _non_negative))
-        set_(self, 'max_tilt', _positive('max_tilt', self.max_tilt))
-        if self.max_tilt >= math.pi / 2:
-            raise ValueError(f'max_tilt must be below pi/2 (the 1/cos singularity), got {self.max_tilt}')
-        set_(self, 'max_yaw_error', _positive('max_yaw_error', self.max_yaw_error))
-        set_(self, 'max_distance', _positive('max_distance', self.max_distance))
+        set_(self, 'weights', _vector('weights', self.weights, 4, _ranged))
+        set_(self, 'max_tilt', _ranged('max_tilt', self.max_tilt))
+        set_(self, 'max_yaw_error', _ranged('max_yaw_error', self.max_yaw_error))
+        set_(self, 'max_distance', _ranged('max_distance', self.max_distance))
         # A drone that starts inside the divergence limits has every sampled error below the
         # penalty scale, which is what makes the divergence penalty worse than any stable drone.
         if abs(self.initial_attitude[0]) >= self.max_tilt or abs(self.initial_attitude[1]) >= self.max_tilt:

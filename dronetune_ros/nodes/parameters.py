@@ -8,8 +8,8 @@ file stops the node at start instead of being ignored.
 from __future__ import annotations
 
 import yaml
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
 from ..model import QuadrotorParams, Scenario, split_config
@@ -50,27 +50,38 @@ def prefer_command_line(node, argv) -> None:
             node._parameter_overrides[name] = Parameter(name, value=value)
 
 
-def declare(node, name: str, default, description: str, *, read_only: bool = True, constraints: str = ''):
+def declare(node, name: str, default, description: str, *, read_only: bool = True, constraints: str = '',
+            spec=None):
     """Declare one parameter typed by ``default``; returns its value (arrays as lists of floats).
 
-    A value of the wrong type raises ValueError naming the key.
+    A number with a range (``spec.range``) carries it in its descriptor, so ``ros2 param describe``
+    shows it and rcl refuses a value outside it; a value of the wrong type or out of range raises
+    ValueError naming the key (``spec.refusal``'s words).
     """
     descriptor = ParameterDescriptor(description=description, read_only=read_only,
                                      additional_constraints=constraints)
+    kind = type(ros_value(default))
+    if spec is not None and spec.range is not None and kind in (int, float):
+        lo, hi = spec.range.ros_bounds(kind is int)
+        if kind is int:
+            descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+        else:
+            descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
     try:
         value = node.declare_parameter(name, ros_value(default), descriptor).value
     except InvalidParameterTypeException:
         # rclpy keeps the values of --params-file and -p in _parameter_overrides.
         given = node._parameter_overrides[name].value
-        kind = type(ros_value(default))
         raise ValueError(f'parameter {name!r} must be {TYPE_NAMES[kind]}, got {ros_value(given)!r}') from None
+    except InvalidParameterValueException:
+        raise ValueError(spec.refusal(name, ros_value(node._parameter_overrides[name].value))) from None
     return ros_value(list(value)) if not isinstance(value, (str, bool, int, float)) else value
 
 
 def declare_table(node, table: dict) -> dict:
     """Declare every parameter of a table of :class:`~.specs.Spec`; returns name -> value."""
     return {name: declare(node, name, spec.default, spec.description, read_only=spec.read_only,
-                          constraints=spec.constraints) for name, spec in table.items()}
+                          constraints=spec.rule, spec=spec) for name, spec in table.items()}
 
 
 def declare_plant(node, plant: str) -> dict:

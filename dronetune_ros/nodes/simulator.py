@@ -136,7 +136,8 @@ class SimulatorNode(Node):
 
     # -- parameters ---------------------------------------------------------------------------------
     def _check_set(self, parameters) -> SetParametersResult:
-        """Refuse a non-positive command_timeout or a negative realtime_factor (read at episode start)."""
+        """Refuse what the descriptors' ranges cannot say (an objectives kind, inspect_drone within the batch);
+        rcl refuses a value outside a range before this is asked."""
         values = {name: self.get_parameter(name).value for name in SIMULATOR}
         values.update({p.name: p.value for p in parameters if p.name in values})
         try:

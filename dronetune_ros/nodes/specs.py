@@ -11,7 +11,8 @@ import re
 from dataclasses import dataclass, fields, replace
 
 from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
-from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS, is_ros_standard, split_config
+from ..model.params import PHYSICAL_KEYS, RANGES, SCENARIO_KEYS, is_ros_standard, split_config
+from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Range
 from ..results import ros_value
 from ..scenarios import ScenarioSet
 from ..run import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
@@ -19,12 +20,31 @@ from ..run import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
 
 @dataclass(frozen=True)
 class Spec:
-    """One parameter: default (its ROS type), description, writability and a rule in words."""
+    """One parameter: default (its ROS type), description, writability, a rule in words and, for a
+    number, its range (stated in the node's ParameterDescriptor, so rcl enforces it)."""
 
     default: object
     description: str
     read_only: bool = True
     constraints: str = ''
+    range: Range | None = None
+
+    @property
+    def rule(self) -> str:
+        """The rule in words: the constraints given, else the range's."""
+        return self.constraints or (self.range.words() if self.range else '')
+
+    def refusal(self, name: str, value) -> str:
+        """The one line that refuses ``value`` outside the range (the node's message for that rule)."""
+        return f'parameter {name!r} must be {self.rule}, got {value!r}'
+
+
+class ModelSpec(Spec):
+    """A key of the shared model block: refused in the words the model's own check uses."""
+
+    def refusal(self, name: str, value) -> str:
+        kind = 'an integer' if isinstance(self.default, int) else 'a finite number'
+        return f'{name} must be {kind} {self.range.words()}, got {value!r}'
 
 
 _ORDER = 'GAIN_NAMES order: ' + ' '.join(GAIN_NAMES)
@@ -57,41 +77,44 @@ MODEL_DESCRIPTIONS = {
 #: Parameters under this prefix are the scenario set (a ``scenarios:`` mapping of the ``/**`` block).
 SCENARIO_PREFIX = 'scenarios.'
 #: The shared ``/**`` block every node declares (read-only).
-MODEL = {f.name: Spec(getattr(QuadrotorParams(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(QuadrotorParams)}
-MODEL.update({f.name: Spec(getattr(Scenario(), f.name), MODEL_DESCRIPTIONS[f.name]) for f in fields(Scenario)})
+MODEL = {f.name: ModelSpec(getattr(QuadrotorParams(), f.name), MODEL_DESCRIPTIONS[f.name], range=RANGES.get(f.name))
+         for f in fields(QuadrotorParams)}
+MODEL.update({f.name: ModelSpec(getattr(Scenario(), f.name), MODEL_DESCRIPTIONS[f.name], range=RANGES.get(f.name))
+              for f in fields(Scenario)})
 
 #: Parameters the simulator and the controller both have.
 _LOCKSTEP_NODE = {
     'namespace_guard': Spec(3.0, 'seconds after start spent looking for an older node of this kind in the namespace '
                                  'before acting (DDS discovery takes up to 3 s here); 0 only in a namespace nobody '
                                  'can know yet, such as the random one ros_backend makes for itself',
-                            constraints='>= 0'),
+                            constraints='a finite number >= 0', range=NON_NEGATIVE),
     'threads': Spec(1, 'numba threads a step may use (same numbers for any value); more pays only from several hundred '
                        'drones on an otherwise idle machine, and costs when other processes keep CPUs busy',
-                    constraints='integer >= 1'),
+                    constraints='an integer >= 1', range=AT_LEAST_ONE),
 }
 
 SIMULATOR = {
     'plant': Spec('model', "the physics behind the lockstep: model (the paper's), mujoco, rotorpy, or a plant a package "
                            'adds (entry points dronetune_ros.plants); its switches are parameters <plant>.<option>',
                   constraints='a plant name'),
-    'batch_size': Spec(50, 'candidates per episode (each flies every scenario of the set)', constraints='integer >= 1'),
+    'batch_size': Spec(50, 'candidates per episode (each flies every scenario of the set)', range=AT_LEAST_ONE),
     'command_timeout': Spec(1.0, 'seconds to wait for the command of a step before aborting the episode',
-                            read_only=False, constraints='> 0'),
+                            read_only=False, range=POSITIVE),
     'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible',
-                            read_only=False, constraints='>= 0'),
+                            read_only=False, range=NON_NEGATIVE),
     'publish_clock': Spec(True, 'publish the simulated time on clock (/clock in the root namespace, <ns>/clock in one)'),
-    'inspect_drone': Spec(0, 'drone published on simulator/odom', constraints='0 <= inspect_drone < batch_size'),
+    'inspect_drone': Spec(0, 'drone published on simulator/odom', constraints='0 <= inspect_drone < batch_size',
+                          range=NON_NEGATIVE),
     'objectives': Spec('iae', "metric kinds each episode's result carries: one kind (iae, itae, ise, overshoot, "
                               'settling_time, control_effort, rotor_saturation) or all (the optimiser sets it)',
                        read_only=False, constraints='a kind or all'),
     'visualization_rate': Spec(20.0, 'most poses/markers/state samples per wall second (published only while '
-                                     'someone subscribes); 0 turns them off', read_only=False, constraints='>= 0'),
+                                     'someone subscribes); 0 turns them off', read_only=False, range=NON_NEGATIVE),
     **_LOCKSTEP_NODE,
 }
 
 CONTROLLER = {
-    'batch_size': Spec(50, "candidates per state batch (the simulator's batch_size)", constraints='integer >= 1'),
+    'batch_size': Spec(50, "candidates per state batch (the simulator's batch_size)", range=AT_LEAST_ONE),
     'integral_limit': Spec([float('inf')] * 4, 'anti-windup: limit of each integral term ki * integral (phi, theta, psi '
                        'in rad/s^2, z in m/s^2); inf: none', read_only=False, constraints='4 numbers > 0'),
     'integral_gate': Spec([float('inf')] * 4, 'conditional integration: an axis integrates only while its rate is '
@@ -100,16 +123,16 @@ CONTROLLER = {
        for name, g in zip(GAIN_NAMES, CONVENTIONAL_GAINS)},
     **{name: Spec([0.0], f'integral gain {name} (0: PD)', read_only=False, constraints=_GAIN_RULE) for name in KI_NAMES},
     'gains_id': Spec(0.0, 'id of the gain set, echoed in every command (0: set by hand)', read_only=False,
-                     constraints='a whole number >= 0'),
+                     constraints='a whole number >= 0', range=NON_NEGATIVE),
     **_LOCKSTEP_NODE,
 }
 
 #: The optimiser's own parameters besides the algorithm's and the model's.
 OPTIMISER = {
     'algorithm': Spec('aggregate_bbo', 'optimiser (see docs/algorithms.md)'),
-    'seed': Spec(1, "seed of the algorithm's random generator"),
+    'seed': Spec(1, "seed of the algorithm's random generator", constraints='an integer >= 0', range=NON_NEGATIVE),
     'runs': Spec(1, 'independent runs with seeds seed, seed + 1, ...: a campaign whose candidates share every '
-                    'lockstep episode; each run gives what it gives alone', constraints='integer >= 1'),
+                    'lockstep episode; each run gives what it gives alone', range=AT_LEAST_ONE),
     'lower_bounds': Spec(list(GAIN_LOWER), f'search box, lower ({_ORDER})'),
     'upper_bounds': Spec(list(GAIN_UPPER), f'search box, upper ({_ORDER})'),
     'initial_gains': Spec(list(CONVENTIONAL_GAINS), f'gain sets seeding the first population, 8 values each ({_ORDER})'),
@@ -117,7 +140,7 @@ OPTIMISER = {
     'objective': Spec('iae', "each axis's objective over an episode: iae (the paper's), itae, ise, overshoot, "
                              'settling_time, control_effort, rotor_saturation'),
     'aggregate': Spec('mean', 'how an objective is aggregated over the scenario set: mean, worst, cvar'),
-    'cvar_alpha': Spec(0.25, 'share of the worst scenarios cvar averages', constraints='0 < alpha <= 1'),
+    'cvar_alpha': Spec(0.25, 'share of the worst scenarios cvar averages', range=Range(0.0, 1.0, low_open=True)),
     'tune_integral': Spec(False, 'tune the four integral gains too (12 variables; PID with anti-windup)'),
     'integral_limit': Spec(list(DEFAULT_INTEGRAL_LIMIT), 'anti-windup of a PID tuning: limit of each integral '
                                                         'term (rad/s^2, m/s^2 for z)', constraints='4 numbers > 0'),
@@ -131,14 +154,15 @@ OPTIMISER = {
     'backend': Spec('ros', 'ros: episodes on the simulator and controller nodes; inprocess: the model here',
                     constraints='one of ros, inprocess'),
     'episode_timeout': Spec(10.0, 'seconds without word from the simulator (its status on /diagnostics) before a '
-                                  'running episode counts as failed', constraints='> 0'),
+                                  'running episode counts as failed', range=POSITIVE),
     'max_retries': Spec(3, 'retries of a failed episode (after 1, 2, 4, ... s) before the run stops',
-                        constraints='integer >= 0'),
-    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start, and for their '
-                                  'answers before each episode', constraints='> 0'),
+                        range=NON_NEGATIVE),
+    'startup_timeout': Spec(120.0, 'seconds to wait for the simulator and controller at start (the first start '
+                                   'after an install compiles their kernels: 20-60 s on 2 cores), and for their '
+                                   'answers before each episode', range=POSITIVE),
     'workers': Spec(1, 'simulator/controller pairs that run the episodes: 1, the pair in this namespace; K > 1, the '
                        'pairs in the namespaces w0 ... w<K-1> under it (on this machine or any of the DDS domain)',
-                    constraints='integer >= 1'),
+                    range=AT_LEAST_ONE),
     'simulator_node': Spec('simulator', 'name of the simulator node (relative to the namespace, or absolute)'),
     'controller_node': Spec('controller', 'name of the controller node (relative to the namespace, or absolute)'),
     'record': Spec(False, "write each generation's best episode as a rosbag2 bag (MCAP) in the run directory"),
@@ -181,7 +205,9 @@ def optimiser_table(algorithm: str, tune_integral: bool = False) -> dict:
         raise ValueError(f"parameter 'algorithm' must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
     table = {'algorithm': Spec(OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description,
                                constraints='one of ' + ', '.join(ALGORITHMS))}
-    table.update({name: Spec(param.default, param.help, constraints=_rule(param))
+    table.update({name: Spec(param.default, param.help, constraints=_rule(param),
+                             range=None if param.low is None and param.high is None
+                             else Range(param.low, param.high, low_open=param.low_open))
                   for name, param in ALGORITHMS[algorithm].parameter_specs().items() if name != 'weights'})
     table.update({name: spec for name, spec in OPTIMISER.items() if name != 'algorithm'})
     if tune_integral:
@@ -196,10 +222,6 @@ def check_optimiser(values: dict) -> None:
     """The optimiser's own checks beyond types (the run's settings are checked by TuningSettings)."""
     if values.get('backend', 'ros') not in BACKENDS:
         raise ValueError(f"parameter 'backend' must be one of {', '.join(BACKENDS)}, got {values['backend']!r}")
-    if values.get('runs', 1) < 1:
-        raise ValueError(f"parameter 'runs' must be >= 1, got {values['runs']}")
-    if values.get('workers', 1) < 1:
-        raise ValueError(f"parameter 'workers' must be >= 1, got {values['workers']}")
     if values.get('launcher', 'ros2 run') not in LAUNCHERS:
         raise ValueError(f"parameter 'launcher' must be one of {', '.join(LAUNCHERS)}, got {values['launcher']!r}")
 
@@ -248,39 +270,11 @@ def windup_error(name: str, values) -> str | None:
     return None
 
 
-def check_batch_size(values: dict) -> None:
-    n = values.get('batch_size', 50)
-    if n < 1:
-        raise ValueError(f"parameter 'batch_size' must be >= 1, got {n}")
-
-
-def check_guard(values: dict) -> None:
-    seconds = values.get('namespace_guard', 3.0)
-    if not (math.isfinite(seconds) and seconds >= 0):
-        raise ValueError(f"parameter 'namespace_guard' must be a finite number >= 0, got {seconds}")
-
-
-def check_threads(values: dict) -> None:
-    threads = values.get('threads', 1)
-    if threads < 1:
-        raise ValueError(f"parameter 'threads' must be an integer >= 1, got {threads}")
-
-
 def check_simulator(values: dict) -> None:
     """The simulator's own checks of its parameters (ValueError naming the first bad one)."""
-    check_batch_size(values)
-    check_guard(values)
-    check_threads(values)
-    timeout, factor = values.get('command_timeout', 1.0), values.get('realtime_factor', 0.0)
-    if not timeout > 0:
-        raise ValueError(f"parameter 'command_timeout' must be > 0, got {timeout}")
-    if not factor >= 0:
-        raise ValueError(f"parameter 'realtime_factor' must be >= 0, got {factor}")
     from ..model.objectives import KINDS
     if values.get('objectives', 'iae') not in (*KINDS, 'all'):
         raise ValueError(f"parameter 'objectives' must be one of {', '.join(KINDS)}, all; got {values['objectives']!r}")
-    if not values.get('visualization_rate', 20.0) >= 0:
-        raise ValueError(f"parameter 'visualization_rate' must be >= 0, got {values['visualization_rate']}")
     n, drone = values.get('batch_size', 50), values.get('inspect_drone', 0)
     if not 0 <= drone < n:
         raise ValueError(f"parameter 'inspect_drone' must be in [0, {n}), got {drone}")
@@ -288,9 +282,6 @@ def check_simulator(values: dict) -> None:
 
 def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
-    check_batch_size(values)
-    check_guard(values)
-    check_threads(values)
     n = values.get('batch_size', 50)
     for name in (*GAIN_NAMES, *KI_NAMES):
         reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)
@@ -331,6 +322,10 @@ def check_block(node: str, values: dict, own: dict, check=None) -> None:
         reason = type_error(key, known[key].default, value)
         if reason:
             raise ValueError(f'{node}: {reason}')
+        spec = known[key]
+        if (key in own and spec.range is not None and isinstance(value, (int, float))   # as rcl refuses a number
+                and not spec.range.contains(value)):
+            raise ValueError(spec.refusal(key, value))
     params, scenario = split_config({k: v for k, v in values.items() if k in PHYSICAL_KEYS or k in SCENARIO_KEYS},
                                     source=f'{node} parameters')
     ScenarioSet(values.get('scenarios'), params, scenario, source=f'{node} parameters: scenarios')
@@ -365,7 +360,7 @@ def help_text(node: str) -> str:
 
     def rows(table):
         return [f'  {name:<20} {ros_value(spec.default)!r:<26} {spec.description}'
-                + (f' [{spec.constraints}]' if spec.constraints else '') + ('' if spec.read_only else ' (writable)')
+                + (f' [{spec.rule}]' if spec.rule else '') + ('' if spec.read_only else ' (writable)')
                 for name, spec in table.items()]
     lines = [f'{node}: {_SUMMARIES[node]} (dronetune_ros).', '',
              f'usage: ros2 run dronetune_ros {node} --ros-args --params-file '
@@ -380,3 +375,30 @@ def help_text(node: str) -> str:
     lines += ['', 'the model, shared by every node (read-only, usually under /** in quadrotor.yaml):', *rows(MODEL),
               '', '-p NAME:=VALUE wins over every parameter file.']
     return '\n'.join(lines)
+
+
+def markdown(table: dict) -> str:
+    """A table of parameters as docs/ros.md shows it: name, default, rule (range), writable, description."""
+    def default(value):
+        value = ros_value(value)
+        if isinstance(value, list) and len(value) > 4:
+            return f'{len(value)} values'
+        text = str(value).lower() if isinstance(value, bool) else repr(value) if value == '' else str(value)
+        return f'`{text}`'
+    rows = ['| parameter | default | rule | writable | description |', '|---|---|---|---|---|']
+    rows += [f'| `{name}` | {default(spec.default)} | {spec.rule} | {"" if spec.read_only else "yes"} | '
+             f'{spec.description} |' for name, spec in table.items()]
+    return '\n'.join(rows)
+
+
+#: The tables docs/ros.md shows between ``<!-- parameters NAME -->`` and ``<!-- end parameters -->``.
+DOC_TABLES = {'model': MODEL, 'simulator': SIMULATOR, 'controller': CONTROLLER, 'optimiser': OPTIMISER}
+
+
+def render_docs(text: str) -> str:
+    """``text`` with every generated parameter table rewritten from the tables above (the only source)."""
+    def table(match):
+        return f'{match.group(1)}\n{markdown(DOC_TABLES[match.group(2)])}\n{match.group(3)}'
+    return re.sub(r'(<!-- parameters (\w+): generated from nodes/specs.py by scripts/docs_tables.py -->)\n.*?\n?'
+                  r'(<!-- end parameters -->)', table, text, flags=re.S)
+
