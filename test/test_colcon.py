@@ -53,7 +53,8 @@ def test_colcon_build_installs_executables_that_run_a_tuning(tmp_path, processes
         '/**/simulator': {'ros__parameters': {'batch_size': 4, 'publish_clock': False}},
         '/**/controller': {'ros__parameters': {'batch_size': 4}},
         '/**/optimiser': {'ros__parameters': {'algorithm': 'vepso', 'population_size': 4, 'iterations': 2,
-                                              'output_dir': str(tmp_path / 'out')}}}))
+                                              'output_dir': str(tmp_path / 'out'),
+                                              'startup_timeout': patience(60)}}}))
     files = ['--params-file', str(Path(share) / 'config' / 'quadrotor.yaml'), '--params-file', str(experiment)]
     procs = {name: processes.start([str(Path(found_prefix) / 'lib' / 'dronetune_ros' / name), '--ros-args', *files,
                                     '-r', '__ns:=/colcon'], env=env, cwd=tmp_path)

@@ -56,11 +56,13 @@ from .messages import RESULT, random_id, result_fields, unpack
 from .processes import localhost_dds, lockstep_cpu, staggered, start_node, stop_all, worker_cpus
 from .runtime import UNTRUSTED, Spinner, stopping
 from .simulator import RESULT_QOS
-from .specs import worker_namespaces
+from .specs import OPTIMISER, worker_namespaces
 
 
 #: Seconds after which an unanswered idempotent service request is sent again.
 RESEND_PERIOD = 1.0
+#: Seconds between two log lines of a wait for a node's services (its first start may compile for a minute).
+WAIT_NOTICE = 10.0
 #: Seconds before a worker that failed takes the next batch, doubling with each failure in a row:
 #: time for a node to come back and be discovered (a restarted node can take seconds after a SIGKILL).
 RETRY_DELAY = 1.0
@@ -106,14 +108,18 @@ class _Waiting:
             time.sleep(min(left, 0.1))
 
     def service(self, client, deadline: float, what: str, check=None) -> None:
+        said = time.monotonic()
         while not client.service_is_ready():
             self.alive()
             if check is not None:
                 check()
+            where = self.node.resolve_service_name(client.srv_name)
             if time.monotonic() > deadline:
-                where = self.node.resolve_service_name(client.srv_name)
                 raise EpisodeError(f'{what}: no {where} in time: are the simulator and controller nodes running '
                                    f'in namespace {where.rsplit("/", 2)[0] or "/"!r}?')
+            if time.monotonic() - said > WAIT_NOTICE:   # a node's first start compiles its kernels for a while
+                said = time.monotonic()
+                self.node.get_logger().info(f'{what}: waiting for {where} ({deadline - said:.0f} s left)')
             time.sleep(0.05)
 
     def call(self, client, request, deadline: float, what: str, resend: bool = True):
@@ -361,8 +367,10 @@ class RosEvaluator:
     computes (default: the objective's kind; ``'all'`` for :meth:`run` with success and every kind).
     """
 
-    def __init__(self, node: Node, episode_timeout: float = 10.0, max_retries: int = 3,
-                 startup_timeout: float = 30.0, simulator_node: str = 'simulator', controller_node: str = 'controller',
+    def __init__(self, node: Node, episode_timeout: float = OPTIMISER['episode_timeout'].default,
+                 max_retries: int = OPTIMISER['max_retries'].default,
+                 startup_timeout: float = OPTIMISER['startup_timeout'].default, simulator_node: str = 'simulator',
+                 controller_node: str = 'controller',
                  workers=(), *, objective: str = 'iae', aggregate: str = 'mean', cvar_alpha: float = 0.25,
                  integral_limit=None, integral_gate=None, objectives: str | None = None):
         if not episode_timeout > 0 or not startup_timeout > 0:
