@@ -112,3 +112,26 @@ def test_simulate_flies_a_pid_gains_file_with_its_anti_windup(files, capsys):
     expected = rollout(CONVENTIONAL_GAINS, ki=[0.1, 0.1, 0.1, 1.0], integral_limit=[1.0, 1.0, 1.0, 4.0],
                        integral_gate=[0.5, 0.5, 0.5, 0.2]).cost[0]
     assert cost == expected != rollout(CONVENTIONAL_GAINS).cost[0]
+
+
+def test_each_failed_scenario_says_why_and_what_was_drawn(tmp_path, capsys):
+    """A gain set without attitude gains tips over: each failure names the limit and the time it was
+    crossed, the trajectory flown again agrees with the divergence time, and the drawn values come with it
+    (issue 25); a settled run that misses its band says which axis."""
+    zero = atomic_write(tmp_path / 'zero.yaml', parameter_file({'/**/controller': gains_block(
+        np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.5, 2.5]))}))
+    holdout = str(Path(__file__).resolve().parents[1] / 'config' / 'holdout.yaml')
+    code, out, _ = run(capsys, '--gains', str(zero), '--gains', 'conventional', '--scenarios', holdout, '--n', '4',
+                       '--json', '--out', str(tmp_path / 'v'))
+    assert code == 0
+    tipped, conventional = json.loads(out)['results']
+    assert len(tipped['failures']) == 4 - round(4 * tipped['success_rate'])
+    diverged = [f for f in tipped['failures'] if 'diverged_at' in f]
+    assert len(diverged) == tipped['diverged'] >= 1
+    for f in diverged:
+        assert f['why'].startswith(f'diverged at {f["diverged_at"]:.3g} s: tilt: |') and 'max_tilt 1.4' in f['why']
+        assert {'profile', 'factors', 'wind_speed', 'gusts', 'measurement_delay'} <= set(f['drawn'])
+    for f in conventional['failures']:
+        assert 'diverged_at' not in f and ('beyond the band' in f['why'] or 'left the envelope' in f['why'])
+    table = (tmp_path / 'v' / 'validation.md').read_text()
+    assert f'Failed scenarios of {zero}' in table and diverged[0]['why'] in table

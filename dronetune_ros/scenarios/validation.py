@@ -7,18 +7,12 @@ from pathlib import Path
 from ..model import OBJECTIVE_NAMES
 from ..stability import gain_set_margins, loop_conditions
 from .evaluate import SetEvaluation
+from .failures import failures, plain
 from .spec import ScenarioSet
 
 
-def _plain(value):
-    """JSON-safe: non-finite floats as None."""
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+#: Failed scenarios the table lists per gain set.
+FAILURES_SHOWN = 10
 
 
 def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evaluation=None) -> tuple:
@@ -29,16 +23,20 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
 
     A summary is ``{"gains": label, "episodes", "success_rate", "diverged", "objective", "cost":
     {mean, p50, p95, worst}, "objectives": {kind: {axis: {...}}}, "saturation": {...}, "margins":
-    {axis: {...}}}``.
+    {axis: {...}}, "failures": [...]}``, a failure per scenario failed (``failures.failures``).
     """
+    # the limit a diverged drone crossed is found by flying it again on the model: right only if the
+    # episodes flew the model (in process, or a ROS evaluator over a model simulator)
+    retrace = evaluation is None or getattr(evaluation, 'plant', None) == 'model'
     evaluation = SetEvaluation(scenario_set) if evaluation is None else evaluation
     conditions = loop_conditions(scenario_set)
     summaries, results = [], []
     for g in gain_sets:
         result = evaluation.run(g.gains, g.ki, g.integral_limit, g.integral_gate)
         summary = {'gains': g.label, **result.summary(0, objective),
-                   'margins': gain_set_margins(g.gains, g.ki, scenario_set, conditions)}
-        summaries.append(_plain(summary))
+                   'margins': gain_set_margins(g.gains, g.ki, scenario_set, conditions),
+                   'failures': failures(result, 0, g, retrace)}
+        summaries.append(plain(summary))
         results.append(result)
     return summaries, results
 
@@ -57,6 +55,13 @@ def table(summaries: list, scenario_set: ScenarioSet) -> str:
         lines.append(f'| {s["gains"]} | {100 * s["success_rate"]:.1f} % | {s["diverged"]} | {c["mean"]:.4g} | '
                      f'{c["p50"]:.4g} | {c["p95"]:.4g} | {c["worst"]:.4g} | {100 * s["saturation"]["mean"]:.1f} % | '
                      + ' | '.join(pm) + ' |')
+    for s in summaries:
+        if s.get('failures'):
+            shown = s['failures'][:FAILURES_SHOWN]
+            lines += ['', f'Failed scenarios of {s["gains"]} ({len(s["failures"])}'
+                      + (f', the first {len(shown)}' if len(shown) < len(s['failures']) else '') + '; every one, '
+                      'with its drawn values, in the JSON):']
+            lines += [f'- {f["scenario"]}: {f["why"]}' for f in shown]
     return '\n'.join(lines) + '\n'
 
 
