@@ -1,7 +1,6 @@
 """Monte-Carlo validation of gain sets over a (held-out) scenario set: figures, a table, box plots."""
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from ..model import OBJECTIVE_NAMES
