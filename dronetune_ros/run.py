@@ -435,7 +435,7 @@ def _objective_label(i: int) -> str:
 
 
 def _same_settings(saved: dict, current: dict, path) -> None:
-    for key in sorted(set(saved) | set(current)):
+    for key in sorted(set(saved) | set(current), key=lambda k: (k != 'plant', k)):   # another plant first
         if saved.get(key) != current.get(key):
             raise ValueError(f'cannot resume from {path}: it was written with {key} = {saved.get(key)!r}, '
                              f'these settings have {current.get(key)!r} (use the same settings or another run_id)')

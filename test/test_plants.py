@@ -1,6 +1,7 @@
 """Plants behind the simulator node: the model, MuJoCo and RotorPy against the model, their switches, the
 registry (entry points), the frames, and ``dronetune validate --plant`` as users run it."""
 import json
+import signal
 import subprocess
 import sys
 from dataclasses import replace
@@ -11,7 +12,7 @@ import pytest
 from rcl_interfaces.srv import GetParameters
 from scipy.spatial.transform import Rotation
 from patience import patience
-from support import QUADROTOR, model_of, objectives, write_params
+from support import QUADROTOR, model_of, objectives, wait_for, write_params
 
 from dronetune_ros import cli
 from dronetune_ros.model import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, ScenarioArrays, rollout
@@ -350,3 +351,31 @@ def test_validate_on_a_plant_through_the_nodes_prints_the_inprocess_figures():
         assert run.returncode == 0, run.stderr
         runs[backend] = json.loads(run.stdout)
     assert runs['ros'] == runs['inprocess'] and runs['ros']['plant'] == 'rotorpy'
+
+
+def test_a_run_interrupted_on_one_plant_is_refused_to_resume_on_another(tmp_path, processes):
+    """Issue 27: resuming with plant: mujoco a run interrupted on the model mixed the two (generations
+    0-7 on the model, 8-23 on MuJoCo) and exited 0. The plant and its options are in the checkpoint's
+    fingerprint: the resume is refused naming the plant, and the checkpoint is left as it was."""
+    blocks = {'/**': {'duration': 1.0},
+              '/**/simulator': {'batch_size': 4, 'publish_clock': False, 'realtime_factor': 2.5},
+              '/**/controller': {'batch_size': 4},
+              '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 4, 'iterations': 30, 'seed': 3,
+                                'run_id': 'mixed'}}
+    model = write_params(tmp_path / 'model.yaml', blocks)
+    out, run_dir = tmp_path / 'out', tmp_path / 'out' / 'mixed'
+    tune = processes.python('-m', 'dronetune_ros.cli', 'tune', '--params-file', str(model), '--out', str(out),
+                            '--namespace', '/mixed')
+    wait_for(lambda: (run_dir / 'history.csv').exists(), 90, 'the first generation')
+    tune.send_signal(signal.SIGINT)
+    _, err = tune.communicate(timeout=patience(30))
+    assert tune.returncode == 130, err
+    kept = (run_dir / 'checkpoint.npz').read_bytes()
+    blocks['/**/simulator']['plant'] = 'mujoco'
+    mujoco = write_params(tmp_path / 'mujoco.yaml', blocks)
+    resumed = subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', 'tune', '--params-file', str(mujoco), '--out',
+                              str(out), '--namespace', '/mixed', '--resume'], capture_output=True, text=True,
+                             timeout=patience(120))
+    assert resumed.returncode == 2, resumed.stderr
+    assert "it was written with plant = None, these settings have 'mujoco'" in resumed.stderr, resumed.stderr
+    assert (run_dir / 'checkpoint.npz').read_bytes() == kept and not (run_dir / 'summary.json').exists()
