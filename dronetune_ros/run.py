@@ -29,6 +29,10 @@ from .scenarios.evaluate import check_aggregate
 from .stability import describe as describe_margins
 from .stability import gain_set_margins
 
+#: Rows of a checkpoint flown again at resume besides each generation's best (Tuning._verify).
+VERIFIED_SAMPLE = 8
+
+
 class RunDirectoryError(ValueError):
     """The run directory holds a run nobody asked to resume or overwrite, or has nothing to resume."""
 
@@ -259,6 +263,7 @@ class Tuning:
             _same_settings(meta.get('fingerprint', {}), s.fingerprint(), self.files.checkpoint)
             self.algorithm = self._new_algorithm()
             self._replay(X, F, sizes, meta)
+            self._verify(X, F, sizes)
         else:
             if self.files.holds_run() and not overwrite:
                 raise RunDirectoryError(f'{self.files.dir} already holds a run; resume it or overwrite it')
@@ -300,6 +305,26 @@ class Tuning:
         self.algorithm.history[:] = history  # the wall-clock figures of the original run
         self.algorithm._elapsed = history[-1]['elapsed'] if history else 0.0
         self.seconds = {key: float(meta.get('seconds', {}).get(key, 0.0)) for key in self.seconds}
+
+    def _verify(self, X, F, sizes) -> None:
+        """Fly again each generation's best row and a seeded sample of the others, and refuse the checkpoint
+        unless each gives its recorded objectives bit for bit: the replay checks only the asks, which a
+        rank-preserving change of the objectives leaves as they were (issue 27)."""
+        where = f'cannot resume from {self.files.checkpoint}'
+        if not (np.isfinite(F).all() and (F >= 0).all()):
+            row = int(np.flatnonzero(~(np.isfinite(F) & (F >= 0)).all(axis=1))[0])
+            raise ValueError(f'{where}: row {row} has objectives {F[row].tolist()}; objectives are finite and >= 0')
+        bounds, cost = np.cumsum([0, *sizes]), F @ self.weights
+        rows = {int(a + np.argmin(cost[a:b])) for a, b in zip(bounds[:-1], bounds[1:]) if b > a}
+        rng = np.random.default_rng([self.settings.seed, len(F)])
+        rows |= {int(r) for r in rng.choice(len(F), min(VERIFIED_SAMPLE, len(F)), replace=False)}
+        rows = sorted(rows)
+        again = np.asarray(self.problem.evaluator(X[rows]), dtype=float)
+        for row, flown in zip(rows, again):
+            if not np.array_equal(flown, F[row]):
+                generation = int(np.searchsorted(bounds, row, side='right') - 1)
+                raise ValueError(f'{where}: row {row} (generation {generation}) has objectives {F[row].tolist()} '
+                                 f'in the file but {flown.tolist()} flown again: the file was changed')
 
     @property
     def generation(self) -> int:

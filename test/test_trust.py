@@ -246,6 +246,26 @@ def test_resume_from_the_data_only_checkpoint_is_bit_identical(tmp_path, process
     assert not mode & 0o022  # neither group- nor world-writable, whatever the umask
 
 
+@pytest.mark.parametrize('doctor, said', [
+    (lambda F: F * 0.5, 'flown again: the file was changed'),   # every rank kept: the asks replay
+    (lambda F: np.vstack([F[:-1], [[-1e9, 0.0, 0.0, 0.0]]]), 'objectives are finite and >= 0')])
+def test_a_checkpoint_with_doctored_objectives_is_refused_on_resume(tmp_path, processes, doctor, said):
+    """Issue 27: a checkpoint whose objectives were rewritten (arrays, dtypes and shapes kept) resumed to
+    wrong numbers with exit 0; the rows that drive the run are now flown again first."""
+    from dronetune_ros.cli import main
+    exp, out, run_dir = _stopped_inprocess_run(tmp_path, processes, 5, signal.SIGINT)
+    with np.load(run_dir / 'checkpoint.npz', allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files}
+    assert not (run_dir / 'summary.json').exists() and len(arrays['sizes']) >= 1
+    arrays['F'] = doctor(arrays['F'])
+    with open(run_dir / 'checkpoint.npz', 'wb') as stream:
+        np.savez(stream, **arrays)
+    doctored = (run_dir / 'checkpoint.npz').read_bytes()
+    assert main(['tune', '--backend', 'inprocess', '--params-file', str(exp), '--out', str(out), '--resume']) == 2
+    assert (run_dir / 'checkpoint.npz').read_bytes() == doctored and not (run_dir / 'summary.json').exists()
+    assert said in (out / 'logs' / 'root' / 'optimiser.log').read_text()
+
+
 # -- 6. parameters set while the nodes run ------------------------------------------------------------------
 
 #: A valid new value for every writable parameter of every node (the test fails if a node has more).
