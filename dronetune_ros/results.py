@@ -233,6 +233,51 @@ CHECKPOINT_FORMAT = 1
 _RUN_MARKERS = ('checkpoint.npz', 'summary.json', 'evaluations.csv', 'checkpoint.pkl')
 
 
+class RunLock:
+    """A run directory held by one process: an exclusive ``flock`` on ``<output_dir>/.<run_id>.lock``
+    (which holds the holder's pid), released by :meth:`release` or when the process ends, a SIGKILL
+    included. Runs of one process share its hold (a stopped run and its resume, in tests)."""
+
+    _held: dict = {}   # lock path -> [fd, holders] of this process
+
+    def __init__(self, run_dir: Path, create: bool = True):
+        import fcntl
+        self.path, self._holding = Path(run_dir).parent.resolve() / f'.{Path(run_dir).name}.lock', False
+        if self.path in self._held:
+            self._held[self.path][1] += 1
+            self._holding = True
+            return
+        if not create and not self.path.exists():
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors='replace').strip() or '?'
+            os.close(fd)
+            raise ValueError(f'{run_dir} is in use by another run (pid {holder}): wait for it to end, or give this '
+                             'one another run_id or output directory') from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self._held[self.path] = [fd, 1]
+        self._holding = True
+
+    def release(self) -> None:
+        if self._holding:
+            self._holding = False
+            held = self._held[self.path]
+            held[1] -= 1
+            if not held[1]:
+                os.close(self._held.pop(self.path)[0])
+
+    def __del__(self):
+        try:
+            self.release()
+        except Exception:  # noqa: BLE001 - at interpreter exit the lock goes with the process anyway
+            pass
+
+
 class RunFiles:
     """The paths of a run directory ``<output_dir>/<run_id>/`` and their writers."""
 

@@ -23,7 +23,8 @@ from .model.params import default_params_file
 from .optim import algorithm_parameters, make_algorithm
 from .optim.drone import DroneTuningProblem, conventional, default_bounds, variable_names
 from .optim.selection import METHODS, select
-from .results import RunFiles, atomic_write, gains_block, history_csv, model_block, parameter_file, points_csv, ros_value
+from .results import (RunFiles, RunLock, atomic_write, gains_block, history_csv, model_block, parameter_file, points_csv,
+                      ros_value)
 from .scenarios import ScenarioSet
 from .scenarios.evaluate import check_aggregate
 from .stability import describe as describe_margins
@@ -243,6 +244,7 @@ class Tuning:
                  record: dict | None = None):
         self.settings = s = settings
         self.files = RunFiles(s.run_dir)
+        self.lock = RunLock(self.files.dir)   # two runs never write one directory (issue 27)
         self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds,
                                           tune_integral=s.tune_integral, scenarios=s.scenario_set,
                                           objective=s.objective, aggregate=s.aggregate, cvar_alpha=s.cvar_alpha,
@@ -428,6 +430,7 @@ class Tuning:
         atomic_write(files.report, _report(s, summary))
         self._plots(X, F, chosen.index, ref)
         files.write_json(files.summary, summary)  # last: "complete" only once every other file is there
+        self.lock.release()
         return Outcome(files.dir, X, F, chosen.index, chosen.method, gains, objectives, cost, summary)
 
     def _plots(self, X, F, index, ref) -> None:

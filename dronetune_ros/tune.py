@@ -219,7 +219,8 @@ def check_output(out: Path) -> None:
 
 def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
     """What the optimiser would refuse about the run directory, said before the nodes start."""
-    from .results import RunFiles
+    from .results import RunFiles, RunLock
+    RunLock(run_dir, create=False).release()   # refused now if a run holds the directory
     files = RunFiles(run_dir)
     if resume and not files.checkpoint.exists():
         files.read_checkpoint()  # raises the message: no checkpoint yet

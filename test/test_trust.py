@@ -266,6 +266,28 @@ def test_a_checkpoint_with_doctored_objectives_is_refused_on_resume(tmp_path, pr
     assert said in (out / 'logs' / 'root' / 'optimiser.log').read_text()
 
 
+def test_two_runs_into_one_run_directory_the_second_is_refused_and_the_first_keeps_its_results(tmp_path, processes):
+    """Issue 27: two tunings with the same run_id and --out both exited 0 and the first's results were
+    lost. The run directory is held (a lock beside it) from the optimiser's start to its last file."""
+    first_exp = write_params(tmp_path / 'first.yaml', {
+        '/**': {'duration': 0.5},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 6, 'iterations': 400, 'seed': 3, 'run_id': 'shared'}})
+    second_exp = write_params(tmp_path / 'second.yaml', {
+        '/**': {'duration': 0.5},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 6, 'iterations': 4, 'seed': 4, 'run_id': 'shared'}})
+    out, run_dir = tmp_path / 'out', tmp_path / 'out' / 'shared'
+    first = processes.python(*tune_command(first_exp, out, '--backend', 'inprocess', '--namespace', '/one'))
+    wait_for(lambda: (run_dir / 'history.csv').exists(), 60, 'the first run under way')
+    second = subprocess.run([sys.executable, *tune_command(second_exp, out, '--backend', 'inprocess', '--namespace',
+                                                          '/two', '--overwrite')],
+                            capture_output=True, text=True, timeout=patience(60))
+    assert second.returncode == 2 and f'{run_dir} is in use by another run (pid ' in second.stderr, second.stderr
+    first.send_signal(signal.SIGINT)   # the first stops where it is: its checkpoint is its own
+    _, err = first.communicate(timeout=patience(60))
+    assert first.returncode == 130, err
+    assert json.loads(np.load(run_dir / 'checkpoint.npz')['meta'].tobytes())['fingerprint']['seed'] == 3
+
+
 # -- 6. parameters set while the nodes run ------------------------------------------------------------------
 
 #: A valid new value for every writable parameter of every node (the test fails if a node has more).
