@@ -286,13 +286,16 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
         except KeyboardInterrupt:
             interrupted = True
         finally:
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not skip the clean-up
+            # A second signal (Ctrl-C again, SIGTERM after SIGTERM, SIGHUP as the terminal closes) must not cut
+            # the clean-up short: the nodes would outlive this process.
+            previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
             try:
                 if watcher is not None:
                     watcher.close()
                 stop_all(procs)
             finally:
-                signal.signal(signal.SIGINT, previous)
+                for sig, handler in previous.items():
+                    signal.signal(sig, handler)
     code = 130 if interrupted else (1 if failure else procs[-1].returncode)
     if code and not interrupted and not failure:
         failure = procs[-1].ending()

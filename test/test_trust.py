@@ -64,6 +64,20 @@ def test_nodes_die_with_a_killed_tune_and_the_next_run_is_exact(tmp_path, proces
     same_rows_as_inprocess(exp, tmp_path / 'second' / 'orphan_nsbbo_seed5', tmp_path)
 
 
+@pytest.mark.parametrize('signals', [(signal.SIGTERM, signal.SIGTERM), (signal.SIGINT, signal.SIGHUP)])
+def test_a_second_signal_during_the_clean_up_does_not_leave_the_nodes_behind(tmp_path, processes, signals):
+    """Issue 27: SIGTERM after SIGTERM, or Ctrl-C then SIGHUP (a terminal closed), made 'dronetune tune' exit at
+    once with its nodes still running; it now ends them first."""
+    exp = experiment(tmp_path, 'twice_signalled', 5, simulator={'realtime_factor': 2.0})
+    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/signalled'))
+    wait_for(lambda: (tmp_path / 'out' / 'signalled_nsbbo_seed5' / 'history.csv').exists(), 90, 'the first generation')
+    tune.send_signal(signals[0])
+    time.sleep(0.2)   # in the clean-up now
+    tune.send_signal(signals[1])
+    assert tune.wait(patience(30)) == 130
+    assert leftovers(tmp_path) == []   # every node ended before the command did
+
+
 # -- 2. two runs in one namespace -----------------------------------------------------------------------
 
 def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_exact(tmp_path, processes):
