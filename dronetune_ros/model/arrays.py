@@ -26,14 +26,20 @@ def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, m
     """
     mixer = mixer or params
     lag = motor_time_constant > 0.0
-    return np.array([params.mass, params.gravity, *params.inertia, *params.drag, params.arm_length,
-                     params.thrust_coefficient, params.torque_coefficient, params.rotor_speed_min,
-                     params.rotor_speed_max, 1.0 if params.rotor_model else 0.0,
-                     *(a / params.mass for a in params.drag), *(1.0 / i for i in params.inertia),
-                     mixer.thrust_coefficient, mixer.torque_coefficient, mixer.arm_length, 1.0 if lag else 0.0,
-                     math.exp(-substep / motor_time_constant) if lag else 0.0,
-                     math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0,
-                     1.0 if torque_priority else 0.0, 1.0 if params.torque_input == 'body' else 0.0])
+    values = {'MASS': params.mass, 'GRAVITY': params.gravity, **dict(zip(('IXX', 'IYY', 'IZZ'), params.inertia)),
+              **dict(zip(('DRAG_X', 'DRAG_Y', 'DRAG_Z'), params.drag)), 'ARM': params.arm_length,
+              'THRUST_K': params.thrust_coefficient, 'TORQUE_K': params.torque_coefficient,
+              'W_MIN': params.rotor_speed_min, 'W_MAX': params.rotor_speed_max,
+              'ROTOR_ON': 1.0 if params.rotor_model else 0.0,
+              **{f'{axis}_M': a / params.mass for axis, a in zip(('DRAG_X', 'DRAG_Y', 'DRAG_Z'), params.drag)},
+              **{f'INV_{axis}': 1.0 / i for axis, i in zip(('IXX', 'IYY', 'IZZ'), params.inertia)},
+              'MIXER_K': mixer.thrust_coefficient, 'MIXER_B': mixer.torque_coefficient, 'MIXER_L': mixer.arm_length,
+              'MOTOR_LAG': 1.0 if lag else 0.0,
+              'MOTOR_DECAY': math.exp(-substep / motor_time_constant) if lag else 0.0,
+              'MOTOR_DECAY_HALF': math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0,
+              'TORQUE_PRIORITY': 1.0 if torque_priority else 0.0,
+              'TORQUE_BODY': 1.0 if params.torque_input == 'body' else 0.0}
+    return np.array([values[name] for name in kernel.PARAMS])
 
 
 def unpack_params(P: np.ndarray, substep: float) -> dict:
@@ -41,14 +47,15 @@ def unpack_params(P: np.ndarray, substep: float) -> dict:
     mass, gravity, inertia, drag, arm_length, thrust/torque_coefficient, rotor_speed_min/max,
     rotor_model, motor_time_constant (0: no lag; ``substep`` is the one it was packed for),
     torque_priority and torque_input."""
-    P = [float(v) for v in P]
-    decay = P[kernel.MOTOR_DECAY]
-    return {'mass': P[0], 'gravity': P[1], 'inertia': tuple(P[2:5]), 'drag': tuple(P[5:8]), 'arm_length': P[8],
-            'thrust_coefficient': P[9], 'torque_coefficient': P[10], 'rotor_speed_min': P[11],
-            'rotor_speed_max': P[12], 'rotor_model': bool(P[13]),
-            'motor_time_constant': -substep / math.log(decay) if P[kernel.MOTOR_LAG] and decay > 0.0 else 0.0,
-            'torque_priority': bool(P[kernel.TORQUE_PRIORITY]),
-            'torque_input': 'body' if P[kernel.TORQUE_BODY] else 'euler'}
+    v = dict(zip(kernel.PARAMS, (float(x) for x in P)))
+    decay = v['MOTOR_DECAY']
+    return {'mass': v['MASS'], 'gravity': v['GRAVITY'], 'inertia': (v['IXX'], v['IYY'], v['IZZ']),
+            'drag': (v['DRAG_X'], v['DRAG_Y'], v['DRAG_Z']), 'arm_length': v['ARM'],
+            'thrust_coefficient': v['THRUST_K'], 'torque_coefficient': v['TORQUE_K'],
+            'rotor_speed_min': v['W_MIN'], 'rotor_speed_max': v['W_MAX'], 'rotor_model': bool(v['ROTOR_ON']),
+            'motor_time_constant': -substep / math.log(decay) if v['MOTOR_LAG'] and decay > 0.0 else 0.0,
+            'torque_priority': bool(v['TORQUE_PRIORITY']),
+            'torque_input': 'body' if v['TORQUE_BODY'] else 'euler'}
 
 
 def pack_limits(scenario: Scenario) -> np.ndarray:

@@ -8,10 +8,7 @@ array arguments. A disturbance that is off (zero wind, zero noise, no delay, no 
 factors of 1) leaves every operation of the ideal model exactly as it was. Packed arrays
 (built in ``arrays.py``):
 
-``P``     mass, g, Ixx, Iyy, Izz, Ax, Ay, Az, l, k, b, w_min, w_max, rotor_on, Ax/m, Ay/m, Az/m,
-          1/Ixx, 1/Iyy, 1/Izz, then the mixer's (nominal) k, b, l, motor_lag_on, the motor's
-          decay over one substep and over half of one, torque_priority, and torque_body (tau as
-          body torques: ``torque_input: body``): the plant's true values, or the controller's nominal ones
+``P``     the vehicle and its actuators, entries named by :data:`PARAMS`
 ``ref``   phi_d, theta_d, psi_d, z_d (per step in a scenario's reference array)
 ``wind``  air velocity (x, y, z) in m/s, held over a control step
 ``noise`` what the sensors add to phi, theta, psi, dphi, dtheta, dpsi, z, vz at a step
@@ -27,9 +24,19 @@ from . import objectives
 _OPTS = dict(cache=True, error_model='numpy', nogil=True)
 _INLINE = dict(inline='always', **_OPTS)
 
-#: Length of a packed parameter vector and the indices past the physical block.
-NP = 28
-MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY, MOTOR_DECAY_HALF, TORQUE_PRIORITY, TORQUE_BODY = range(20, 28)
+#: The packed parameter vector ``P``, in order: the plant's true values (or the controller's nominal
+#: ones). Each name is also the index of its entry (``P[MASS]``), a constant numba compiles in.
+#: DRAG_*_M are drag / mass, INV_I** 1 / inertia; MIXER_* the mixer's nominal k, b, l; MOTOR_LAG on/off
+#: with the motor's decay over one substep and over half of one; TORQUE_PRIORITY the desaturation;
+#: TORQUE_BODY tau as body torques (``torque_input: body``).
+PARAMS = ('MASS', 'GRAVITY', 'IXX', 'IYY', 'IZZ', 'DRAG_X', 'DRAG_Y', 'DRAG_Z', 'ARM', 'THRUST_K', 'TORQUE_K',
+          'W_MIN', 'W_MAX', 'ROTOR_ON', 'DRAG_X_M', 'DRAG_Y_M', 'DRAG_Z_M', 'INV_IXX', 'INV_IYY', 'INV_IZZ',
+          'MIXER_K', 'MIXER_B', 'MIXER_L', 'MOTOR_LAG', 'MOTOR_DECAY', 'MOTOR_DECAY_HALF', 'TORQUE_PRIORITY',
+          'TORQUE_BODY')
+(MASS, GRAVITY, IXX, IYY, IZZ, DRAG_X, DRAG_Y, DRAG_Z, ARM, THRUST_K, TORQUE_K, W_MIN, W_MAX, ROTOR_ON,
+ DRAG_X_M, DRAG_Y_M, DRAG_Z_M, INV_IXX, INV_IYY, INV_IZZ, MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY,
+ MOTOR_DECAY_HALF, TORQUE_PRIORITY, TORQUE_BODY) = range(len(PARAMS))
+NP = len(PARAMS)
 #: Noise channels, in the order of a noise row.
 NOISE_CHANNELS = ('phi', 'theta', 'psi', 'dphi', 'dtheta', 'dpsi', 'z', 'vz')
 #: A rotor command is cut on an axis when the limits change it by more than this share of the axis's authority.
@@ -48,12 +55,12 @@ def derivatives(s, u, P, wind):
     body axes, whose generalised force is W^T tau (virtual work: tau . omega = (W^T tau) . eta_d), so
     the same equation is the Newton-Euler rigid body I omega_d + omega x I omega = tau.
     """
-    ixx, iyy, izz = P[2], P[3], P[4]
+    ixx, iyy, izz = P[IXX], P[IYY], P[IZZ]
     dphi, dth, dpsi = s[9], s[10], s[11]
     sp, cp = math.sin(s[6]), math.cos(s[6])
     st, ct = math.sin(s[7]), math.cos(s[7])
     ss, cs = math.sin(s[8]), math.cos(s[8])
-    t_m = u[0] / P[0]
+    t_m = u[0] / P[MASS]
     # C eta_d from eq. 12 with the products collected: M = (Iyy - Izz) sin(phi) cos(phi),
     # K = (Iyy - Izz) (cos^2(phi) - sin^2(phi)), Q = Iyy sin^2(phi) + Izz cos^2(phi) - Ixx.
     dyz = iyy - izz
@@ -78,14 +85,14 @@ def derivatives(s, u, P, wind):
     # W^-1 = [[1, s_phi t_theta, c_phi t_theta], [0, c_phi, -s_phi], [0, s_phi / c_theta, c_phi / c_theta]].
     sec = 1.0 / ct
     v = (st * r1 + r3) * sec
-    z1 = r1 * P[17]
-    z2 = (cp * r2 + sp * v) * P[18]
-    z3 = (cp * v - sp * r2) * P[19]
+    z1 = r1 * P[INV_IXX]
+    z2 = (cp * r2 + sp * v) * P[INV_IYY]
+    z3 = (cp * v - sp * r2) * P[INV_IZZ]
     w = (sp * z2 + cp * z3) * sec
     return (s[3], s[4], s[5],
-            t_m * (cs * st * cp + ss * sp) - P[14] * (s[3] - wind[0]),
-            t_m * (ss * st * cp - cs * sp) - P[15] * (s[4] - wind[1]),
-            t_m * (ct * cp) - P[1] - P[16] * (s[5] - wind[2]),
+            t_m * (cs * st * cp + ss * sp) - P[DRAG_X_M] * (s[3] - wind[0]),
+            t_m * (ss * st * cp - cs * sp) - P[DRAG_Y_M] * (s[4] - wind[1]),
+            t_m * (ct * cp) - P[GRAVITY] - P[DRAG_Z_M] * (s[5] - wind[2]),
             dphi, dth, dpsi,
             z1 + st * w,
             cp * z2 - sp * z3,
@@ -109,10 +116,10 @@ def control(m, gains, ki, windup, integ, ref, P, dt):
     i_th = min(max(integ[1] + (e_th * dt if abs(m[10]) <= windup[5] else 0.0), -windup[1]), windup[1])
     i_psi = min(max(integ[2] + (e_psi * dt if abs(m[11]) <= windup[6] else 0.0), -windup[2]), windup[2])
     i_z = min(max(integ[3] + (e_z * dt if abs(m[5]) <= windup[7] else 0.0), -windup[3]), windup[3])
-    u = ((P[1] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[0] / (math.cos(m[6]) * math.cos(m[7])),
-         (gains[1] * (-m[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[2],
-         (gains[3] * (-m[10]) + gains[2] * e_th + ki[1] * i_th) * P[3],
-         (gains[5] * (-m[11]) + gains[4] * e_psi + ki[2] * i_psi) * P[4])
+    u = ((P[GRAVITY] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[MASS] / (math.cos(m[6]) * math.cos(m[7])),
+         (gains[1] * (-m[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[IXX],
+         (gains[3] * (-m[10]) + gains[2] * e_th + ki[1] * i_th) * P[IYY],
+         (gains[5] * (-m[11]) + gains[4] * e_psi + ki[2] * i_psi) * P[IZZ])
     return u, (i_phi, i_th, i_psi, i_z)
 
 
@@ -133,7 +140,7 @@ def mix(u, P):
     commands, whether the limits changed the command).
     """
     k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
-    w2_min, w2_max = P[11] * P[11], P[12] * P[12]
+    w2_min, w2_max = P[W_MIN] * P[W_MIN], P[W_MAX] * P[W_MAX]
     base, tp, tt, ty = u[0] / (4.0 * k), u[1] / (2.0 * k * l), u[2] / (2.0 * k * l), u[3] / (4.0 * b)
     if P[TORQUE_PRIORITY] != 0.0:
         d1, d2, d3, d4 = -tt - ty, -tp + ty, tt - ty, tp + ty
@@ -183,7 +190,7 @@ def _toward(target, w, decay):
 def _cut(u, w2, P):
     """Per axis (phi, theta, psi, z), 1.0 where the clipped rotor commands no longer give ``u``."""
     k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
-    w2_max = P[12] * P[12]
+    w2_max = P[W_MAX] * P[W_MAX]
     f = forces(w2, k, b, l)
     tol = CUT_TOLERANCE * w2_max
     return (1.0 if abs(f[1] - u[1]) > tol * l * k else 0.0, 1.0 if abs(f[2] - u[2]) > tol * l * k else 0.0,
@@ -193,9 +200,9 @@ def _cut(u, w2, P):
 @njit(**_INLINE)
 def hover_speeds(Pc, P):
     """Rotor speeds that the nominal hover command asks for (zeros without the rotor model)."""
-    if P[13] == 0.0:
+    if P[ROTOR_ON] == 0.0:
         return (0.0, 0.0, 0.0, 0.0)
-    w2, _ = mix((Pc[0] * Pc[1], 0.0, 0.0, 0.0), P)
+    w2, _ = mix((Pc[MASS] * Pc[GRAVITY], 0.0, 0.0, 0.0), P)
     return _roots(w2)
 
 
@@ -240,13 +247,13 @@ def plant_step(s, u, P, wind, dt, substeps, w):
     """
     h = dt / substeps
     zero = (0.0, 0.0, 0.0, 0.0)
-    if P[13] == 0.0:
+    if P[ROTOR_ON] == 0.0:
         for _ in range(substeps):
             s = rk4(s, u, u, u, P, wind, h)
         return s, zero, zero, False
     w2, clipped = mix(u, P)
     cut = _cut(u, w2, P) if clipped else zero
-    k, b, l = P[9], P[10], P[8]
+    k, b, l = P[THRUST_K], P[TORQUE_K], P[ARM]
     if P[MOTOR_LAG] == 0.0:
         applied = forces(w2, k, b, l)
         for _ in range(substeps):
@@ -298,7 +305,7 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
-    hover = (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
+    hover = (Pc[MASS] * Pc[GRAVITY], 0.0, 0.0, 0.0)
     # Ring buffers of the true states of the last dm steps and the commands of the last da steps;
     # at step k the slot (k + 1) mod (n + 1) holds what is due now and then takes the newest entry.
     history = np.empty((dm + 1, 12))
@@ -438,7 +445,7 @@ def _delayed(u, queue, step, da, Pc):
         return u
     for q in range(4):
         queue[step % (da + 1), q] = u[q]
-    return _row4(queue, (step - da) % (da + 1)) if step >= da else (Pc[0] * Pc[1], 0.0, 0.0, 0.0)
+    return _row4(queue, (step - da) % (da + 1)) if step >= da else (Pc[MASS] * Pc[GRAVITY], 0.0, 0.0, 0.0)
 
 
 @njit(**_INLINE)
