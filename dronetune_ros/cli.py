@@ -1,7 +1,7 @@
 """``dronetune``: the command line that wires the core, the nodes and the reports.
 
-Each sub-command lives in its own module exposing ``add_arguments(parser)`` and ``run(args) -> int``;
-modules keep heavy imports (rclpy, matplotlib, pymoo) inside ``run`` so that ``dronetune simulate``
+Each sub-command is a module of ``dronetune_ros.commands`` exposing ``add_arguments(parser)`` and
+``run(args) -> int``; modules keep heavy imports (rclpy, matplotlib, pymoo) inside ``run`` so that ``dronetune simulate``
 never loads rclpy.
 """
 from __future__ import annotations
@@ -12,19 +12,13 @@ import sys
 
 from .nodes.processes import localhost_dds
 
-#: (command, module, help); ``bench`` takes a second word.
+#: (command, module, help): the modules of ``dronetune_ros.commands``.
 COMMANDS = (
-    ('simulate', 'dronetune_ros.simulate', 'run the paper scenario once and print the objectives'),
-    ('validate', 'dronetune_ros.validate', 'Monte-Carlo validation of gain sets on a scenario set'),
-    ('tune', 'dronetune_ros.tune', 'tune the gains through the simulator, controller and optimiser nodes'),
-    ('reproduce', 'dronetune_ros.report.reproduce', "regenerate the paper's tables and figures"),
-)
-BENCHMARKS = (
-    ('sim', 'dronetune_ros.bench.sim', 'episodes per second of the batched model'),
-    ('moo', 'dronetune_ros.bench.moo', "our algorithms beside pymoo's and the baselines at equal budgets"),
-    ('ros', 'dronetune_ros.bench.ros', 'the paper run through three ROS processes vs in-process'),
-    ('robust', 'dronetune_ros.bench.robust', 'robust evaluation speed vs one scenario, and the robust tuning'),
-    ('plants', 'dronetune_ros.bench.plants', "each plant's drone-seconds per second; gain sets on RotorPy with aero on"),
+    ('simulate', 'dronetune_ros.commands.simulate', 'run the paper scenario once and print the objectives'),
+    ('validate', 'dronetune_ros.commands.validate', 'Monte-Carlo validation of gain sets on a scenario set'),
+    ('tune', 'dronetune_ros.commands.tune', 'tune the gains through the simulator, controller and optimiser nodes'),
+    ('reproduce', 'dronetune_ros.commands.reproduce', "regenerate the paper's tables and figures"),
+    ('bench', 'dronetune_ros.commands.bench', 'benchmarks (figures and ratios)'),
 )
 
 
@@ -39,9 +33,6 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', required=True)
     for name, module, help_ in COMMANDS:
         _add(sub, name, module, help_)
-    bench = sub.add_parser('bench', help='benchmarks (figures and ratios)').add_subparsers(dest='bench', required=True)
-    for name, module, help_ in BENCHMARKS:
-        _add(bench, name, module, help_)
     return parser
 
 

@@ -15,9 +15,9 @@ import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack
+from dronetune_ros.nodes.interface import COMMAND, LOCKSTEP_QOS, RESULT, RESULT_QOS, STATE
+from dronetune_ros.nodes.messages import pack
 from dronetune_ros.nodes.runtime import init
-from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
 
 #: Seconds between rounds (60 messages): about 12,000 messages/s. A tighter loop starves the process's
 #: own DDS discovery (measured: with 1 ms the nodes had not matched it after 25 s, so none of its

@@ -12,8 +12,9 @@ from rclpy.signals import SignalHandlerOptions
 
 from dronetune_ros.model import read_param_file, split_config
 from dronetune_ros.nodes.processes import node_command
-from dronetune_ros.results import OBJECTIVE_COLUMNS, atomic_write, parameter_file, read_csv
-from dronetune_ros.run import Tuning, TuningSettings
+from dronetune_ros.tuning.files import OBJECTIVE_COLUMNS, atomic_write, parameter_file, read_csv
+from dronetune_ros.tuning.settings import TuningSettings
+from dronetune_ros.tuning.tuning import Tuning
 from patience import patience
 
 QUADROTOR = Path(__file__).resolve().parents[1] / 'config' / 'quadrotor.yaml'

@@ -22,12 +22,12 @@ from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, mo
 
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, BatchController, QuadrotorParams,
                                  Scenario, rollout)
-from dronetune_ros.nodes.messages import COMMAND, RESULT, STATE, pack, result_fields, unpack
+from dronetune_ros.nodes.interface import COMMAND, LOCKSTEP_QOS, RESULT, RESULT_QOS, STATE
+from dronetune_ros.nodes.messages import pack, result_fields, unpack
 from dronetune_ros.nodes.processes import node_command
 from dronetune_ros.nodes.ros_evaluator import RosEvaluator, ros_backend
 from dronetune_ros.nodes.runtime import Spinner
-from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
-from dronetune_ros.results import gains_block
+from dronetune_ros.tuning.files import gains_block
 
 
 def _start_episode(p, reset, refused_with=None):

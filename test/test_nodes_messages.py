@@ -8,8 +8,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Float64MultiArray
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, rollout
-from dronetune_ros.nodes.messages import (COMMAND, RESULT, STATE, Inbox, Outbox, fill_odometry, pack, random_id,
-                                          result_fields, result_rows, unpack, wire)
+from dronetune_ros.nodes.interface import COMMAND, RESULT, STATE
+from dronetune_ros.nodes.messages import (Inbox, Outbox, fill_odometry, pack, random_id, result_fields, result_rows,
+                                          unpack, wire)
 
 
 def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():

@@ -17,11 +17,11 @@ from patience import patience
 from support import QUADROTOR, model_of, start, write_params
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, BatchController, BatchSimulator, rollout
-from dronetune_ros.nodes.messages import RESULT, STATE, result_fields, unpack
+from dronetune_ros.nodes.interface import LOCKSTEP_QOS, RESULT, RESULT_QOS, STATE
+from dronetune_ros.nodes.messages import result_fields, unpack
 from dronetune_ros.nodes.processes import node_command
-from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
-from dronetune_ros.run import TuningSettings
-from dronetune_ros.tune import config_file
+from dronetune_ros.tuning.settings import TuningSettings
+from dronetune_ros.commands.tune import config_file
 
 
 def _pair(processes, tmp_path, probe, namespace: str, batch: int, model=None):

@@ -20,7 +20,7 @@ from dronetune_ros.model.params import load_config
 from dronetune_ros.plants import Plant, fly, frames, make_plant, names, options_table, plant_class, plant_rollout
 from dronetune_ros.plants.compare import compare
 from dronetune_ros.nodes.processes import node_command
-from dronetune_ros.results import GainSet, atomic_write, points_csv, read_gain_rows
+from dronetune_ros.tuning.files import GainSet, atomic_write, points_csv, read_gain_rows
 from dronetune_ros.scenarios import ScenarioSet
 from test_model import euler_to_body, random_gains
 

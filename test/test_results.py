@@ -7,8 +7,9 @@ import pytest
 from dronetune_ros.model import GAIN_NAMES, load_config, read_param_file
 from dronetune_ros.model.params import PHYSICAL_KEYS, SCENARIO_KEYS
 from dronetune_ros.nodes.specs import OPTIMISER
-from dronetune_ros.results import OBJECTIVE_COLUMNS, atomic_write, gains_block, parameter_file, points_csv, read_csv
-from dronetune_ros.run import Tuning, TuningSettings
+from dronetune_ros.tuning.files import OBJECTIVE_COLUMNS, atomic_write, gains_block, parameter_file, points_csv, read_csv
+from dronetune_ros.tuning.settings import TuningSettings
+from dronetune_ros.tuning.tuning import Tuning
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SMALL = {'population_size': 8, 'iterations': 4}

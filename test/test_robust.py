@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from dronetune_ros.model import GAIN_NAMES, KI_NAMES, read_param_file
-from dronetune_ros.results import read_csv, read_gains
-from dronetune_ros.run import Tuning, TuningSettings
+from dronetune_ros.tuning.files import read_csv, read_gains
+from dronetune_ros.tuning.settings import TuningSettings
+from dronetune_ros.tuning.tuning import Tuning
 from dronetune_ros.scenarios import SCENARIO_KEYS, load_scenario_set
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'

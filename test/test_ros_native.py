@@ -21,10 +21,10 @@ from support import QUADROTOR, experiment, model_of, start, write_params
 from visualization_msgs.msg import MarkerArray
 
 from dronetune_ros.model import GAIN_NAMES, KI_NAMES, read_param_file, rollout
-from dronetune_ros.nodes.messages import STATE, quaternions, unpack
+from dronetune_ros.nodes.interface import LOCKSTEP_QOS, SAMPLE_QOS, STATE
+from dronetune_ros.nodes.messages import quaternions, unpack
 from dronetune_ros.nodes.recording import TOPICS, WHAT
-from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, SAMPLE_QOS
-from dronetune_ros.results import read_csv
+from dronetune_ros.tuning.files import read_csv
 
 PAPER = QUADROTOR.parent / 'paper.yaml'
 

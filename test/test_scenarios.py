@@ -8,7 +8,7 @@ import yaml
 from dronetune_ros.model import CONVENTIONAL_GAINS, BatchController, BatchSimulator, QuadrotorParams, Scenario, rollout
 from dronetune_ros.optim.drone import DroneTuningProblem, InProcessEvaluator
 from dronetune_ros.scenarios import ScenarioSet, load_scenario_set, nest, signals
-from dronetune_ros.scenarios.evaluate import SetEvaluation, aggregate
+from dronetune_ros.scenarios.evaluate import Evaluation, SetEvaluation, aggregate
 from test_model import assert_lockstep_equals_fused, random_gains
 
 ROTORS = QuadrotorParams(rotor_model=True, rotor_speed_min=80.0, rotor_speed_max=880.0)
@@ -222,7 +222,7 @@ def test_success_needs_no_divergence_the_envelope_and_the_final_band():
 
 def test_a_robust_problem_has_twelve_variables_and_aggregates_over_the_set():
     s = ScenarioSet({**EVERYTHING, 'n_scenarios': 4}, ROTORS, Scenario(duration=3.0))
-    problem = DroneTuningProblem(tune_integral=True, scenarios=s, aggregate='worst')
+    problem = DroneTuningProblem(tune_integral=True, scenarios=s, evaluation=Evaluation(aggregate='worst'))
     assert problem.n_var == 12 and problem.xu[8:].tolist() == [5.0, 5.0, 5.0, 3.0]
     X = np.vstack([problem.conventional_gains, np.concatenate([CONVENTIONAL_GAINS, [0.5, 0.5, 0.5, 1.0]])])
     F = problem.evaluate(X)

@@ -30,8 +30,8 @@ from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, mo
                      write_params)
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, BatchController
-from dronetune_ros.nodes.messages import COMMAND, STATE, pack, unpack
-from dronetune_ros.nodes.simulator import LOCKSTEP_QOS, RESULT_QOS
+from dronetune_ros.nodes.interface import COMMAND, LOCKSTEP_QOS, RESULT_QOS, STATE
+from dronetune_ros.nodes.messages import pack, unpack
 
 HERE = Path(__file__).resolve().parent
 
@@ -582,8 +582,9 @@ def test_simulate_refuses_an_absurd_duration_and_stops_on_ctrl_c(tmp_path, proce
 
 
 def test_an_interrupt_during_the_final_writes_never_leaves_a_complete_summary(tmp_path, monkeypatch):
-    from dronetune_ros.results import RunFiles
-    from dronetune_ros.run import Tuning, TuningSettings
+    from dronetune_ros.tuning.files import RunFiles
+    from dronetune_ros.tuning.settings import TuningSettings
+    from dronetune_ros.tuning.tuning import Tuning
     settings = TuningSettings(algorithm='nsbbo', options={'population_size': 4, 'iterations': 2},
                               output_dir=str(tmp_path))
     tuning = Tuning(settings)

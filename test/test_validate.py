@@ -11,7 +11,7 @@ import yaml
 
 from dronetune_ros import cli
 from dronetune_ros.model import CONVENTIONAL_GAINS, rollout
-from dronetune_ros.results import atomic_write, gains_block, parameter_file
+from dronetune_ros.tuning.files import atomic_write, gains_block, parameter_file
 from patience import patience
 
 SMALL_SET = {'/**': {'ros__parameters': {

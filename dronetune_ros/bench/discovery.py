@@ -19,7 +19,6 @@ import time
 from .load import busy_cpus
 from .roundtrip import node_in_context
 
-TOPIC = 'simulator/state'
 #: A newcomer that has not seen the older publisher by then counts as never (inf).
 GIVE_UP = 10.0
 
@@ -27,8 +26,10 @@ GIVE_UP = 10.0
 def _old(namespace: str) -> None:
     """Hold a publisher until SIGINT or SIGTERM (rclpy's handlers end the context), then exit cleanly."""
     from std_msgs.msg import Float64MultiArray
+
+    from ..nodes.interface import STATE_TOPIC
     context, node = node_in_context(namespace, signals=True, name='older')
-    node.create_publisher(Float64MultiArray, TOPIC, 4)
+    node.create_publisher(Float64MultiArray, STATE_TOPIC, 4)
     print('ready', flush=True)
     while context.ok():
         time.sleep(0.05)
@@ -39,10 +40,12 @@ def _old(namespace: str) -> None:
 def _new(namespace: str) -> None:
     """Print the ms from creating a publisher until the older one is counted too."""
     from std_msgs.msg import Float64MultiArray
+
+    from ..nodes.interface import STATE_TOPIC
     context, node = node_in_context(namespace, name='newcomer')
-    node.create_publisher(Float64MultiArray, TOPIC, 4)
+    node.create_publisher(Float64MultiArray, STATE_TOPIC, 4)
     start = time.monotonic()
-    topic = node.resolve_topic_name(TOPIC)
+    topic = node.resolve_topic_name(STATE_TOPIC)
     while node.count_publishers(topic) < 2 and time.monotonic() - start < GIVE_UP:
         time.sleep(0.002)
     seen = node.count_publishers(topic) >= 2

@@ -95,7 +95,7 @@ def rescore(specs, scenarios: str | None = None, n: int = 20) -> list:
     from ..model import load_config
     from ..plants.compare import compare
     from ..scenarios import ScenarioSet, load_scenario_set
-    from ..validate import gain_sets
+    from ..commands.validate import gain_sets
     sets = gain_sets(specs)
     params, scenario = load_config()
     cases = [('paper scenario', ScenarioSet.nominal(params, scenario))]

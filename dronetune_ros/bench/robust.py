@@ -38,8 +38,8 @@ def _rates(evaluators, batches, repeats: int) -> list:
     out = []
     for e, seconds in enumerate(best_times(inputs, repeats, evaluators)):
         ev = evaluators[e]
-        runs = [ev.evaluation.run(x[e][:, :8], x[e][:, 8:] if x[e].shape[1] == 12 else None, ev.integral_limit,
-                                  ev.integral_gate) for x in inputs]
+        runs = [ev.episodes.run(x[e][:, :8], x[e][:, 8:] if x[e].shape[1] == 12 else None,
+                                ev.evaluation.integral_limit, ev.evaluation.integral_gate) for x in inputs]
         scenario = ev.scenario_set.base
         episodes = sum(r.diverged.size for r in runs)
         steps = sum(float(np.where(r.diverged, r.divergence_time / scenario.dt, scenario.steps).sum()) for r in runs)
@@ -53,14 +53,13 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
     import numba
 
     from ..optim.drone import InProcessEvaluator, conventional
-    from ..run import Tuning, TuningSettings
+    from ..tuning.settings import TuningSettings
+    from ..tuning.tuning import Tuning
     if batches < 1 or repeats < 1:
         raise ValueError(f'--batches and --repeats must be >= 1, got {batches} and {repeats}')
     settings = TuningSettings.from_files([experiment], output_dir=out)
     nominal = TuningSettings.from_files([])
-    robust = InProcessEvaluator(scenarios=settings.scenario_set, objective=settings.objective,
-                                aggregate=settings.aggregate, cvar_alpha=settings.cvar_alpha,
-                                integral_limit=settings.integral_limit, integral_gate=settings.integral_gate)
+    robust = InProcessEvaluator(scenarios=settings.scenario_set, evaluation=settings.evaluation)
     paper = InProcessEvaluator(nominal.params, nominal.scenario)
     per = len(settings.scenario_set)
     rng = np.random.default_rng(seed)
@@ -118,7 +117,7 @@ def _print_table(r: dict) -> None:
 
 
 def run(args) -> int:
-    from ..tune import config_file
+    from ..commands.tune import config_file
     result = measure(args.params_file or config_file('robust.yaml'), args.out, args.seed, args.batches, args.repeats)
     if args.json:
         print(json.dumps(result))

@@ -73,7 +73,7 @@ def add_arguments(parser) -> None:
 
 
 def _objectives(run_dir: Path) -> np.ndarray:
-    from ..results import OBJECTIVE_COLUMNS, read_csv
+    from ..tuning.files import OBJECTIVE_COLUMNS, read_csv
     table = read_csv(run_dir / 'evaluations.csv')
     return np.column_stack([table[c] for c in OBJECTIVE_COLUMNS])
 
@@ -94,7 +94,7 @@ class LatencyProbe:
         from rclpy.signals import SignalHandlerOptions
 
         from ..nodes.processes import localhost_dds
-        from ..nodes.simulator import RESULT_QOS
+        from ..nodes.interface import PROGRESS_TOPIC, RESULT_QOS
         localhost_dds()
         self.period, self.request = period, GetParameters.Request(names=['use_sim_time'])
         self.context = rclpy.Context()
@@ -102,7 +102,7 @@ class LatencyProbe:
         self.node = Node('dronetune_bench_probe', context=self.context)
         self.clients = {n: self.node.create_client(GetParameters, f'{n}/get_parameters') for n in self.NODES}
         self.running = False
-        self.node.create_subscription(DiagnosticStatus, 'optimiser/progress', self._on_progress, RESULT_QOS)
+        self.node.create_subscription(DiagnosticStatus, PROGRESS_TOPIC, self._on_progress, RESULT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.ms = {n: [] for n in self.NODES}
@@ -144,7 +144,7 @@ def paper(experiment: Path, cpu: int | None) -> dict:
     """The paper run through the three nodes and in process, then once more through the nodes with the
     latency probe asking them for parameters (its requests cost the lockstep time, so the speed
     figures come from the run without it)."""
-    from ..tune import tune
+    from ..commands.tune import tune
     with tempfile.TemporaryDirectory(prefix='dronetune-bench-ros-') as tmp:
         runs, latency = {}, {}
         for name, backend in (('ros', 'ros'), ('separate', 'ros'), ('inprocess', 'inprocess'), ('probed', 'ros')):
@@ -193,7 +193,7 @@ def robust_batch(workers: int) -> int:
     """Drones in one lockstep step of the robust part with ``workers`` pairs: its candidates split
     between them, times the scenarios."""
     from ..model import read_param_file
-    from ..tune import config_file
+    from ..commands.tune import config_file
     blocks = read_param_file(config_file('robust.yaml'))
     return -(-blocks['/**/optimiser']['population_size'] // workers) * blocks['/**']['scenarios']['n_scenarios']
 
@@ -259,7 +259,7 @@ def robust(repeats: int = 1) -> dict:
     and on two: ``threads: 2``) and 2 pairs, ``repeats`` times in turn: the best run seconds of each
     (``*_runs``: every one), and the evaluations compared."""
     from ..model import read_param_file
-    from ..tune import config_file, tune
+    from ..commands.tune import config_file, tune
     figures, tables, seconds, walls = {}, {}, {}, {}
     blocks = read_param_file(config_file('robust.yaml'))
     plan = (('inprocess', 'inprocess', 1, 1), ('workers_1', 'ros', 1, 1), ('workers_1_threads_2', 'ros', 1, 2),
@@ -331,7 +331,7 @@ def _runs(seconds: list) -> str:
 
 def run(args) -> int:
     from ..nodes.processes import lockstep_cpu
-    from ..tune import config_file
+    from ..commands.tune import config_file
     experiment = Path(args.params_file) if args.params_file else config_file('paper.yaml')
     cpu = lockstep_cpu(args.lockstep_cpu)
     if args.repeats < 1:

@@ -40,12 +40,13 @@ def pong(n: int, namespace: str) -> None:
     from rclpy.executors import ExternalShutdownException
     from std_msgs.msg import Float64MultiArray
 
-    from ..nodes.messages import COMMAND, STATE, Inbox, Outbox
+    from ..nodes.interface import COMMAND, STATE
+    from ..nodes.messages import Inbox, Outbox
     from ..nodes.runtime import SubscriptionWaiter
-    from ..nodes.simulator import LOCKSTEP_QOS
+    from ..nodes.interface import COMMAND_TOPIC, LOCKSTEP_QOS, STATE_TOPIC
     context, node = node_in_context(namespace, signals=True)
-    pub = node.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
-    sub = node.create_subscription(Float64MultiArray, 'simulator/state', lambda msg: None, LOCKSTEP_QOS, raw=True)
+    pub = node.create_publisher(Float64MultiArray, COMMAND_TOPIC, LOCKSTEP_QOS)
+    sub = node.create_subscription(Float64MultiArray, STATE_TOPIC, lambda msg: None, LOCKSTEP_QOS, raw=True)
     waiter, states, out = SubscriptionWaiter(node, sub), Inbox(STATE, n), Outbox(COMMAND, n)
     print('ready', flush=True)
     try:
@@ -66,10 +67,11 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
     """Median and mean ms per round trip of ``[n, 16]`` states against ``[n, 4]`` commands."""
     from std_msgs.msg import Float64MultiArray
 
-    from ..nodes.messages import COMMAND, STATE, Inbox, Outbox
+    from ..nodes.interface import COMMAND, STATE
+    from ..nodes.messages import Inbox, Outbox
     from ..nodes.processes import node_environment
     from ..nodes.runtime import SubscriptionWaiter
-    from ..nodes.simulator import LOCKSTEP_QOS
+    from ..nodes.interface import COMMAND_TOPIC, LOCKSTEP_QOS, STATE_TOPIC
     namespace = f'/dronetune_floor_{os.getpid()}'
     peer = subprocess.Popen([sys.executable, '-m', __name__, 'pong', str(n), namespace],
                             stdout=subprocess.PIPE, text=True, env=node_environment())
@@ -80,13 +82,13 @@ def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
             os.sched_setaffinity(0, {cpu})
         assert peer.stdout.readline().strip() == 'ready'
         context, node = node_in_context(namespace)
-        pub = node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
-        sub = node.create_subscription(Float64MultiArray, 'controller/command', lambda msg: None, LOCKSTEP_QOS,
+        pub = node.create_publisher(Float64MultiArray, STATE_TOPIC, LOCKSTEP_QOS)
+        sub = node.create_subscription(Float64MultiArray, COMMAND_TOPIC, lambda msg: None, LOCKSTEP_QOS,
                                        raw=True)
         waiter, box, commands = SubscriptionWaiter(node, sub), Outbox(STATE, n), Inbox(COMMAND, n)
         box.values[:] = np.random.default_rng(0).random((n, STATE.width))
         deadline = time.monotonic() + 30
-        while pub.get_subscription_count() == 0 or node.count_publishers('controller/command') == 0:
+        while pub.get_subscription_count() == 0 or node.count_publishers(COMMAND_TOPIC) == 0:
             if time.monotonic() > deadline:
                 raise RuntimeError('the round-trip peer was not discovered')
             time.sleep(0.05)
@@ -123,18 +125,19 @@ def floor_one_process(n: int = 50, steps: int = 3000) -> dict:
     from rclpy.node import Node
     from std_msgs.msg import Float64MultiArray
 
-    from ..nodes.messages import COMMAND, STATE, Inbox, Outbox
+    from ..nodes.interface import COMMAND, STATE
+    from ..nodes.messages import Inbox, Outbox
     from ..nodes.runtime import SubscriptionWaiter
-    from ..nodes.simulator import LOCKSTEP_QOS
+    from ..nodes.interface import COMMAND_TOPIC, LOCKSTEP_QOS, STATE_TOPIC
     namespace = f'/dronetune_floor_{os.getpid()}'
     context, ping = node_in_context(namespace, name='ping')
     pong = Node('pong', namespace=namespace, context=context)
     try:
-        state_pub = ping.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
-        answers = pong.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
-        to_pong = SubscriptionWaiter(pong, pong.create_subscription(Float64MultiArray, 'simulator/state',
+        state_pub = ping.create_publisher(Float64MultiArray, STATE_TOPIC, LOCKSTEP_QOS)
+        answers = pong.create_publisher(Float64MultiArray, COMMAND_TOPIC, LOCKSTEP_QOS)
+        to_pong = SubscriptionWaiter(pong, pong.create_subscription(Float64MultiArray, STATE_TOPIC,
                                                                     lambda msg: None, LOCKSTEP_QOS, raw=True))
-        to_ping = SubscriptionWaiter(ping, ping.create_subscription(Float64MultiArray, 'controller/command',
+        to_ping = SubscriptionWaiter(ping, ping.create_subscription(Float64MultiArray, COMMAND_TOPIC,
                                                                     lambda msg: None, LOCKSTEP_QOS, raw=True))
         box, out = Outbox(STATE, n), Outbox(COMMAND, n)
         states, commands = Inbox(STATE, n), Inbox(COMMAND, n)

@@ -5,7 +5,7 @@ import os
 import sys
 import time
 
-from .backend import BACKENDS
+from ..backend import BACKENDS
 
 #: Most candidates in one lockstep episode of a ROS reproduction (5,000 drones per message are known to work).
 MAX_BATCH = 5000
@@ -28,14 +28,14 @@ def _progress(i: int, n: int, run, seconds: float) -> None:
 
 
 def run(args) -> int:
+    from ..backend import open_evaluator
     from ..model import load_config
     from ..optim.drone import DroneTuningProblem
-    from .backend import open_problem
-    from .build import build
-    from .experiments import Plan
-    from .provenance import describe
-    from .results import Results
-    from .runner import execute, time_threads
+    from ..report.build import build
+    from ..report.experiments import Plan
+    from ..report.provenance import describe
+    from ..report.results import Results
+    from ..report.runner import execute, time_threads
 
     plan = Plan.quick() if args.quick else Plan.full()
     workers = len(os.sched_getaffinity(0)) if args.workers is None else args.workers
@@ -47,10 +47,10 @@ def run(args) -> int:
     # The runs advance together: a generation of all of them is one evaluation, over ROS lockstep
     # episodes of up to MAX_BATCH candidates in all, split over the pairs.
     together = sum(r.params['population_size'] for r in plan.runs())
-    with open_problem(args.backend, params, scenario, batch_size=-(-min(together, MAX_BATCH) // workers),
-                      workers=workers) as problem:
-        runs = execute(plan.runs(), problem, _progress)
-        lockstep = problem.evaluator.stats() if args.backend == 'ros' else None
+    with open_evaluator(args.backend, params, scenario, batch_size=-(-min(together, MAX_BATCH) // workers),
+                        workers=workers) as evaluator:
+        runs = execute(plan.runs(), DroneTuningProblem(params, scenario, evaluator=evaluator), _progress)
+        lockstep = evaluator.stats() if evaluator is not None else None
     experiments = time.perf_counter() - start
     # Thread counts only act on the in-process model, so the timing experiment always runs there.
     load_before_timing = os.getloadavg()

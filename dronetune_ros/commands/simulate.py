@@ -10,8 +10,8 @@ import threading
 
 import numpy as np
 
-from .model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
-from .results import GainSet, read_gains
+from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
+from ..tuning.files import GainSet, read_gains
 
 
 def parse_gains(text: str):

@@ -19,9 +19,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .model.params import default_params_file, read_param_file
+from ..backend import BACKENDS
+from ..model.params import default_params_file, read_param_file
 
-BACKENDS = ('ros', 'inprocess')
 
 
 def config_file(name: str) -> Path:
@@ -112,13 +112,13 @@ class ProgressWatcher:
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
 
-        from .nodes.processes import localhost_dds
-        from .nodes.simulator import RESULT_QOS
+        from ..nodes.processes import localhost_dds
+        from ..nodes.interface import PROGRESS_TOPIC, RESULT_QOS
         localhost_dds()
         self.context = rclpy.Context()
         rclpy.init(args=[], context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node('dronetune_tune', namespace=namespace or '', context=self.context)
-        self.node.create_subscription(DiagnosticStatus, 'optimiser/progress',
+        self.node.create_subscription(DiagnosticStatus, PROGRESS_TOPIC,
                                       lambda msg: on_status({kv.key: kv.value for kv in msg.values}), RESULT_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -148,7 +148,7 @@ def _signals_as_interrupt():
 def _node_blocks(files, namespace: str) -> dict:
     """The parameters each node will get from ``files`` (later files and blocks win), matched as rcl
     matches node names in ``namespace``."""
-    from .nodes.specs import matches
+    from ..nodes.specs import matches
     out = {node: {} for node in ('simulator', 'controller', 'optimiser')}
     for path in files:
         for pattern, values in read_param_file(path, strict=True).items():
@@ -164,9 +164,9 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     its ``runs``), after checking every node's block in ``files`` as the node would at start
     (ValueError naming the first problem); the simulator and controller are checked as they would
     run in the namespace ``pair`` (default: the optimiser's)."""
-    from .model import split_config
-    from .nodes import specs
-    from .run import TuningSettings
+    from ..model import split_config
+    from ..nodes import specs
+    from ..tuning.settings import TuningSettings
     blocks = _node_blocks(files, namespace)
     if backend == 'ros':
         helpers = _node_blocks(files, pair or namespace)
@@ -182,11 +182,8 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
     scenarios = optimiser.get('scenarios', {})
-    seed, count = optimiser.get('seed', specs.OPTIMISER['seed'].default), optimiser.get('runs', 1)
-    if count > 1 and optimiser.get('run_id'):
-        raise ValueError(f"optimiser: 'run_id' names one run; with {count} runs leave it empty")
-    return [TuningSettings.from_parameters({**optimiser, 'output_dir': str(out), 'seed': seed + i}, params, scenario,
-                                           scenarios=scenarios, namespace=namespace) for i in range(count)]
+    return TuningSettings.campaign({**optimiser, 'output_dir': str(out)}, params, scenario, scenarios=scenarios,
+                                   namespace=namespace)
 
 
 def check_namespace(namespace: str | None) -> str:
@@ -219,7 +216,7 @@ def check_output(out: Path) -> None:
 
 def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
     """What the optimiser would refuse about the run directory, said before the nodes start."""
-    from .results import RunFiles, RunLock
+    from ..tuning.files import RunFiles, RunLock
     RunLock(run_dir, create=False).release()   # refused now if a run holds the directory
     files = RunFiles(run_dir)
     if resume and not files.checkpoint.exists():
@@ -240,8 +237,8 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     the nodes (the checkpoint stays) and gives an interrupted result instead of an exception. Bad
     input raises ValueError before any node starts.
     """
-    from .nodes.processes import staggered, start_node, stop_all, worker_cpus
-    from .nodes.specs import worker_namespaces
+    from ..nodes.processes import staggered, start_node, stop_all, worker_cpus
+    from ..nodes.specs import worker_namespaces
 
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f'--workers must be an integer >= 1, got {workers!r}')
@@ -303,7 +300,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
 
 
 def run(args) -> int:
-    from .nodes.processes import lockstep_cpu
+    from ..nodes.processes import lockstep_cpu
 
     experiment = Path(args.params_file) if args.params_file else config_file('paper.yaml')
     cpu = lockstep_cpu(args.lockstep_cpu) if args.separate or args.lockstep_cpu is not None else None

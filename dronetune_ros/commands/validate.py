@@ -11,18 +11,17 @@ correlation over the gain sets, and the JSON has validate's keys for P's run plu
 from __future__ import annotations
 
 import json
-from contextlib import contextmanager
 from pathlib import Path
 
-from .model.objectives import KINDS
+from ..backend import BACKENDS, open_evaluator
+from ..model.objectives import KINDS
 
 #: Where the episodes run: in this process, or on a simulator node (owning the set and its
 #: disturbances) and a controller node started for the validation.
-BACKENDS = ('inprocess', 'ros')
 
 
 def add_arguments(parser) -> None:
-    from .plants import names
+    from ..plants import names
     parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional',
                         help='a controller gains file (a run\'s best_gains.yaml, PD or PID), a run\'s front.csv (every '
                              'row) or "conventional"; repeat for several gain sets')
@@ -44,7 +43,7 @@ def add_arguments(parser) -> None:
 
 def gain_sets(specs) -> list:
     """``conventional``, gains files or a run's CSV of gain sets, as GainSets (a bad file raises ValueError naming it)."""
-    from .results import GainSet, read_gain_rows, read_gains
+    from ..tuning.files import GainSet, read_gain_rows, read_gains
     out = []
     for spec in specs:
         if spec == 'conventional':
@@ -59,14 +58,14 @@ def gain_sets(specs) -> list:
 def scenario_set(args):
     """The set the gain sets fly: ``--scenarios``, or the ``--params-file``'s (its scenarios block, else its base
     scenario alone), or the paper's scenario."""
-    from .scenarios import ScenarioSet, load_scenario_set
+    from ..scenarios import ScenarioSet, load_scenario_set
     if args.params_file is None:
         return load_scenario_set(args.scenarios or 'nominal', args.n, args.seed)
     if args.scenarios not in (None, 'nominal'):
         raise ValueError(f'--scenarios {args.scenarios} and --params-file {args.params_file} both give the model: '
                          'put the scenarios block in the --params-file')
-    from .model import read_param_file, split_config
-    from .model.params import default_params_file
+    from ..model import read_param_file, split_config
+    from ..model.params import default_params_file
     model = read_param_file(args.params_file).get('/**', {})
     if 'scenarios' in model and args.scenarios is None:
         return load_scenario_set(args.params_file, args.n, args.seed)
@@ -77,39 +76,28 @@ def scenario_set(args):
     return ScenarioSet.nominal(*split_config({**defaults, **model}, source=args.params_file))
 
 
-@contextmanager
-def _backend(backend: str, chosen, simulator: dict | None = None):
-    """None (the episodes run in process) or a ROS evaluator over a simulator node (with the parameters
-    ``simulator``: its plant) and a controller node started for the validation."""
-    if backend != 'ros':
-        yield None
-        return
-    from .nodes.ros_evaluator import ros_backend
-    with ros_backend(chosen.params, chosen.base, batch_size=1, scenario_set=chosen, simulator=simulator,
-                     objectives='all') as evaluation:
-        yield evaluation
-
-
 def run(args) -> int:
-    from .scenarios.validation import boxplots, table, validate
+    from ..scenarios.validation import boxplots, table, validate
     chosen = scenario_set(args)   # a bad file stops here
     sets = gain_sets(args.gains)
     if args.plant is not None:
-        from .plants import compare as comparison
-        from .plants.registry import plant_options
+        from ..plants import compare as comparison
+        from ..plants.registry import plant_options
         options = plant_options(args.params_file, args.plant) if args.params_file else {}
         comparison.check_options(args.plant, comparison.options_table(args.plant), options)   # before any episode
-        with _backend(args.backend, chosen, {'plant': args.plant, args.plant: options}) as evaluation:
+        with open_evaluator(args.backend, chosen.params, chosen.base, batch_size=1, scenario_set=chosen,
+                            simulator={'plant': args.plant, args.plant: options}, objectives='all') as evaluation:
             full = comparison.compare(sets, chosen, args.plant, options, args.objective, evaluation)
         text, figures = comparison.table(full), None
         document = full if len(sets) > 1 else {**full['results'][0], **{k: v for k, v in full.items() if k != 'results'}}
     else:
-        with _backend(args.backend, chosen) as evaluation:
+        with open_evaluator(args.backend, chosen.params, chosen.base, batch_size=1, scenario_set=chosen,
+                            objectives='all') as evaluation:
             summaries, results = validate(sets, chosen, args.objective, evaluation)
         document = summaries[0] if len(summaries) == 1 else {'results': summaries}
         text, figures = table(summaries, chosen), (summaries, results)
     if args.out:
-        from .results import RunFiles, atomic_write
+        from ..tuning.files import RunFiles, atomic_write
         out = Path(args.out)
         files = RunFiles(out)
         files.write_json(out / 'validation.json', document)

@@ -23,11 +23,11 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
 from ..model import GAIN_NAMES, KI_NAMES, BatchController
-from .messages import COMMAND, STATE, Inbox, Outbox
+from .interface import COMMAND, COMMAND_TOPIC, LOCKSTEP_QOS, STATE, STATE_TOPIC
+from .messages import Inbox, Outbox
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import (SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn,
                       step_on)
-from .simulator import LOCKSTEP_QOS
 from .specs import CONTROLLER, WINDUP_NAMES, check_controller, gain_error, windup_error
 
 #: Seconds without a state after which the node goes back to spinning its executor only.
@@ -60,10 +60,10 @@ class ControllerNode(Node):
         self._out = Outbox(COMMAND, self.n_drones)
         self._in = Inbox(STATE, self.n_drones)
         self._states = np.zeros((self.n_drones, STATE.width))  # the law's input: aligned and writable
-        self._pub = self.create_publisher(Float64MultiArray, 'controller/command', LOCKSTEP_QOS)
-        self._sub = self.create_subscription(Float64MultiArray, 'simulator/state', self._on_state, LOCKSTEP_QOS,
+        self._pub = self.create_publisher(Float64MultiArray, COMMAND_TOPIC, LOCKSTEP_QOS)
+        self._sub = self.create_subscription(Float64MultiArray, STATE_TOPIC, self._on_state, LOCKSTEP_QOS,
                                              raw=True)
-        self.guard = NamespaceGuard(self, 'controller', 'controller/command', values['namespace_guard'])
+        self.guard = NamespaceGuard(self, 'controller', COMMAND_TOPIC, values['namespace_guard'])
         self._last = (math.nan, math.nan)  # (episode, step) last answered
         self._busy_until = 0.0
         self._last_step = self.scenario.steps - 1

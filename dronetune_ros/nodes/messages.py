@@ -1,4 +1,5 @@
-"""Batches as ``std_msgs/Float64MultiArray`` (design §5), and the odometry of one drone.
+"""Batches as ``std_msgs/Float64MultiArray`` (design §5; the layouts are in ``nodes/interface.py``), and the
+odometry of one drone.
 
 A batch message has two labelled dimensions, (rows, columns), and ``layout.data_offset`` header
 values in front of the row-major array:
@@ -29,25 +30,8 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..model.objectives import ROWS
-
-
-class Layout(NamedTuple):
-    """Labels of the two dimensions, the row width and the header length of a batch message."""
-
-    rows: str
-    columns: str
-    width: int
-    header: int
-
-
-STATE = Layout('drone', 'measurement_setpoint', 16, 2)   # 12 measured, 4 setpoints
-COMMAND = Layout('drone', 'command', 4, 4)
-RESULT = Layout('drone', 'result', ROWS * 4 + 3, 4)       # metrics, saturation, diverged, divergence time
-
-
-def front_layout(n_var: int) -> Layout:
-    """The optimiser's front: ``n_var`` gains (8, or 12 with the integral gains), then 4 objectives."""
-    return Layout('point', 'gains_objectives', n_var + 4, 1)
+from . import rcl
+from .interface import Layout
 
 
 def result_rows(result) -> np.ndarray:
@@ -180,10 +164,8 @@ class Outbox:
         self.values = view[layout.header:].reshape(rows, layout.width)
 
     def publish(self, publisher) -> None:
-        """Send the batch on ``publisher`` (a Float64MultiArray publisher; rclpy's ``publish`` would
-        copy a bytearray to bytes first)."""
-        with publisher.handle:
-            publisher.handle.publish_raw(self.wire)
+        """Send the batch on ``publisher`` (a Float64MultiArray publisher), without a copy."""
+        rcl.publish_serialized(publisher, self.wire)
 
 
 class Inbox:

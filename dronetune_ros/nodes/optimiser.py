@@ -1,4 +1,4 @@
-"""The optimiser node: runs a tuning (:class:`dronetune_ros.run.Tuning`) and reports it over ROS.
+"""The optimiser node: runs a tuning (:class:`dronetune_ros.tuning.tuning.Tuning`) and reports it over ROS.
 
 Parameters: ``algorithm`` and that algorithm's own (population_size, iterations, ...), ``seed``,
 ``lower_bounds``/``upper_bounds``/``initial_gains`` (GAIN_NAMES order), ``selection`` (knee or
@@ -21,13 +21,14 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from ..campaign import Campaign
-from ..run import RunDirectoryError, Tuning, TuningSettings, eta_seconds, load_finish_modules
-from .messages import front_layout, pack
+from ..tuning.campaign import Campaign
+from ..tuning.settings import TuningSettings
+from ..tuning.tuning import RunDirectoryError, Tuning, eta_seconds, load_finish_modules
+from .interface import DEFAULT_DEPTH, DIAGNOSTICS_TOPIC, FRONT_TOPIC, PROGRESS_TOPIC, RESULT_QOS, front_layout
+from .messages import pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
 from .runtime import NamespaceGuard, Spinner, run_node, stopping
-from .simulator import RESULT_QOS
 from .specs import OPTIMISER, check_optimiser, hint, optimiser_table, worker_namespaces
 
 class OptimiserNode(Node):
@@ -46,24 +47,17 @@ class OptimiserNode(Node):
         reject_unknown(self)
         check_optimiser(record)
         self.record = record
-        first = TuningSettings.from_parameters(record, self.params, self.scenario, scenarios=self.scenario_set.block,
-                                               namespace=self.get_namespace())
-        if record['runs'] > 1 and record['run_id']:
-            raise ValueError(f"parameter 'run_id' ({record['run_id']!r}) names one run; with runs = {record['runs']} "
-                             'leave it empty (each run is named after its seed)')
-        self.settings = [first] + [TuningSettings.from_parameters({**record, 'seed': first.seed + i}, self.params,
-                                                                  self.scenario, scenarios=self.scenario_set.block,
-                                                                  namespace=self.get_namespace())
-                                   for i in range(1, record['runs'])]
+        self.settings = TuningSettings.campaign(record, self.params, self.scenario, scenarios=self.scenario_set.block,
+                                                namespace=self.get_namespace())
         self.generations = max(s.budget[0] for s in self.settings)
         self.budget = sum(s.budget[1] for s in self.settings)
         load_finish_modules()  # now, not while services must be answered within 100 ms
-        self._progress_pub = self.create_publisher(DiagnosticStatus, 'optimiser/progress', RESULT_QOS)
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._progress_pub = self.create_publisher(DiagnosticStatus, PROGRESS_TOPIC, RESULT_QOS)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DEFAULT_DEPTH)
         self._status = None  # the last progress status, sent again on /diagnostics every second
         self.create_timer(1.0, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._front_pub = self.create_publisher(Float64MultiArray, 'optimiser/pareto_front', RESULT_QOS)
-        self.guard = NamespaceGuard(self, 'optimiser', 'optimiser/progress')
+        self._front_pub = self.create_publisher(Float64MultiArray, FRONT_TOPIC, RESULT_QOS)
+        self.guard = NamespaceGuard(self, 'optimiser', PROGRESS_TOPIC)
 
     def run(self, executor) -> int:
         self.guard.wait(executor)  # before anything touches the simulator or controller
@@ -80,9 +74,7 @@ class OptimiserNode(Node):
             s = self.settings[0]
             evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'],
                                      rec['simulator_node'], rec['controller_node'], worker_namespaces(rec['workers']),
-                                     objective=s.objective, aggregate=s.aggregate, cvar_alpha=s.cvar_alpha,
-                                     integral_limit=s.integral_limit if s.tune_integral else None,
-                                     integral_gate=s.integral_gate if s.tune_integral else None)
+                                     evaluation=s.evaluation)
         settings = self.settings
         if evaluator is not None:
             try:

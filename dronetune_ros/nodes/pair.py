@@ -32,7 +32,7 @@ class Pair:
         # a -p value reaches both nodes: each accepts what the other declares
         self.simulator = SimulatorNode(argv, partner_keys=CONTROLLER)
         try:
-            self.controller = ControllerNode(argv, partner_keys=self.simulator._parameters)
+            self.controller = ControllerNode(argv, partner_keys=self.simulator.get_parameters_by_prefix(''))
         except BaseException:
             self.simulator.destroy_node()
             raise

@@ -10,12 +10,12 @@ from __future__ import annotations
 import yaml
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.parameter import Parameter
 
 from ..model import QuadrotorParams, Scenario, split_config
 from ..model.params import RclLoader, is_ros_standard
-from ..results import ros_value
+from ..tuning.files import ros_value
 from ..scenarios import ScenarioSet, nest
+from . import rcl
 from .specs import MODEL, SCENARIO_PREFIX, TYPE_NAMES, Spec
 
 #: ``--ros-args`` options that take a value (the value is not an argument of its own).
@@ -47,7 +47,7 @@ def prefer_command_line(node, argv) -> None:
     go) would silently beat ``-p name:=value``; this puts the command line back on top."""
     for name, value in command_line_parameters(argv).items():
         if value is not None:
-            node._parameter_overrides[name] = Parameter(name, value=value)
+            rcl.set_parameter_override(node, name, value)
 
 
 def declare(node, name: str, default, description: str, *, read_only: bool = True, constraints: str = '',
@@ -70,11 +70,11 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Tru
     try:
         value = node.declare_parameter(name, ros_value(default), descriptor).value
     except InvalidParameterTypeException:
-        # rclpy keeps the values of --params-file and -p in _parameter_overrides.
-        given = node._parameter_overrides[name].value
+        # rclpy keeps the values of --params-file and -p as overrides.
+        given = rcl.parameter_overrides(node)[name].value
         raise ValueError(f'parameter {name!r} must be {TYPE_NAMES[kind]}, got {ros_value(given)!r}') from None
     except InvalidParameterValueException:
-        raise ValueError(spec.refusal(name, ros_value(node._parameter_overrides[name].value))) from None
+        raise ValueError(spec.refusal(name, ros_value(rcl.parameter_overrides(node)[name].value))) from None
     return ros_value(list(value)) if not isinstance(value, (str, bool, int, float)) else value
 
 
@@ -95,12 +95,12 @@ def declare_plant(node, plant: str) -> dict:
     table = options_table(plant)
     given = {name: declare(node, f'{plant}.{name}', option.default, option.description)
              for name, option in table.items()}
-    others = sorted(k for k in node._parameter_overrides
+    others = sorted(k for k in rcl.parameter_overrides(node)
                     if '.' in k and k.split('.', 1)[0] in names() and k.split('.', 1)[0] != plant)
     unused = ParameterDescriptor(description=f'option of another plant: unused by this simulator (plant {plant})',
                                  read_only=True)
     for name in others:
-        node.declare_parameter(name, node._parameter_overrides[name].value, unused)
+        node.declare_parameter(name, rcl.parameter_overrides(node)[name].value, unused)
     if others:
         node.get_logger().info(f'plant {plant}: ignoring the options of other plants ({", ".join(others)})')
     return check_options(plant, table, given)
@@ -110,7 +110,7 @@ def declare_identity(node) -> float:
     """Declare the read-only ``instance_id``: a random id of this node process, which it puts in the
     headers of its lockstep messages (an id no parameter file may set)."""
     from .messages import random_id
-    if 'instance_id' in node._parameter_overrides:
+    if 'instance_id' in rcl.parameter_overrides(node):
         raise ValueError("parameter 'instance_id' is chosen by the node at start; remove it from the parameter file")
     return declare(node, 'instance_id', random_id(), 'random id of this process, in its lockstep message headers')
 
@@ -125,7 +125,7 @@ def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
     params, scenario = split_config(declare_table(node, MODEL), source=f'{node.get_name()} parameters')
     descriptor = ParameterDescriptor(description='scenario set (see docs/robust.md)', read_only=True)
     flat = {name: node.declare_parameter(name, override.value, descriptor).value  # the type it was given
-            for name, override in list(node._parameter_overrides.items()) if name.startswith(SCENARIO_PREFIX)}
+            for name, override in list(rcl.parameter_overrides(node).items()) if name.startswith(SCENARIO_PREFIX)}
     block = nest({name: list(v) if not isinstance(v, (str, bool, int, float)) else v
                   for name, v in flat.items()}).get('scenarios', {})
     return params, scenario, ScenarioSet(block, params, scenario, source=f'{node.get_name()} parameters: scenarios')
@@ -134,11 +134,11 @@ def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
 def reject_unknown(node, partner_keys=()) -> None:
     """Raise ValueError naming the first parameter given to ``node`` that it does not declare (nor a
     node sharing its process, whose ``-p`` values reach it too, declares: ``partner_keys``)."""
-    unknown = sorted(k for k in node._parameter_overrides
+    unknown = sorted(k for k in rcl.parameter_overrides(node)
                      if not node.has_parameter(k) and not is_ros_standard(k) and k not in partner_keys)
     if unknown:
         raise ValueError(f'unknown parameter {unknown[0]!r} for node {node.get_name()} '
-                         f'(known: {", ".join(sorted(node._parameters))})')
+                         f'(known: {", ".join(sorted(node.get_parameters_by_prefix('')))})')
 
 
 __all__ = ['Spec', 'command_line_parameters', 'prefer_command_line', 'declare', 'declare_table', 'declare_identity',

@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..results import atomic_write, parameter_file
+from ..tuning.files import atomic_write, parameter_file
 
 NODES = ('simulator', 'controller', 'optimiser', 'pair')
 #: The nodes each process runs (``pair``: the simulator and the controller in one process).

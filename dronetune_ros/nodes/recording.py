@@ -24,14 +24,15 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from ..model import rollout
-from .messages import COMMAND, STATE, fill_odometry, fill_poses, pack
+from .interface import CLOCK_TOPIC, COMMAND, COMMAND_TOPIC, ODOM_TOPIC, POSES_TOPIC, STATE, STATE_TOPIC
+from .messages import fill_odometry, fill_poses, pack
 
 #: (topic relative to the namespace, ROS type name) of the bag's connections.
-TOPICS = {'state': ('simulator/state', 'std_msgs/msg/Float64MultiArray'),
-          'command': ('controller/command', 'std_msgs/msg/Float64MultiArray'),
-          'odom': ('simulator/odom', 'nav_msgs/msg/Odometry'),
-          'poses': ('simulator/poses', 'geometry_msgs/msg/PoseArray'),
-          'clock': ('clock', 'rosgraph_msgs/msg/Clock')}
+TOPICS = {'state': (STATE_TOPIC, 'std_msgs/msg/Float64MultiArray'),
+          'command': (COMMAND_TOPIC, 'std_msgs/msg/Float64MultiArray'),
+          'odom': (ODOM_TOPIC, 'nav_msgs/msg/Odometry'),
+          'poses': (POSES_TOPIC, 'geometry_msgs/msg/PoseArray'),
+          'clock': (CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock')}
 
 
 #: The key of the bag's ``custom_data`` that says what its episodes are.

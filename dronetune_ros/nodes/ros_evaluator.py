@@ -18,9 +18,8 @@ result still missing :data:`RESULT_WAIT` s after the simulator's status says the
 flood of other messages on the result topic can push it out of the subscription's queue).
 
 A failed episode (aborted, no word in time, a node missing, a result from someone else) goes back
-to the queue for any worker; the worker that failed aborts what it may still run
-(``simulator/abort``) and waits 1, 2, 4, ... s before it takes another batch, and after
-``max_retries`` failures in a row it is given up. The run stops with :class:`EpisodeError` only
+to the queue for any worker, with back-off and give-up after ``max_retries`` failures in a row
+(:class:`~dronetune_ros.pool.Dispatcher`, ROS-free); the run stops with :class:`EpisodeError` only
 when no worker is left. Every candidate's objectives are the same whichever worker runs it.
 
 The caller's executor must be spinning in another thread (:class:`runtime.Spinner`): this module
@@ -48,14 +47,14 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from ..model import GAIN_NAMES, KI_NAMES, QuadrotorParams, Scenario
-from ..model.objectives import KINDS
-from ..results import atomic_write, model_block, parameter_file, ros_value
+from ..tuning.files import atomic_write, model_block, parameter_file, ros_value
+from ..pool import Dispatcher, EpisodeError
 from ..scenarios import ScenarioSet, flatten
-from ..scenarios.evaluate import SetResult, aggregate, check_aggregate
-from .messages import RESULT, random_id, result_fields, unpack
+from ..scenarios.evaluate import Evaluation, SetResult
+from .interface import ABORT_SERVICE, DEFAULT_DEPTH, DIAGNOSTICS_TOPIC, RESET_SERVICE, RESULT, RESULT_QOS, RESULT_TOPIC
+from .messages import random_id, result_fields, unpack
 from .processes import localhost_dds, lockstep_cpu, staggered, start_node, stop_all, worker_cpus
 from .runtime import UNTRUSTED, Spinner, stopping
-from .simulator import RESULT_QOS
 from .specs import OPTIMISER, worker_namespaces
 
 
@@ -63,18 +62,11 @@ from .specs import OPTIMISER, worker_namespaces
 RESEND_PERIOD = 1.0
 #: Seconds between two log lines of a wait for a node's services (its first start may compile for a minute).
 WAIT_NOTICE = 10.0
-#: Seconds before a worker that failed takes the next batch, doubling with each failure in a row:
-#: time for a node to come back and be discovered (a restarted node can take seconds after a SIGKILL).
-RETRY_DELAY = 1.0
 #: Seconds to wait, after an aborted episode, for the simulator's status saying why.
 REASON_WAIT = 0.5
 #: Seconds a result may take to arrive after the simulator's status says its episode is over (it is
 #: published just before that status when done, just after it when aborted); then it counts as lost.
 RESULT_WAIT = 2.0
-
-
-class EpisodeError(RuntimeError):
-    """An episode that gave no result."""
 
 
 class _Waiting:
@@ -150,8 +142,8 @@ class Worker:
         self.episode_timeout, self.startup_timeout = episode_timeout, startup_timeout
         prefix = namespace.rstrip('/') + '/' if namespace else ''
         self.name = node.resolve_topic_name(prefix + 'simulator').rsplit('/', 1)[0] or '/'
-        self._reset = node.create_client(Trigger, prefix + 'simulator/reset')
-        self._abort = node.create_client(Trigger, prefix + 'simulator/abort')
+        self._reset = node.create_client(Trigger, prefix + RESET_SERVICE)
+        self._abort = node.create_client(Trigger, prefix + ABORT_SERVICE)
         self._set_gains = node.create_client(SetParametersAtomically,
                                              f'{prefix}{controller_node}/set_parameters_atomically')
         self._get = {'simulator': node.create_client(GetParameters, f'{prefix}{simulator_node}/get_parameters'),
@@ -162,7 +154,7 @@ class Worker:
         self.status_name = node.resolve_service_name(prefix + simulator_node)  # its status on /diagnostics
         self.results = {}
         self.status = (0.0, '', {})  # (monotonic time, message, values) of the simulator's last status
-        self._results = node.create_subscription(Float64MultiArray, prefix + 'simulator/episode_result',
+        self._results = node.create_subscription(Float64MultiArray, prefix + RESULT_TOPIC,
                                                  self._on_result, RESULT_QOS)
         self.batch_size = self.simulator_id = self.controller_id = self._model = self.plant = None
         self.plant_options = {}
@@ -360,38 +352,32 @@ class RosEvaluator:
     """Evaluates gain sets by running episodes on a pool of simulator/controller pairs.
 
     ``node`` belongs to the caller (the optimiser node), whose executor spins in another thread;
-    ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own). The
-    evaluation is :class:`~dronetune_ros.optim.drone.InProcessEvaluator`'s: ``objective`` per axis,
-    aggregated over the scenarios by ``aggregate`` (``cvar_alpha``), the integral gains clamped by
-    ``integral_limit``/``integral_gate`` (None: no anti-windup). ``objectives`` is what the simulator
-    computes (default: the objective's kind; ``'all'`` for :meth:`run` with success and every kind).
+    ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own).
+    ``evaluation`` makes the objectives, as for :class:`~dronetune_ros.optim.drone.InProcessEvaluator`.
+    ``objectives`` is what the simulator computes (default: the evaluation's kind; ``'all'`` for
+    :meth:`run` with success and every kind).
     """
 
     def __init__(self, node: Node, episode_timeout: float = OPTIMISER['episode_timeout'].default,
                  max_retries: int = OPTIMISER['max_retries'].default,
                  startup_timeout: float = OPTIMISER['startup_timeout'].default, simulator_node: str = 'simulator',
                  controller_node: str = 'controller',
-                 workers=(), *, objective: str = 'iae', aggregate: str = 'mean', cvar_alpha: float = 0.25,
-                 integral_limit=None, integral_gate=None, objectives: str | None = None):
+                 workers=(), *, evaluation: Evaluation = Evaluation(), objectives: str | None = None):
         if not episode_timeout > 0 or not startup_timeout > 0:
             raise ValueError(f'episode_timeout and startup_timeout must be > 0, got {episode_timeout}, {startup_timeout}')
-        if isinstance(max_retries, bool) or not isinstance(max_retries, int) or max_retries < 0:
-            raise ValueError(f'max_retries must be an integer >= 0, got {max_retries!r}')
-        if objective not in KINDS:
-            raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {objective!r}')
-        check_aggregate(aggregate, cvar_alpha)
         names = list(workers) or ['']
         if len(set(names)) != len(names):
             raise ValueError(f'workers must be distinct namespaces, got {names}')
-        self.node, self.max_retries = node, max_retries
-        self.objective, self.aggregate, self.cvar_alpha = objective, aggregate, cvar_alpha
-        self.objectives = objectives or objective
-        self.windup = (integral_limit, integral_gate)
+        self.node = node
+        self.evaluation = evaluation
+        self.objectives = objectives or evaluation.objective
         self.waiting = _Waiting(node)
         self.workers = [Worker(self.waiting, ns, episode_timeout, startup_timeout, simulator_node, controller_node)
                         for ns in names]
         self._by_status = {w.status_name: w for w in self.workers}
-        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_status, 10)
+        self.pool = Dispatcher(self.workers, max_retries, pause=self.waiting.pause, alive=self.waiting.alive,
+                               warn=node.get_logger().warning)
+        node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_status, DEFAULT_DEPTH)
         self.batch_size = self.steps = self.scenario_set = self.plant = None
         self.plant_options = {}
 
@@ -415,8 +401,9 @@ class RosEvaluator:
     def __call__(self, X) -> np.ndarray:
         """Objectives [N, 4] of candidates X [N, 8 or 12] (PD gains, then the integral gains)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        result = self.run(X[:, :8], X[:, 8:12] if X.shape[1] == 12 else None, *self.windup)
-        return aggregate(result.objectives(self.objective), self.aggregate, self.cvar_alpha)
+        e = self.evaluation
+        return e.objectives(self.run(X[:, :8], X[:, 8:12] if X.shape[1] == 12 else None, e.integral_limit,
+                                     e.integral_gate))
 
     def run(self, gains, ki=None, integral_limit=None, integral_gate=None) -> SetResult:
         """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario of the set, with the
@@ -429,88 +416,23 @@ class RosEvaluator:
         batches = [candidates[a:a + n] for a in range(0, len(candidates), n)]
         padded = [np.vstack([b, np.repeat(b[-1:], n - len(b), axis=0)]) for b in batches]
         rows = np.vstack([r[:len(b) * s] for r, b in
-                          zip(self._dispatch(padded, _windup(integral_limit, integral_gate)), batches)])
+                          zip(self._run(padded, _windup(integral_limit, integral_gate)), batches)])
         metrics, saturation, diverged, divergence_time = result_fields(rows)
         c = len(candidates)
         return SetResult.of(self.scenario_set, metrics.reshape(c, s, *metrics.shape[1:]), saturation.reshape(c, s),
                             diverged.reshape(c, s), divergence_time.reshape(c, s), self.objectives == 'all')
 
-    def _dispatch(self, batches: list, windup) -> list:
-        """Run every batch on some live worker, each worker one episode at a time; results in order."""
-        pending = list(range(len(batches)))
-        results, failures, stop = [None] * len(batches), [], threading.Event()
-        changed = threading.Condition()   # a batch put back or done: idle workers look again
-        live = [w for w in self.workers if w.failures_in_a_row <= self.max_retries]
-
-        def next_batch() -> int | None:
-            """A batch to run, waiting while others run the last ones (one may fail and come back);
-            None once every batch has a result or the run stops."""
-            with changed:
-                while not pending and not stop.is_set() and any(r is None for r in results):
-                    changed.wait(0.5)
-                return pending.pop(0) if pending and not stop.is_set() else None
-
-        def settle(i: int, rows=None) -> None:
-            with changed:
-                if rows is None:
-                    pending.append(i)
-                else:
-                    results[i] = rows
-                changed.notify_all()
-
-        def work(worker: Worker) -> None:
-            while (i := next_batch()) is not None:
-                try:
-                    settle(i, worker.episode(batches[i], windup))
-                    worker.failures_in_a_row = 0
-                except EpisodeError as err:
-                    worker.failed_attempts += 1
-                    worker.failures_in_a_row += 1
-                    settle(i)
-                    if worker.failures_in_a_row > self.max_retries:
-                        failures.append(f'{err}; giving up after {worker.failures_in_a_row} attempts '
-                                        f'(max_retries {self.max_retries}) on {worker.name}')
-                        if len(live) > 1:
-                            self.node.get_logger().warning(f'{failures[-1]}; the other workers go on')
-                        return
-                    self.node.get_logger().warning(f'{err}; retry {worker.failures_in_a_row} of {self.max_retries} '
-                                                   f'once {worker.name} answers')
-                    self.waiting.pause(RETRY_DELAY * 2 ** (worker.failures_in_a_row - 1))
-                    worker.abort_running()
-                except BaseException as err:  # noqa: BLE001 - a refusal or a shutdown: the run stops with it
-                    failures.append(err)
-                    stop.set()
-                    settle(i)
-                    return
-
-        if len(live) == 1:
-            work(live[0])  # one worker: in this thread, as simple as it gets
-        else:
-            threads = [threading.Thread(target=work, args=(w,), daemon=True) for w in live]
-            for thread in threads:
-                thread.start()
-            try:
-                for thread in threads:
-                    while thread.is_alive():
-                        thread.join(0.1)
-                        self.waiting.alive()
-            finally:   # a signal: no worker may touch its nodes once the main thread destroys them
-                stop.set()
-                for thread in threads:
-                    thread.join(10.0)   # each sees the stop within a wait of 0.1 s
-        errors = [f for f in failures if isinstance(f, BaseException)]
-        if errors:
-            raise errors[0]
-        if any(r is None for r in results):
-            raise EpisodeError(failures[-1] if failures else 'no worker left to run the episodes')
-        return results
+    def _run(self, batches: list, windup) -> list:
+        """Every batch's RESULT rows, run on the pool (:class:`~dronetune_ros.pool.Dispatcher`)."""
+        return self.pool.run(batches, lambda worker, batch: worker.episode(batch, windup))
 
     def hand_over(self, gains) -> None:
         """Leave every worker's controller holding one gain set (the run's chosen one, 8 or 12 gains)."""
         gains = np.asarray(gains, dtype=float).ravel()
         full = np.concatenate([gains, np.zeros(12 - len(gains))])[None, :]
         for worker in self.workers:
-            worker.send_gains(full, _windup(*self.windup), random_id(), time.monotonic() + worker.startup_timeout)
+            worker.send_gains(full, _windup(self.evaluation.integral_limit, self.evaluation.integral_gate),
+                              random_id(), time.monotonic() + worker.startup_timeout)
 
     def _on_status(self, msg) -> None:
         for status in msg.status:
@@ -544,8 +466,7 @@ def ros_backend(params: QuadrotorParams | None = None, scenario: Scenario | None
     stopped by pid on exit. ``workers`` > 1 starts that many pair processes instead, one on each CPU
     (``w0`` ... under the namespace), each running ``batch_size`` drones. ``simulator`` adds to the
     simulator's parameters (e.g. ``{'plant': 'rotorpy', 'rotorpy': {'aero': False}}``). ``options`` go
-    to the evaluator (``objective``, ``aggregate``, ``cvar_alpha``, ``integral_limit``,
-    ``integral_gate``, ``objectives``).
+    to the evaluator (``evaluation``, ``objectives``).
     """
     params, scenario = params or QuadrotorParams(), scenario or Scenario()
     scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)

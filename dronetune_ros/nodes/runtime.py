@@ -20,8 +20,9 @@ import numba
 import rclpy
 from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor, TimeoutException
 from rclpy.guard_condition import GuardCondition
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
+
+from . import rcl
 
 #: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); an
 #: idle turn costs about 0.2 ms, so this is about 1 % of the time for answers within about 20 ms.
@@ -212,7 +213,7 @@ class SubscriptionWaiter:
     def __init__(self, node, subscription):
         self._sub = subscription
         self._context = node.context
-        self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)
+        self._wait_set = rcl.wait_set(node.context)
         self._stop = _STOP.guard if _STOP is not None and _STOP.context is node.context else None
 
     def take(self, timeout: float):
@@ -222,19 +223,13 @@ class SubscriptionWaiter:
         awaited message always is: Fast DDS delivers it within the publish call)."""
         if not self._context.ok():
             raise ExternalShutdownException()
-        taken = self._sub.handle.take_message(self._sub.msg_type, self._sub.raw)
+        taken = rcl.take(self._sub)
         if taken is not None:
-            return taken[0]
-        ws = self._wait_set
-        ws.clear_entities()
-        ws.add_subscription(self._sub.handle)
-        if self._stop is not None:
-            ws.add_guard_condition(self._stop.handle)
-        ws.wait(max(0, int(timeout * 1e9)))
+            return taken
+        rcl.wait(self._wait_set, self._sub, self._stop, timeout)
         if not self._context.ok():
             raise ExternalShutdownException()
-        taken = self._sub.handle.take_message(self._sub.msg_type, self._sub.raw)
-        return None if taken is None else taken[0]
+        return rcl.take(self._sub)
 
     def destroy(self) -> None:
         self._wait_set = None
@@ -257,7 +252,7 @@ def run_node(name: str, make_node, argv=None) -> int:
         return 0
     try:
         stop = init(args)
-    except _rclpy.RCLError as err:
+    except rcl.RCLError as err:
         print(f'{name}: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
     built = None

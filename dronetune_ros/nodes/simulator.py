@@ -37,13 +37,15 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..plants import make_plant
+from .interface import (ABORT_SERVICE, CLOCK_TOPIC, COMMAND_TOPIC, DEFAULT_DEPTH, DIAGNOSTICS_TOPIC, LOCKSTEP_QOS,
+                        MARKERS_TOPIC, ODOM_TOPIC, POSES_TOPIC, RESET_SERVICE, RESULT_QOS, RESULT_TOPIC, SAMPLE_QOS,
+                        STATE_SAMPLE_TOPIC, STATE_TOPIC)
 from .messages import (COMMAND, RESULT, STATE, Inbox, Outbox, cost_colours, fill_odometry, fill_poses, pack,
                        random_id, result_rows)
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
@@ -52,19 +54,11 @@ from .runtime import (SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken,
                       serve_turn, step_on)
 from .specs import SIMULATOR, check_simulator
 
-#: Reliable keep-last, for states and commands (a few deep, so that a stale command never
-#: pushes out the awaited one).
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4, reliability=ReliabilityPolicy.RELIABLE)
-#: Episode results stay available to a late subscriber.
-RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Seconds without a command after which the state is sent again (a controller that has just
 #: been matched missed it).
 RESEND_PERIOD = 0.1
 #: Seconds between two status messages on /diagnostics (the optimiser's sign that an episode progresses).
 STATUS_PERIOD = 0.5
-#: For tools reading at their own pace: the newest message only, never holding the publisher back.
-SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 class SimulatorNode(Node):
@@ -95,20 +89,20 @@ class SimulatorNode(Node):
         self._state = Outbox(STATE, self.n_drones)
         self._commands = Inbox(COMMAND, self.n_drones)
         self._command_kept = np.zeros((self.n_drones, COMMAND.width))  # the awaited command, aligned for the plant
-        self._state_pub = self.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
-        self._result_pub = self.create_publisher(Float64MultiArray, 'simulator/episode_result', RESULT_QOS)
-        self._odom_pub = self.create_publisher(Odometry, 'simulator/odom', 10)
-        self._poses_pub = self.create_publisher(PoseArray, 'simulator/poses', SAMPLE_QOS)
-        self._markers_pub = self.create_publisher(MarkerArray, 'simulator/markers', SAMPLE_QOS)
-        self._sample_pub = self.create_publisher(Float64MultiArray, 'simulator/state_sample', SAMPLE_QOS)
-        self._clock_pub = self.create_publisher(ClockMsg, 'clock', 10) if self.publish_clock else None
-        self._status_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._command_sub = self.create_subscription(Float64MultiArray, 'controller/command', self._on_command,
+        self._state_pub = self.create_publisher(Float64MultiArray, STATE_TOPIC, LOCKSTEP_QOS)
+        self._result_pub = self.create_publisher(Float64MultiArray, RESULT_TOPIC, RESULT_QOS)
+        self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, DEFAULT_DEPTH)
+        self._poses_pub = self.create_publisher(PoseArray, POSES_TOPIC, SAMPLE_QOS)
+        self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, SAMPLE_QOS)
+        self._sample_pub = self.create_publisher(Float64MultiArray, STATE_SAMPLE_TOPIC, SAMPLE_QOS)
+        self._clock_pub = self.create_publisher(ClockMsg, CLOCK_TOPIC, DEFAULT_DEPTH) if self.publish_clock else None
+        self._status_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DEFAULT_DEPTH)
+        self._command_sub = self.create_subscription(Float64MultiArray, COMMAND_TOPIC, self._on_command,
                                                      LOCKSTEP_QOS, raw=True)
         self._command_topic = self._command_sub.topic_name
-        self.guard = NamespaceGuard(self, 'simulator', 'simulator/state', values['namespace_guard'])
-        self.create_service(Trigger, 'simulator/reset', self._on_reset)
-        self.create_service(Trigger, 'simulator/abort', self._on_abort)
+        self.guard = NamespaceGuard(self, 'simulator', STATE_TOPIC, values['namespace_guard'])
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        self.create_service(Trigger, ABORT_SERVICE, self._on_abort)
         self.create_timer(STATUS_PERIOD, self._publish_status, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._odom = Odometry()
         self._odom.header.frame_id, self._odom.child_frame_id = 'odom', f'drone{self.inspect_drone}/base_link'

@@ -13,9 +13,9 @@ from dataclasses import dataclass, fields, replace
 from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
 from ..model.params import PHYSICAL_KEYS, RANGES, SCENARIO_KEYS, is_ros_standard, split_config
 from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Range
-from ..results import ros_value
+from ..tuning.files import ros_value
 from ..scenarios import ScenarioSet
-from ..run import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
+from ..tuning.settings import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
 
 
 @dataclass(frozen=True)

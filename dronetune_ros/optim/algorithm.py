@@ -5,7 +5,7 @@ is the initial population (seed vectors first, the rest uniform in the box); eve
 evaluates ``population_size`` points, so a run costs ``population_size * iterations`` evaluations.
 All randomness comes from one ``numpy.random.Generator``, so the same seed and the same told
 objectives give the same asks: a run's checkpoint is its evaluated points, replayed into a fresh
-algorithm (``run.Tuning``). An algorithm holds no reference to the problem (only its bounds).
+algorithm (``tuning.Tuning``). An algorithm holds no reference to the problem (only its bounds).
 """
 from __future__ import annotations
 

@@ -10,9 +10,8 @@ from functools import partial
 import numpy as np
 
 from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
-from ..model.objectives import KINDS
 from ..scenarios import ScenarioSet
-from ..scenarios.evaluate import SetEvaluation, aggregate, check_aggregate
+from ..scenarios.evaluate import Evaluation, SetEvaluation
 from .problem import Problem
 
 #: Search bounds of the integral gains (KI_NAMES order), beside the paper's PD bounds.
@@ -43,42 +42,38 @@ class InProcessEvaluator:
 
     Each row of X is PD gains (GAIN_NAMES) optionally followed by the integral gains (KI_NAMES);
     every candidate flies every scenario of ``scenarios`` (default: the nominal scenario of
-    ``params`` and ``scenario``), and its ``objective`` per axis is aggregated over them.
-    ``integral_limit`` and ``integral_gate`` are the law's anti-windup (see ``model.rollout``).
-    ``plant`` (with its ``plant_options``) flies the episodes: the model, or another plant in process.
+    ``params`` and ``scenario``) and ``evaluation`` (:class:`~dronetune_ros.scenarios.evaluate.Evaluation`)
+    makes its objectives. ``plant`` (with its ``plant_options``) flies the episodes: the model, or
+    another plant in process.
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None, *,
-                 scenarios: ScenarioSet | None = None, objective: str = 'iae', aggregate: str = 'mean',
-                 cvar_alpha: float = 0.25, integral_limit=None, integral_gate=None, plant: str = 'model',
+                 scenarios: ScenarioSet | None = None, evaluation: Evaluation = Evaluation(), plant: str = 'model',
                  plant_options: dict | None = None):
-        if objective not in KINDS:
-            raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {objective!r}')
-        check_aggregate(aggregate, cvar_alpha)
         self.scenario_set = scenarios if scenarios is not None else ScenarioSet.nominal(params, scenario)
         self.params, self.scenario = self.scenario_set.params, self.scenario_set.base
-        self.objective, self.aggregate, self.cvar_alpha = objective, aggregate, cvar_alpha
-        self.integral_limit, self.integral_gate = integral_limit, integral_gate
+        self.evaluation = evaluation
+        kinds = (evaluation.objective,)
         if plant == 'model':
-            self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,))
+            self.episodes = SetEvaluation(self.scenario_set, kinds=kinds)
         else:
             from ..plants import plant_rollout
-            self.evaluation = SetEvaluation(self.scenario_set, kinds=(objective,),
-                                            rollout=partial(plant_rollout, plant, options=plant_options))
+            self.episodes = SetEvaluation(self.scenario_set, kinds=kinds,
+                                          rollout=partial(plant_rollout, plant, options=plant_options))
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         ki = X[:, 8:12] if X.shape[1] == 12 else None
-        result = self.evaluation.run(X[:, :8], ki, self.integral_limit, self.integral_gate)
-        return aggregate(result.objectives(self.objective), self.aggregate, self.cvar_alpha)
+        e = self.evaluation
+        return e.objectives(self.episodes.run(X[:, :8], ki, e.integral_limit, e.integral_gate))
 
 
 class DroneTuningProblem(Problem):
     """Minimise the four per-axis objectives (phi, theta, psi, z) over the gains.
 
     ``evaluator`` is any callable X[N, n_var] -> objectives[N, 4] (the ROS evaluator plugs in
-    here); the default runs the model in process with ``options`` (``scenarios``, ``objective``,
-    ``aggregate``, ``cvar_alpha``, ``integral_limit``, ``integral_gate``: see :class:`InProcessEvaluator`). With
+    here); the default runs the model in process with ``options`` (``scenarios``, ``evaluation``,
+    ``plant``, ``plant_options``: see :class:`InProcessEvaluator`). With
     ``tune_integral`` the variables are the 8 PD gains and the 4 integral gains. Bounds default
     to the paper's (and KI_LOWER/KI_UPPER). ``reference_point`` is the objective vector of the
     conventional gains, so hypervolume measures how much of "better than hand-tuned" a front

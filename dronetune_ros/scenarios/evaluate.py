@@ -43,6 +43,43 @@ def aggregate(values, how: str = 'mean', alpha: float = 0.25) -> np.ndarray:
     return np.sort(values, axis=1)[:, -tail:].mean(axis=1)
 
 
+def _windup_vector(name: str, value, unit: str) -> tuple:
+    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    if arr is None or arr.shape != (4,) or not (np.isfinite(arr) & (arr > 0)).all():
+        raise ValueError(f'{name} must be 4 finite numbers > 0 ({unit}), got {value!r}')
+    return tuple(float(v) for v in arr)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """How a candidate's episodes become its four objectives, validated once for every evaluator (in
+    process and over ROS): each axis's ``objective`` kind, aggregated over the scenarios by
+    ``aggregate`` (``cvar`` with ``cvar_alpha``); the law's anti-windup ``integral_limit`` and
+    ``integral_gate`` (4 values each, phi theta psi z; None: none, as in a PD tuning)."""
+
+    objective: str = 'iae'
+    aggregate: str = 'mean'
+    cvar_alpha: float = 0.25
+    integral_limit: tuple | None = None
+    integral_gate: tuple | None = None
+
+    def __post_init__(self):
+        if self.objective not in KINDS:
+            raise ValueError(f'objective must be one of {", ".join(KINDS)}, got {self.objective!r}')
+        check_aggregate(self.aggregate, self.cvar_alpha)
+        object.__setattr__(self, 'cvar_alpha', float(self.cvar_alpha))
+        if self.integral_limit is not None:
+            object.__setattr__(self, 'integral_limit', _windup_vector('integral_limit', self.integral_limit,
+                                                                      'phi, theta, psi, z'))
+        if self.integral_gate is not None:
+            object.__setattr__(self, 'integral_gate', _windup_vector('integral_gate', self.integral_gate,
+                                                                     'rad/s for phi, theta, psi, m/s for z'))
+
+    def objectives(self, result: 'SetResult') -> np.ndarray:
+        """[C, 4]: each candidate's aggregated objectives from its per-scenario ``result``."""
+        return aggregate(result.objectives(self.objective), self.aggregate, self.cvar_alpha)
+
+
 def statistics(values) -> dict:
     """mean, p50, p95 and worst (largest) of a sample."""
     values = np.asarray(values, dtype=float)

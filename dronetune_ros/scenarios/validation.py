@@ -15,7 +15,7 @@ FAILURES_SHOWN = 10
 
 
 def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evaluation=None) -> tuple:
-    """Every gain set (``results.GainSet``) in every scenario: (one summary per gain set, the SetResults).
+    """Every gain set (``tuning.files.GainSet``) in every scenario: (one summary per gain set, the SetResults).
 
     ``evaluation`` runs the episodes (anything with ``SetEvaluation.run``'s signature and every metric:
     the ROS evaluator with ``objectives='all'`` plugs in here); default: in process.

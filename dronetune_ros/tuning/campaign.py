@@ -8,8 +8,8 @@ would alone; each run keeps its own files, checkpoint and resume.
 """
 from __future__ import annotations
 
-from .optim.minimize import evaluate_together
-from .run import Outcome, Tuning
+from ..optim.minimize import evaluate_together
+from .tuning import Outcome, Tuning
 
 
 def _evaluation(s) -> tuple:

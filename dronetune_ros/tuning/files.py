@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, OBJECTIVE_NAMES, read_param_file
-from .model.params import PHYSICAL_KEYS, SCENARIO_KEYS
+from ..model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, OBJECTIVE_NAMES, read_param_file
+from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS
 
 OBJECTIVE_COLUMNS = tuple(f'F_{name}' for name in OBJECTIVE_NAMES)
 #: The controller's anti-windup parameters in a gains file (4 values each, phi theta psi z).
