@@ -138,7 +138,7 @@ def reject_unknown(node, partner_keys=()) -> None:
                      if not node.has_parameter(k) and not is_ros_standard(k) and k not in partner_keys)
     if unknown:
         raise ValueError(f'unknown parameter {unknown[0]!r} for node {node.get_name()} '
-                         f'(known: {", ".join(sorted(node.get_parameters_by_prefix('')))})')
+                         f'(known: {", ".join(sorted(node.get_parameters_by_prefix("")))})')
 
 
 __all__ = ['Spec', 'command_line_parameters', 'prefer_command_line', 'declare', 'declare_table', 'declare_identity',
