@@ -43,11 +43,10 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..plants import make_plant
-from .interface import (ABORT_SERVICE, CLOCK_TOPIC, COMMAND_TOPIC, DEFAULT_DEPTH, DIAGNOSTICS_TOPIC, LOCKSTEP_QOS,
-                        MARKERS_TOPIC, ODOM_TOPIC, POSES_TOPIC, RESET_SERVICE, RESULT_QOS, RESULT_TOPIC, SAMPLE_QOS,
-                        STATE_SAMPLE_TOPIC, STATE_TOPIC)
-from .messages import (COMMAND, RESULT, STATE, Inbox, Outbox, cost_colours, fill_odometry, fill_poses, pack,
-                       random_id, result_rows)
+from .interface import (ABORT_SERVICE, CLOCK_TOPIC, COMMAND, COMMAND_TOPIC, DEFAULT_DEPTH, DIAGNOSTICS_TOPIC,
+                        LOCKSTEP_QOS, MARKERS_TOPIC, ODOM_TOPIC, POSES_TOPIC, RESET_SERVICE, RESULT, RESULT_QOS,
+                        RESULT_TOPIC, SAMPLE_QOS, STATE, STATE_SAMPLE_TOPIC, STATE_TOPIC)
+from .messages import Inbox, Outbox, cost_colours, fill_odometry, fill_poses, pack, random_id, result_rows
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
                          reject_unknown)
 from .runtime import (SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node,
