@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Range
+from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Field, Range
 
 GAIN_NAMES = ('kp_phi', 'kd_phi', 'kp_theta', 'kd_theta', 'kp_psi', 'kd_psi', 'kp_z', 'kd_z')
 KI_NAMES = ('ki_phi', 'ki_theta', 'ki_psi', 'ki_z')
@@ -36,15 +36,12 @@ ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'}
 #: Longest episode a scenario may ask for, and most control steps (a sane bound on a run's work).
 MAX_DURATION = 3600.0
 MAX_STEPS = 100_000_000
-#: The range of each numeric model key (of each element, for a list), checked here and stated in the
-#: nodes' parameter descriptors. max_tilt stays below pi/2, the 1/cos singularity of the Euler angles.
-RANGES = {
-    'mass': POSITIVE, 'gravity': NON_NEGATIVE, 'arm_length': POSITIVE, 'inertia': POSITIVE, 'drag': NON_NEGATIVE,
-    'thrust_coefficient': POSITIVE, 'torque_coefficient': POSITIVE, 'rotor_speed_min': NON_NEGATIVE,
-    'rotor_speed_max': POSITIVE, 'dt': POSITIVE, 'duration': Range(0.0, MAX_DURATION, low_open=True),
-    'substeps': AT_LEAST_ONE, 'weights': NON_NEGATIVE, 'max_tilt': Range(0.0, math.pi / 2, True, True),
-    'max_yaw_error': POSITIVE, 'max_distance': POSITIVE,
-}
+
+
+def _key(default, description: str, unit: str = '', range: Range | None = None, choices: tuple = ()):
+    """A model key: a dataclass field whose metadata is its schema :class:`~dronetune_ros.schema.Field`
+    (the range of each element, for a list), so that the key is declared once, here."""
+    return field(default=default, metadata={'schema': Field(default, description, unit, range, choices)})
 
 
 class RclLoader(yaml.SafeLoader):
@@ -72,8 +69,8 @@ def _number(name: str, value, condition: str) -> float:
 
 
 def _ranged(name: str, value, rng: Range | None = None) -> float:
-    """``value`` as a finite float in ``rng`` (default: the range of ``name`` in RANGES), else a ValueError."""
-    rng = RANGES[name.split('[')[0]] if rng is None else rng
+    """``value`` as a finite float in ``rng`` (default: the range of model key ``name``), else a ValueError."""
+    rng = MODEL_FIELDS[name.split('[')[0]].range if rng is None else rng
     number = _number(name, value, ' ' + rng.words())
     if not rng.contains(number):
         raise ValueError(f'{name} must be a finite number {rng.words()}, got {number!r}')
@@ -101,17 +98,18 @@ class QuadrotorParams:
     the drone is tilted (W(eta) != I): 15-23 % on F_phi and F_psi at the paper's -0.7 rad start.
     """
 
-    mass: float = 0.468
-    gravity: float = 9.81
-    arm_length: float = 0.225
-    inertia: tuple = (4.856e-3, 4.856e-3, 8.801e-3)
-    drag: tuple = (0.25, 0.25, 0.25)
-    rotor_model: bool = False
-    thrust_coefficient: float = 2.980e-6
-    torque_coefficient: float = 1.140e-7
-    rotor_speed_min: float = 0.0
-    rotor_speed_max: float = 1000.0
-    torque_input: str = 'euler'
+    mass: float = _key(0.468, 'drone mass m', 'kg', POSITIVE)
+    gravity: float = _key(9.81, 'gravitational acceleration g', 'm/s^2', NON_NEGATIVE)
+    arm_length: float = _key(0.225, 'rotor to centre of mass l', 'm', POSITIVE)
+    inertia: tuple = _key((4.856e-3, 4.856e-3, 8.801e-3), 'Ixx Iyy Izz', 'kg m^2', POSITIVE)
+    drag: tuple = _key((0.25, 0.25, 0.25), 'drag coefficients Ax Ay Az', 'kg/s', NON_NEGATIVE)
+    rotor_model: bool = _key(False, 'map thrust and torques through rotor speeds with limits')
+    thrust_coefficient: float = _key(2.980e-6, 'rotor thrust coefficient k', 'N s^2', POSITIVE)
+    torque_coefficient: float = _key(1.140e-7, 'rotor drag torque coefficient b', 'N m s^2', POSITIVE)
+    rotor_speed_min: float = _key(0.0, 'rotor speed lower limit', 'rad/s', NON_NEGATIVE)
+    rotor_speed_max: float = _key(1000.0, 'rotor speed upper limit', 'rad/s', POSITIVE)
+    torque_input: str = _key('euler', "what the torques act on: euler (generalised forces on the Euler angles, the "
+                                      "paper's) or body", choices=TORQUE_INPUTS)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -142,16 +140,19 @@ class Scenario:
     reference point exceeds ``max_distance`` or whose state stops being finite has diverged.
     """
 
-    dt: float = 0.01
-    duration: float = 10.0
-    substeps: int = 1
-    initial_position: tuple = (0.0, 0.0, -1.0)
-    initial_attitude: tuple = (-0.7, -0.7, -0.7)
-    reference: tuple = (0.0, 0.0, 0.0, 0.0)
-    weights: tuple = (1.0, 1.0, 1.0, 1.0)
-    max_tilt: float = 1.4
-    max_yaw_error: float = 2.0 * math.pi
-    max_distance: float = 50.0
+    dt: float = _key(0.01, 'control period (the command is held over each step)', 's', POSITIVE)
+    duration: float = _key(10.0, 'episode length (a whole number of steps)', 's',
+                           Range(0.0, MAX_DURATION, low_open=True))
+    substeps: int = _key(1, 'RK4 steps per control step', range=AT_LEAST_ONE)
+    initial_position: tuple = _key((0.0, 0.0, -1.0), 'start position x y z', 'm')
+    initial_attitude: tuple = _key((-0.7, -0.7, -0.7), 'start attitude phi theta psi', 'rad')
+    reference: tuple = _key((0.0, 0.0, 0.0, 0.0), 'reference phi_d theta_d psi_d z_d')
+    weights: tuple = _key((1.0, 1.0, 1.0, 1.0), 'aggregated cost weights (phi theta psi z)', range=NON_NEGATIVE)
+    # max_tilt stays below pi/2, the 1/cos singularity of the Euler angles.
+    max_tilt: float = _key(1.4, 'divergence: |phi| or |theta| reaching this', 'rad',
+                           Range(0.0, math.pi / 2, True, True))
+    max_yaw_error: float = _key(2.0 * math.pi, 'divergence: yaw error beyond this', 'rad', POSITIVE)
+    max_distance: float = _key(50.0, 'divergence: distance from the reference beyond this', 'm', POSITIVE)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -163,8 +164,9 @@ class Scenario:
         if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
             raise ValueError(f'duration {self.duration} is not a whole number of steps of dt {self.dt}')
         if not isinstance(self.substeps, (int, np.integer)) or isinstance(self.substeps, bool) or \
-                not RANGES['substeps'].contains(self.substeps):
-            raise ValueError(f"substeps must be an integer {RANGES['substeps'].words()}, got {self.substeps!r}")
+                not MODEL_FIELDS['substeps'].range.contains(self.substeps):
+            raise ValueError(f"substeps must be an integer {MODEL_FIELDS['substeps'].range.words()}, "
+                             f"got {self.substeps!r}")
         set_(self, 'substeps', int(self.substeps))
         set_(self, 'initial_position', _vector('initial_position', self.initial_position, 3))
         set_(self, 'initial_attitude', _vector('initial_attitude', self.initial_attitude, 3))
@@ -200,6 +202,8 @@ class Scenario:
 
 PHYSICAL_KEYS = tuple(f.name for f in fields(QuadrotorParams))
 SCENARIO_KEYS = tuple(f.name for f in fields(Scenario))
+#: Every key of the shared ``/**`` model block: its schema field (default, description, unit, range).
+MODEL_FIELDS = {f.name: f.metadata['schema'] for f in fields(QuadrotorParams) + fields(Scenario)}
 
 
 def is_ros_standard(key: str) -> bool:
@@ -290,6 +294,6 @@ def with_overrides(scenario: Scenario, **changes) -> Scenario:
 __all__ = [
     'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES', 'TORQUE_INPUTS',
     'CONVENTIONAL_GAINS', 'GAIN_LOWER', 'GAIN_UPPER', 'QuadrotorParams', 'Scenario',
-    'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'read_param_file', 'default_params_file',
+    'MODEL_FIELDS', 'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'read_param_file', 'default_params_file',
     'load_config', 'with_overrides',
 ]

@@ -80,7 +80,7 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Tru
 
 def declare_table(node, table: dict) -> dict:
     """Declare every parameter of a table of :class:`~.specs.Spec`; returns name -> value."""
-    return {name: declare(node, name, spec.default, spec.description, read_only=spec.read_only,
+    return {name: declare(node, name, spec.default, spec.described, read_only=spec.read_only,
                           constraints=spec.rule, spec=spec) for name, spec in table.items()}
 
 
@@ -93,8 +93,8 @@ def declare_plant(node, plant: str) -> dict:
     """
     from ..plants import check_options, names, options_table
     table = options_table(plant)
-    given = {name: declare(node, f'{plant}.{name}', option.default, option.description)
-             for name, option in table.items()}
+    given = {name: declare(node, f'{plant}.{name}', option.default, option.described, constraints=option.rule,
+                           spec=option) for name, option in table.items()}
     others = sorted(k for k in rcl.parameter_overrides(node)
                     if '.' in k and k.split('.', 1)[0] in names() and k.split('.', 1)[0] != plant)
     unused = ParameterDescriptor(description=f'option of another plant: unused by this simulator (plant {plant})',

@@ -8,35 +8,18 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, fields, replace
+from dataclasses import replace
 
-from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES, QuadrotorParams, Scenario
-from ..model.params import PHYSICAL_KEYS, RANGES, SCENARIO_KEYS, is_ros_standard, split_config
-from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Range
+from ..model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, KI_NAMES
+from ..model.params import MODEL_FIELDS, PHYSICAL_KEYS, SCENARIO_KEYS, is_ros_standard, split_config
+from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Field, Range
 from ..tuning.files import ros_value
 from ..scenarios import ScenarioSet
 from ..tuning.settings import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
 
 
-@dataclass(frozen=True)
-class Spec:
-    """One parameter: default (its ROS type), description, writability, a rule in words and, for a
-    number, its range (stated in the node's ParameterDescriptor, so rcl enforces it)."""
-
-    default: object
-    description: str
-    read_only: bool = True
-    constraints: str = ''
-    range: Range | None = None
-
-    @property
-    def rule(self) -> str:
-        """The rule in words: the constraints given, else the range's."""
-        return self.constraints or (self.range.words() if self.range else '')
-
-    def refusal(self, name: str, value) -> str:
-        """The one line that refuses ``value`` outside the range (the node's message for that rule)."""
-        return f'parameter {name!r} must be {self.rule}, got {value!r}'
+#: A node parameter is a field of the one schema.
+Spec = Field
 
 
 class ModelSpec(Spec):
@@ -51,36 +34,11 @@ _ORDER = 'GAIN_NAMES order: ' + ' '.join(GAIN_NAMES)
 _PID_ORDER = _ORDER + ' then ' + ' '.join(KI_NAMES)
 _GAIN_RULE = '1 value (all drones) or batch_size values (one per drone), each finite and >= 0'
 
-MODEL_DESCRIPTIONS = {
-    'mass': 'drone mass m, kg',
-    'gravity': 'gravitational acceleration g, m/s^2',
-    'arm_length': 'rotor to centre of mass l, m',
-    'inertia': 'Ixx Iyy Izz, kg m^2',
-    'drag': 'drag coefficients Ax Ay Az, kg/s',
-    'rotor_model': 'map thrust and torques through rotor speeds with limits',
-    'thrust_coefficient': 'rotor thrust coefficient k, N s^2',
-    'torque_coefficient': 'rotor drag torque coefficient b, N m s^2',
-    'rotor_speed_min': 'rotor speed lower limit, rad/s',
-    'rotor_speed_max': 'rotor speed upper limit, rad/s',
-    'torque_input': 'what the torques act on: euler (generalised forces on the Euler angles, the paper\'s) or body',
-    'dt': 'control period, s (the command is held over each step)',
-    'duration': 'episode length, s (a whole number of steps)',
-    'substeps': 'RK4 steps per control step',
-    'initial_position': 'start position x y z, m',
-    'initial_attitude': 'start attitude phi theta psi, rad',
-    'reference': 'reference phi_d theta_d psi_d z_d',
-    'weights': 'aggregated cost weights (phi theta psi z)',
-    'max_tilt': 'divergence: |phi| or |theta| reaching this, rad',
-    'max_yaw_error': 'divergence: yaw error beyond this, rad',
-    'max_distance': 'divergence: distance from the reference beyond this, m',
-}
 #: Parameters under this prefix are the scenario set (a ``scenarios:`` mapping of the ``/**`` block).
 SCENARIO_PREFIX = 'scenarios.'
 #: The shared ``/**`` block every node declares (read-only).
-MODEL = {f.name: ModelSpec(getattr(QuadrotorParams(), f.name), MODEL_DESCRIPTIONS[f.name], range=RANGES.get(f.name))
-         for f in fields(QuadrotorParams)}
-MODEL.update({f.name: ModelSpec(getattr(Scenario(), f.name), MODEL_DESCRIPTIONS[f.name], range=RANGES.get(f.name))
-              for f in fields(Scenario)})
+MODEL = {name: ModelSpec(**{k: getattr(f, k) for k in ('default', 'description', 'unit', 'range', 'choices')})
+         for name, f in MODEL_FIELDS.items()}
 
 #: Parameters the simulator and the controller both have.
 _LOCKSTEP_NODE = {
@@ -183,18 +141,6 @@ def hint(launcher: str, *keys: str) -> str:
     return command + ' or '.join(option.format(key=key) for key in keys)
 
 
-def _rule(param) -> str:
-    """An algorithm parameter's range in words."""
-    parts = []
-    if param.choices:
-        parts.append('one of ' + ', '.join(param.choices))
-    if param.low is not None:
-        parts.append(f'{">" if param.low_open else ">="} {param.low}')
-    if param.high is not None:
-        parts.append(f'<= {param.high}')
-    return '; '.join(parts)
-
-
 def optimiser_table(algorithm: str, tune_integral: bool = False) -> dict:
     """The optimiser's parameters when it runs ``algorithm``: the algorithm's own (its aggregation
     weights are the model's ``weights``), then the node's, whose search box and initial gains default
@@ -205,10 +151,7 @@ def optimiser_table(algorithm: str, tune_integral: bool = False) -> dict:
         raise ValueError(f"parameter 'algorithm' must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
     table = {'algorithm': Spec(OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description,
                                constraints='one of ' + ', '.join(ALGORITHMS))}
-    table.update({name: Spec(param.default, param.help, constraints=_rule(param),
-                             range=None if param.low is None and param.high is None
-                             else Range(param.low, param.high, low_open=param.low_open))
-                  for name, param in ALGORITHMS[algorithm].parameter_specs().items() if name != 'weights'})
+    table.update({name: param for name, param in ALGORITHMS[algorithm].parameter_specs().items() if name != 'weights'})
     table.update({name: spec for name, spec in OPTIMISER.items() if name != 'algorithm'})
     if tune_integral:
         defaults = dict(zip(('lower_bounds', 'upper_bounds'), default_bounds(True)),
@@ -359,7 +302,7 @@ def help_text(node: str) -> str:
     own = {name: tables[name] for name in ('simulator', 'controller')} if node == 'pair' else {node: tables[node]}
 
     def rows(table):
-        return [f'  {name:<20} {ros_value(spec.default)!r:<26} {spec.description}'
+        return [f'  {name:<20} {ros_value(spec.default)!r:<26} {spec.described}'
                 + (f' [{spec.rule}]' if spec.rule else '') + ('' if spec.read_only else ' (writable)')
                 for name, spec in table.items()]
     lines = [f'{node}: {_SUMMARIES[node]} (dronetune_ros).', '',
@@ -378,27 +321,40 @@ def help_text(node: str) -> str:
 
 
 def markdown(table: dict) -> str:
-    """A table of parameters as docs/ros.md shows it: name, default, rule (range), writable, description."""
+    """A table of parameters as the docs show it: name, default, unit, rule (range), writable, description."""
     def default(value):
+        if value is None:
+            return 'from the base scenario'
         value = ros_value(value)
         if isinstance(value, list) and len(value) > 4:
             return f'{len(value)} values'
         text = str(value).lower() if isinstance(value, bool) else repr(value) if value == '' else str(value)
         return f'`{text}`'
-    rows = ['| parameter | default | rule | writable | description |', '|---|---|---|---|---|']
-    rows += [f'| `{name}` | {default(spec.default)} | {spec.rule} | {"" if spec.read_only else "yes"} | '
+    rows = ['| parameter | default | unit | rule | writable | description |', '|---|---|---|---|---|---|']
+    rows += [f'| `{name}` | {default(spec.default)} | {spec.unit} | {spec.rule} | {"" if spec.read_only else "yes"} | '
              f'{spec.description} |' for name, spec in table.items()]
     return '\n'.join(rows)
 
 
-#: The tables docs/ros.md shows between ``<!-- parameters NAME -->`` and ``<!-- end parameters -->``.
-DOC_TABLES = {'model': MODEL, 'simulator': SIMULATOR, 'controller': CONTROLLER, 'optimiser': OPTIMISER}
+def doc_tables() -> dict:
+    """The tables the docs show between ``<!-- parameters NAME -->`` and ``<!-- end parameters -->``:
+    the nodes' (docs/ros.md), the scenario keys (docs/robust.md) and each plant's options (docs/plants.md)."""
+    from ..plants import names, options_table
+    from ..scenarios import SCENARIO_KEYS as SCENARIO_FIELDS
+    return {'model': MODEL, 'simulator': SIMULATOR, 'controller': CONTROLLER, 'optimiser': OPTIMISER,
+            'scenarios': SCENARIO_FIELDS, **{f'plant {name}': options_table(name) for name in names()
+                                             if options_table(name)}}
+
+
+#: The docs files holding generated tables.
+DOC_FILES = ('ros.md', 'robust.md', 'plants.md')
 
 
 def render_docs(text: str) -> str:
-    """``text`` with every generated parameter table rewritten from the tables above (the only source)."""
-    def table(match):
-        return f'{match.group(1)}\n{markdown(DOC_TABLES[match.group(2)])}\n{match.group(3)}'
-    return re.sub(r'(<!-- parameters (\w+): generated from nodes/specs.py by scripts/docs_tables.py -->)\n.*?\n?'
-                  r'(<!-- end parameters -->)', table, text, flags=re.S)
+    """``text`` with every generated parameter table rewritten from the schema (the only source)."""
+    tables = doc_tables()
 
+    def table(match):
+        return f'{match.group(1)}\n{markdown(tables[match.group(2)])}\n{match.group(3)}'
+    return re.sub(r'(<!-- parameters ([\w ]+): generated from the schema by scripts/docs_tables.py -->)\n.*?\n?'
+                  r'(<!-- end parameters -->)', table, text, flags=re.S)

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..metrics import hypervolume
+from ..schema import Field, Range
 from .problem import check_objectives
 from .result import OptimizeResult
 
@@ -26,49 +25,8 @@ def roulette(weights: np.ndarray, rng: np.random.Generator, size=None):
     return np.minimum(np.searchsorted(cum, rng.random(size) * cum[-1], side='right'), len(cum) - 1)
 
 
-@dataclass(frozen=True)
-class Param:
-    """One algorithm parameter: its default (whose type is the parameter's type) and its range."""
-
-    default: object
-    help: str
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    choices: tuple | None = None
-
-    def check(self, owner: str, name: str, value):
-        """The value converted to the parameter's type, or a ValueError naming the parameter."""
-        where = f'{owner}: parameter {name!r}'
-        kind = type(self.default)
-        if kind is list:
-            try:
-                out = [float(v) for v in value]
-            except (TypeError, ValueError):
-                raise ValueError(f'{where} must be a list of numbers, got {value!r}') from None
-            if not out or not np.all(np.isfinite(out)):
-                raise ValueError(f'{where} must be a non-empty list of finite numbers, got {value!r}')
-            values = out
-        elif kind is bool:
-            if not isinstance(value, (bool, np.bool_)):
-                raise ValueError(f'{where} must be true or false, got {value!r}')
-            return bool(value)
-        elif kind is str:
-            if value not in self.choices:
-                raise ValueError(f'{where} must be one of {", ".join(self.choices)}; got {value!r}')
-            return value
-        else:
-            ok = isinstance(value, (int, np.integer)) if kind is int else isinstance(value, (int, float, np.number))
-            if isinstance(value, (bool, np.bool_)) or not ok or not np.isfinite(value):
-                raise ValueError(f'{where} must be {"an integer" if kind is int else "a number"}, got {value!r}')
-            out = kind(value)
-            values = [out]
-        for v in values:
-            if self.low is not None and (v < self.low or (self.low_open and v == self.low)):
-                raise ValueError(f'{where} must be {">" if self.low_open else ">="} {self.low}, got {value!r}')
-            if self.high is not None and v > self.high:
-                raise ValueError(f'{where} must be <= {self.high}, got {value!r}')
-        return out
+#: An algorithm's parameter is a field of the one schema.
+Param = Field
 
 
 class Algorithm(ABC):
@@ -78,8 +36,8 @@ class Algorithm(ABC):
     #: "ours" (this project's), "pymoo" (wrapped from pymoo) or "baseline" (references to beat).
     family = 'ours'
     PARAMS = {
-        'population_size': Param(50, 'points evaluated per generation (the paper: 50)', low=2),
-        'iterations': Param(30, 'generations, the initial one included (the paper: 30)', low=1),
+        'population_size': Param(50, 'points evaluated per generation (the paper: 50)', range=Range(2)),
+        'iterations': Param(30, 'generations, the initial one included (the paper: 30)', range=Range(1)),
     }
 
     def __init__(self, **params):
@@ -88,7 +46,7 @@ class Algorithm(ABC):
         if unknown:
             raise ValueError(f'{self.name}: unknown parameter {unknown[0]!r}; known: {", ".join(specs)}')
         self.params = {key: spec.default for key, spec in specs.items()}
-        self.params.update({key: specs[key].check(self.name, key, value) for key, value in params.items()})
+        self.params.update({key: specs[key].check(f'{self.name}: parameter {key!r}', value) for key, value in params.items()})
         self._check_params()
         self.generation = None
 

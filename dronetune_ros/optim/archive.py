@@ -4,10 +4,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..metrics import nondominated
+from ..schema import Range
 from .algorithm import Param
 from .survival import TRUNCATIONS, crowding_distance, truncate
 
-ARCHIVE_SIZE = Param(50, 'capacity of the non-dominated archive, the front (the paper: ps = 50)', low=1)
+ARCHIVE_SIZE = Param(50, 'capacity of the non-dominated archive, the front (the paper: ps = 50)', range=Range(1))
 TRUNCATION = Param('crowding', 'how a full front is thinned: crowding distance (the paper\'s family), least '
                                'hypervolume contributor, reference-direction niching, or auto (hypervolume up to '
                                '3 objectives, reference directions above)', choices=TRUNCATIONS)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema import Range
 from .algorithm import Param, ScalarAlgorithm, roulette
 
 
@@ -45,19 +46,19 @@ class BBOOperators:
     """Migration and mutation shared by the BBO family (a mixin of an Algorithm)."""
 
     PARAMS = {
-        'elites': Param(2, 'best islands kept from one generation to the next (the paper: 2)', low=0),
+        'elites': Param(2, 'best islands kept from one generation to the next (the paper: 2)', range=Range(0)),
         'emigration': Param('linear', 'emigration curve', choices=('linear', 'sinusoidal')),
-        'blend': Param(0.0, 'migration blend b in z = b x_i + (1 - b) x_j; 0 is standard BBO', low=0.0, high=1.0),
+        'blend': Param(0.0, 'migration blend b in z = b x_i + (1 - b) x_j; 0 is standard BBO', range=Range(0.0, 1.0)),
         'differential_probability': Param(0.0, 'probability that an immigrating feature also takes the step F (x_r1 '
                                                 '- x_r2) between two random islands (0: plain migration, the paper)',
-                                          low=0.0, high=1.0),
-        'differential_weight': Param(0.5, 'F of the differential step (DE\'s differential weight)', low=0.0),
-        'mutation_probability': Param(0.01, 'per-feature mutation probability', low=0.0, high=1.0),
+                                          range=Range(0.0, 1.0)),
+        'differential_weight': Param(0.5, 'F of the differential step (DE\'s differential weight)', range=Range(0.0)),
+        'mutation_probability': Param(0.01, 'per-feature mutation probability', range=Range(0.0, 1.0)),
         'mutation': Param('uniform', 'uniform redraw in the box, a Gaussian step, or polynomial mutation',
                           choices=('uniform', 'gaussian', 'polynomial')),
         'mutation_scale': Param(0.1, 'Gaussian step standard deviation as a fraction of the range',
-                                low=0.0, low_open=True),
-        'mutation_eta': Param(20.0, 'polynomial mutation distribution index (larger: smaller steps)', low=0.0),
+                                range=Range(0.0, low_open=True)),
+        'mutation_eta': Param(20.0, 'polynomial mutation distribution index (larger: smaller steps)', range=Range(0.0)),
     }
 
     def _check_params(self) -> None:

@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema import Range
 from .algorithm import Param, ScalarAlgorithm
 
 
 class CMAES(ScalarAlgorithm):
     name = 'cmaes'
     family = 'baseline'
-    PARAMS = {'sigma': Param(0.25, 'initial step size as a fraction of each variable\'s range', low=0.0,
-                             low_open=True)}
+    PARAMS = {'sigma': Param(0.25, 'initial step size as a fraction of each variable\'s range', range=Range(0.0, low_open=True))}
 
     def _init_state(self) -> None:
         self._span = np.where(self.xu > self.xl, self.xu - self.xl, 1.0)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema import Range
 from .algorithm import Param
 from .archive import TRUNCATION, Archive, ArchiveOwner
 from .bbo import polynomial_mutation
@@ -32,7 +33,7 @@ class MOPSOOperators(ArchiveOwner, PSOOperators):
     """Repository, motion and mutation for VEPSO and NSPSO (a mixin of a ParetoAlgorithm)."""
 
     PARAMS = {
-        'velocity_limit': Param(0.0, 'velocity clamp as a fraction of the range; 0 = none (Yarpiz MOPSO)', low=0.0),
+        'velocity_limit': Param(0.0, 'velocity clamp as a fraction of the range; 0 = none (Yarpiz MOPSO)', range=Range(0.0)),
         'bound_handling': Param('clip', 'what a particle leaving the box does', choices=('bounce', 'clip', 'absorb')),
         'repository': Param('grid', "the front: Coello's grid repository (the paper) or a non-dominated archive "
                                     'thinned by truncation, leaders by crowding tournament (SMPSO)',
@@ -42,11 +43,11 @@ class MOPSOOperators(ArchiveOwner, PSOOperators):
                           choices=('paper', 'smpso')),
         'turbulence': Param('mopso', "MOPSO's decaying mutation (the paper) or SMPSO's polynomial mutation of "
                                      'every sixth particle', choices=('mopso', 'polynomial')),
-        'repository_size': Param(20, 'capacity of the repository, the front (the paper: 20 points)', low=1),
-        'grids': Param(7, 'grid cells per objective (the paper: G_s = 7)', low=1),
-        'inflation': Param(0.1, 'grid inflation rate (the paper: alpha = 0.1)', low=0.0),
-        'deletion_pressure': Param(2.0, 'repository deletion selection pressure (the paper: gamma = 2)', low=0.0),
-        'mutation_rate': Param(0.1, 'MOPSO mutation rate (the paper: mu = 0.1); 0 = no mutation', low=0.0),
+        'repository_size': Param(20, 'capacity of the repository, the front (the paper: 20 points)', range=Range(1)),
+        'grids': Param(7, 'grid cells per objective (the paper: G_s = 7)', range=Range(1)),
+        'inflation': Param(0.1, 'grid inflation rate (the paper: alpha = 0.1)', range=Range(0.0)),
+        'deletion_pressure': Param(2.0, 'repository deletion selection pressure (the paper: gamma = 2)', range=Range(0.0)),
+        'mutation_rate': Param(0.1, 'MOPSO mutation rate (the paper: mu = 0.1); 0 = no mutation', range=Range(0.0)),
     }
 
     def _start_repository(self, leader_pressure: float = 0.0) -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema import Range
 from .algorithm import Param, ParetoAlgorithm
 from .mopso import MOPSOOperators
 from .survival import select
@@ -20,7 +21,7 @@ from .survival import select
 
 class NSPSO(MOPSOOperators, ParetoAlgorithm):
     name = 'nspso'
-    PARAMS = {'leader_pressure': Param(2.0, 'repository leader selection pressure (the paper: beta = 2)', low=0.0)}
+    PARAMS = {'leader_pressure': Param(2.0, 'repository leader selection pressure (the paper: beta = 2)', range=Range(0.0))}
 
     def _setup(self) -> None:
         self._start_repository(self.params['leader_pressure'])

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema import Range
 from .algorithm import Param, ScalarAlgorithm
 
 
@@ -18,10 +19,10 @@ class PSOOperators:
 
     PARAMS = {
         'w': Param(0.5, 'inertia weight (the paper: 0.5)'),
-        'w_damping': Param(0.99, 'inertia damping ratio per generation (the paper: 0.99)', low=0.0, high=1.0),
-        'c1': Param(2.0, 'personal learning coefficient (the paper: 2)', low=0.0),
-        'c2': Param(2.0, 'global learning coefficient (the paper: 2)', low=0.0),
-        'velocity_limit': Param(0.1, 'velocity clamp as a fraction of the range; 0 = none', low=0.0),
+        'w_damping': Param(0.99, 'inertia damping ratio per generation (the paper: 0.99)', range=Range(0.0, 1.0)),
+        'c1': Param(2.0, 'personal learning coefficient (the paper: 2)', range=Range(0.0)),
+        'c2': Param(2.0, 'global learning coefficient (the paper: 2)', range=Range(0.0)),
+        'velocity_limit': Param(0.1, 'velocity clamp as a fraction of the range; 0 = none', range=Range(0.0)),
         'bound_handling': Param('bounce', 'what a particle leaving the box does',
                                 choices=('bounce', 'clip', 'absorb')),
     }

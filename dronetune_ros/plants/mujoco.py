@@ -16,6 +16,7 @@ import numpy as np
 
 from . import frames
 from .external import ExternalPlant
+from ..schema import NON_NEGATIVE
 from .protocol import Option
 
 INTEGRATORS = ('RK4', 'Euler', 'implicit', 'implicitfast')
@@ -26,8 +27,9 @@ class MujocoPlant(ExternalPlant):
 
     NAME = 'mujoco'
     OPTIONS = {
-        'integrator': Option('RK4', "MuJoCo's integrator (RK4 as the model's; Euler is semi-implicit)", INTEGRATORS),
-        'substeps': Option(0, "MuJoCo steps per control step (0: the model's substeps)"),
+        'integrator': Option('RK4', "MuJoCo's integrator (RK4 as the model's; Euler is semi-implicit)",
+                             choices=INTEGRATORS),
+        'substeps': Option(0, "MuJoCo steps per control step (0: the model's substeps)", range=NON_NEGATIVE),
         'drag': Option(True, "the model's linear drag in the wind, -A (v - w), as an external force"),
     }
 

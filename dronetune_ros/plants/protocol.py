@@ -12,22 +12,21 @@ offers them as parameters ``<plant>.<option>``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from ..model import RolloutResult
+from ..schema import Field
 
 
-@dataclass(frozen=True)
-class Option:
-    """One physics switch of a plant: its default (a bool, a number >= 0, a list of them, or one of
-    ``choices``) and what it does."""
+#: A plant's physics switch is a field of the one schema (a number's range is its check).
+Option = Field
 
-    default: object
-    description: str
-    choices: tuple = ()
+
+def _number(value, field: Field) -> bool:
+    return (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+            and math.isfinite(value) and (field.range is None or field.range.contains(float(value))))
 
 
 def check_options(plant: str, table: dict, given: dict | None) -> dict:
@@ -37,19 +36,17 @@ def check_options(plant: str, table: dict, given: dict | None) -> dict:
         if name not in table:
             known = ', '.join(table) or 'none'
             raise ValueError(f'{plant}.{name}: unknown option of plant {plant!r} (known: {known})')
-        default, choices = table[name].default, table[name].choices
+        field = table[name]
+        default, choices = field.default, field.choices
         if choices:
             ok = value in choices
         elif isinstance(default, bool):
             ok = isinstance(value, (bool, np.bool_))
         elif isinstance(default, (int, float)):
-            ok = (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-                  and math.isfinite(value) and value >= 0)
+            ok = _number(value, field)
             value = float(value) if ok and isinstance(default, float) else value
         elif isinstance(default, list):
-            ok = (isinstance(value, (list, tuple)) and len(value) == len(default)
-                  and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
-                          for v in value))
+            ok = isinstance(value, (list, tuple)) and len(value) == len(default) and all(_number(v, field) for v in value)
             value = [float(v) for v in value] if ok else value
         else:
             ok = False

@@ -27,6 +27,7 @@ from rotorpy.vehicles.multirotor import Multirotor
 
 from . import frames
 from .external import ExternalPlant
+from ..schema import NON_NEGATIVE
 from .protocol import Option
 
 #: The AscTec Hummingbird's frame drag and translational lift (RotorPy's default vehicle, 0.5 kg).
@@ -46,16 +47,17 @@ class RotorPyPlant(ExternalPlant):
         'aero': Option(True, "RotorPy's aerodynamic wrench: parasitic drag, rotor drag (H force), induced inflow, "
                              'translational lift, flapping'),
         'motor_lag': Option(True, 'rotor speeds follow their commands as a first-order lag (off: at once)'),
-        'motor_time_constant': Option(HUMMINGBIRD_AERO['tau_m'], "s, the lag's time constant where the scenario "
-                                                                 'gives none (the Hummingbird\'s)'),
+        'motor_time_constant': Option(HUMMINGBIRD_AERO['tau_m'], "the lag's time constant where the scenario gives "
+                                      "none (the Hummingbird's)", unit='s', range=NON_NEGATIVE),
         'wind': Option(True, "the scenario's air velocity enters RotorPy's wind state (acts through aero only)"),
         'parasitic_drag': Option([HUMMINGBIRD_AERO['c_Dx'], HUMMINGBIRD_AERO['c_Dy'], HUMMINGBIRD_AERO['c_Dz']],
-                                 'c_Dx c_Dy c_Dz, N/(m/s)^2, quadratic frame drag on the body axes (the Hummingbird\'s)'),
-        'translational_lift': Option(HUMMINGBIRD_AERO['k_h'], 'k_h, kg/m, extra thrust per (m/s)^2 of in-plane '
-                                                              "airspeed (the Hummingbird's)"),
-        'flapping': Option(0.0, 'k_flap, N m / (rad m/s), rotor flapping moment'),
-        'rtol': Option(1e-3, "relative tolerance of RotorPy's solve_ivp (its default)"),
-        'atol': Option(1e-6, "absolute tolerance of RotorPy's solve_ivp (its default)"),
+                                 "c_Dx c_Dy c_Dz: quadratic frame drag on the body axes (the Hummingbird's)",
+                                 unit='N/(m/s)^2', range=NON_NEGATIVE, length=3),
+        'translational_lift': Option(HUMMINGBIRD_AERO['k_h'], 'k_h: extra thrust per (m/s)^2 of in-plane airspeed '
+                                                              "(the Hummingbird's)", unit='kg/m', range=NON_NEGATIVE),
+        'flapping': Option(0.0, 'k_flap: rotor flapping moment', unit='N m / (rad m/s)', range=NON_NEGATIVE),
+        'rtol': Option(1e-3, "relative tolerance of RotorPy's solve_ivp (its default)", range=NON_NEGATIVE),
+        'atol': Option(1e-6, "absolute tolerance of RotorPy's solve_ivp (its default)", range=NON_NEGATIVE),
     }
 
     def _build(self) -> None:

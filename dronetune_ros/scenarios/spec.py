@@ -27,6 +27,7 @@ import numpy as np
 from ..model import QuadrotorParams, Scenario, ScenarioArrays, load_config, read_param_file, split_config
 from ..model.params import default_params_file
 from ..model.arrays import DEFAULT_BAND, DEFAULT_FINAL_WINDOW, pack_params
+from ..schema import NON_NEGATIVE, POSITIVE, Field, Range
 from . import signals
 
 #: Profiles of the reference, by name.
@@ -35,45 +36,49 @@ PROFILES = ('hover', 'altitude_step', 'yaw_step', 'roll_doublet', 'pitch_doublet
 MAX_DELAY = 100
 _TWO_PI = (0.0, 2.0 * math.pi)
 
-# Per-scenario keys in drawing order: (shape, condition, default). Shape: 'scalar', 'vector' (3
-# components) or 'count' (integers); a default of None comes from the base scenario.
+#: Per-scenario keys in drawing order, each a field of the one schema: a number, three numbers
+#: (``length=3``) or an integer count (an int default), fixed or drawn from ``[low, high]``; a default
+#: of None comes from the base scenario, a (low, high) default is drawn from that range.
 SCENARIO_KEYS = {
-    'initial_attitude': ('vector', 'finite', None),      # rad, phi theta psi
-    'initial_altitude': ('scalar', 'finite', None),      # m, z(0) - z_d(0)
-    'initial_velocity': ('vector', 'finite', 0.0),       # m/s
-    'initial_rate': ('vector', 'finite', 0.0),           # rad/s, Euler angle rates
-    'step_time': ('scalar', '>= 0', 1.0),                # s, when a profile's step or doublet starts
-    'ramp_time': ('scalar', '>= 0', 0.0),                # s, 0 for a step
-    'altitude_step': ('scalar', 'finite', 1.0),          # m
-    'yaw_step': ('scalar', 'finite', 0.5),               # rad
-    'doublet_amplitude': ('scalar', 'finite', 0.2),      # rad
-    'doublet_width': ('scalar', '> 0', 1.0),             # s, each half of the doublet
-    'mass': ('scalar', '> 0', 1.0),                      # factors on the nominal values
-    'inertia': ('vector', '> 0', 1.0),
-    'drag': ('vector', '>= 0', 1.0),
-    'thrust_coefficient': ('scalar', '> 0', 1.0),
-    'torque_coefficient': ('scalar', '> 0', 1.0),
-    'motor_time_constant': ('scalar', '>= 0', 0.0),      # s, 0 for none (with rotor_model on)
-    'wind_speed': ('scalar', '>= 0', 0.0),               # m/s, horizontal mean
-    'wind_direction': ('scalar', 'finite', _TWO_PI),     # rad, where the wind blows to
-    'wind_vertical': ('scalar', 'finite', 0.0),          # m/s, up
-    'turbulence': ('scalar', '>= 0', 0.0),               # m/s, W20 of the Dryden model
-    'turbulence_altitude': ('scalar', '> 0', 10.0),      # m, sets the Dryden scale lengths
-    'gusts': ('count', '>= 0', 0),                       # number of 1-cos gusts
-    'gust_amplitude': ('scalar', 'finite', 1.0),         # m/s
-    'gust_duration': ('scalar', '> 0', 1.0),             # s
-    'gust_start': ('scalar', '>= 0', None),              # s, default anywhere in the episode
-    'gust_direction': ('scalar', 'finite', _TWO_PI),     # rad
-    'noise_attitude': ('scalar', '>= 0', 0.0),           # rad, standard deviation
-    'noise_rate': ('scalar', '>= 0', 0.0),               # rad/s
-    'noise_altitude': ('scalar', '>= 0', 0.0),           # m
-    'noise_vertical_speed': ('scalar', '>= 0', 0.0),     # m/s
-    'bias_attitude': ('vector', 'finite', 0.0),          # rad, constant per scenario and channel
-    'bias_rate': ('vector', 'finite', 0.0),              # rad/s
-    'bias_altitude': ('scalar', 'finite', 0.0),          # m
-    'bias_vertical_speed': ('scalar', 'finite', 0.0),    # m/s
-    'measurement_delay': ('count', '>= 0', 0),           # control steps
-    'actuation_delay': ('count', '>= 0', 0),             # control steps
+    'initial_attitude': Field(None, 'start attitude phi theta psi', unit='rad', length=3),
+    'initial_altitude': Field(None, 'start altitude error z(0) - z_d(0)', unit='m'),
+    'initial_velocity': Field(0.0, 'start velocity x y z', unit='m/s', length=3),
+    'initial_rate': Field(0.0, 'start Euler angle rates', unit='rad/s', length=3),
+    'step_time': Field(1.0, "when a profile's step or doublet starts", unit='s', range=NON_NEGATIVE),
+    'ramp_time': Field(0.0, "how long a profile's step ramps (0: a step)", unit='s', range=NON_NEGATIVE),
+    'altitude_step': Field(1.0, 'size of the altitude_step profile', unit='m'),
+    'yaw_step': Field(0.5, 'size of the yaw_step profile', unit='rad'),
+    'doublet_amplitude': Field(0.2, 'amplitude of the roll and pitch doublets', unit='rad'),
+    'doublet_width': Field(1.0, 'each half of a doublet', unit='s', range=POSITIVE),
+    'mass': Field(1.0, 'factor on the nominal mass (the plant differs, the controller does not know)',
+                  range=POSITIVE),
+    'inertia': Field(1.0, 'factors on the nominal Ixx Iyy Izz', range=POSITIVE, length=3),
+    'drag': Field(1.0, 'factors on the nominal drag Ax Ay Az', range=NON_NEGATIVE, length=3),
+    'thrust_coefficient': Field(1.0, 'factor on the nominal rotor thrust coefficient', range=POSITIVE),
+    'torque_coefficient': Field(1.0, 'factor on the nominal rotor drag torque coefficient', range=POSITIVE),
+    'motor_time_constant': Field(0.0, 'first-order rotor lag (0: none; needs rotor_model)', unit='s',
+                                 range=NON_NEGATIVE),
+    'wind_speed': Field(0.0, 'mean horizontal wind', unit='m/s', range=NON_NEGATIVE),
+    'wind_direction': Field(_TWO_PI, 'where the wind blows to (default: drawn in [0, 2 pi])', unit='rad'),
+    'wind_vertical': Field(0.0, 'mean vertical wind, up', unit='m/s'),
+    'turbulence': Field(0.0, 'W20 of the Dryden turbulence model', unit='m/s', range=NON_NEGATIVE),
+    'turbulence_altitude': Field(10.0, 'altitude that sets the Dryden scale lengths', unit='m', range=POSITIVE),
+    'gusts': Field(0, 'number of 1-cos gusts', range=NON_NEGATIVE),
+    'gust_amplitude': Field(1.0, "a gust's peak speed", unit='m/s'),
+    'gust_duration': Field(1.0, "a gust's length", unit='s', range=POSITIVE),
+    'gust_start': Field(None, 'when a gust starts (default: anywhere in the episode)', unit='s', range=NON_NEGATIVE),
+    'gust_direction': Field(_TWO_PI, 'where a gust blows to (default: drawn in [0, 2 pi])', unit='rad'),
+    'noise_attitude': Field(0.0, 'standard deviation of the attitude sensors', unit='rad', range=NON_NEGATIVE),
+    'noise_rate': Field(0.0, 'standard deviation of the rate sensors', unit='rad/s', range=NON_NEGATIVE),
+    'noise_altitude': Field(0.0, 'standard deviation of the altitude sensor', unit='m', range=NON_NEGATIVE),
+    'noise_vertical_speed': Field(0.0, 'standard deviation of the vertical speed sensor', unit='m/s',
+                                  range=NON_NEGATIVE),
+    'bias_attitude': Field(0.0, 'attitude sensor bias, constant per scenario and channel', unit='rad', length=3),
+    'bias_rate': Field(0.0, 'rate sensor bias', unit='rad/s', length=3),
+    'bias_altitude': Field(0.0, 'altitude sensor bias', unit='m'),
+    'bias_vertical_speed': Field(0.0, 'vertical speed sensor bias', unit='m/s'),
+    'measurement_delay': Field(0, 'how old the measured state is', unit='control steps', range=NON_NEGATIVE),
+    'actuation_delay': Field(0, 'how late a command reaches the rotors', unit='control steps', range=NON_NEGATIVE),
 }
 #: Keys drawn once per gust, from a stream of their own.
 GUST_KEYS = ('gust_start', 'gust_duration', 'gust_amplitude', 'gust_direction')
@@ -120,35 +125,43 @@ def _fail(key: str, message: str, value) -> ValueError:
     return ValueError(f'{key} {message}, got {value!r}')
 
 
-def _number(key: str, value, condition: str, integer: bool = False) -> float:
+def _shape(field: Field) -> str:
+    """How a scenario key is written: 'vector' (three numbers), 'count' (an integer) or 'scalar'."""
+    if field.length == 3:
+        return 'vector'
+    return 'count' if isinstance(field.default, int) and not isinstance(field.default, bool) else 'scalar'
+
+
+def _number(key: str, value, allowed: Range | None, integer: bool = False) -> float:
+    """``value`` as a float, a finite number in ``allowed`` (None: any), else a one-line error naming ``key``."""
     kind = 'an integer' if integer else 'a number'
+    rule = allowed.words() if allowed is not None else ''
     if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise _fail(key, f'must be {kind} ({condition})', value)
+        raise _fail(key, f'must be {kind} ({rule or "finite"})', value)
     if integer and float(value) != int(value):
-        raise _fail(key, f'must be {kind} ({condition})', value)
+        raise _fail(key, f'must be {kind} ({rule or "finite"})', value)
     number = float(value)
-    ok = {'finite': math.isfinite(number), '>= 0': math.isfinite(number) and number >= 0.0,
-          '> 0': math.isfinite(number) and number > 0.0}[condition]
-    if not ok:
-        raise _fail(key, f'must be {kind} {"" if condition == "finite" else condition}'.rstrip(), value)
+    if not (math.isfinite(number) and (allowed is None or allowed.contains(number))):
+        raise _fail(key, f'must be {kind} {rule}'.rstrip(), value)
     return number
 
 
-def _parse_value(key: str, value, shape: str, condition: str):
+def _parse_value(key: str, value, field: Field):
     """A key's value as ('fixed', values) or ('range', (low, high)); one-line errors naming the key."""
+    shape = _shape(field)
     integer = shape == 'count'
     form = ('a number, three numbers or [low, high]' if shape == 'vector'
             else 'an integer or [low, high]' if integer else 'a number or [low, high]')
     if isinstance(value, (list, tuple)):
         if len(value) == 2:
-            low, high = (_number(f'{key}[{i}]', v, condition, integer) for i, v in enumerate(value))
+            low, high = (_number(f'{key}[{i}]', v, field.range, integer) for i, v in enumerate(value))
             if low > high:
                 raise _fail(key, f'must be {form} with low <= high', list(value))
             return 'range', (low, high)
         if shape == 'vector' and len(value) == 3:
-            return 'fixed', tuple(_number(f'{key}[{i}]', v, condition) for i, v in enumerate(value))
+            return 'fixed', tuple(_number(f'{key}[{i}]', v, field.range) for i, v in enumerate(value))
         raise _fail(key, f'must be {form}', list(value))
-    number = _number(key, value, condition, integer)
+    number = _number(key, value, field.range, integer)
     return 'fixed', (number,) * (3 if shape == 'vector' else 1)
 
 
@@ -237,7 +250,7 @@ class ScenarioSet:
         for key in block:
             if key not in SCENARIO_KEYS and key not in SET_KEYS:
                 raise ValueError(f'{src}: unknown key {key!r} (known: {", ".join(SET_KEYS + tuple(SCENARIO_KEYS))})')
-        self.seed = int(_number(f'{src}.seed', block.get('seed', 0), '>= 0', integer=True))
+        self.seed = int(_number(f'{src}.seed', block.get('seed', 0), NON_NEGATIVE, integer=True))
         self._defaults = self._entry(block, src)
         if 'explicit' in block:
             if 'n_scenarios' in block or 'profiles' in block:
@@ -256,7 +269,7 @@ class ScenarioSet:
                                       {**self._defaults, **self._entry(values, where)}))
             self.n = len(self._entries)
         else:
-            self.n = 1 if self.is_nominal else int(_number(f'{src}.n_scenarios', block.get('n_scenarios', 1), '> 0',
+            self.n = 1 if self.is_nominal else int(_number(f'{src}.n_scenarios', block.get('n_scenarios', 1), POSITIVE,
                                                             integer=True))
             profiles = block.get('profiles', ['hover'])
             if isinstance(profiles, str) or not isinstance(profiles, (list, tuple)) or not profiles:
@@ -276,9 +289,9 @@ class ScenarioSet:
         """The per-scenario keys of one mapping, parsed and checked against the base scenario's limits."""
         base = self.base
         out = {}
-        for key, (shape, condition, _) in SCENARIO_KEYS.items():
+        for key, field in SCENARIO_KEYS.items():
             if key in values:
-                out[key] = _parse_value(f'{where}.{key}', values[key], shape, condition)
+                out[key] = _parse_value(f'{where}.{key}', values[key], field)
         for key in ('measurement_delay', 'actuation_delay'):
             if key in out and out[key][1][-1] > MAX_DELAY:
                 raise _fail(f'{where}.{key}', f'must be at most {MAX_DELAY} steps', values[key])
@@ -316,10 +329,10 @@ class ScenarioSet:
             value = values.get(key, default)
             if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or len(value) != 4:
                 raise _fail(f'{src}.{key}', 'must be 4 numbers > 0 (phi, theta, psi in rad, z in m)', value)
-            return tuple(_number(f'{src}.{key}[{i}]', v, '> 0') for i, v in enumerate(value))
+            return tuple(_number(f'{src}.{key}[{i}]', v, POSITIVE) for i, v in enumerate(value))
 
         window = _number(f'{src}.final_window', values.get('final_window', min(DEFAULT_FINAL_WINDOW, base.duration)),
-                         '> 0')
+                         POSITIVE)
         if window > base.duration:
             raise _fail(f'{src}.final_window', f'must be within the episode (duration {base.duration} s)', window)
         return Success(four('envelope', (base.max_tilt, base.max_tilt, base.max_yaw_error, base.max_distance)),
@@ -345,7 +358,8 @@ class ScenarioSet:
 
     def _draw(self, rng, keys: dict, key: str):
         """One key's value for a scenario: a number (three for vectors). Draws the same amount either way."""
-        shape, _, default = SCENARIO_KEYS[key]
+        field = SCENARIO_KEYS[key]
+        shape, default = _shape(field), field.default
         form, values = keys[key] if key in keys else self._default(key, default, shape)
         width = 3 if shape == 'vector' else 1
         if shape == 'count':
