@@ -1,17 +1,13 @@
-# The quadrotor shared by the simulator and controller nodes: the paper's simulation table
-# (m, g, l, I, A) and Luukkonen's (2011) rotor constants. Loaded by every node under /**.
+# The quadrotor shared by the simulator and controller nodes. Loaded by every node under /**.
+# The vehicle gives the physical figures (mass, inertia, drag, rotor constants, limits and layout): the
+# paper's drone by default (dronetune_ros/vehicles/presets/paper.yaml: the paper's simulation table
+# m, l, I, A and Luukkonen's (2011) rotor constants), or crazyflie, x500, or a vehicle file of your own
+# (docs/vehicles.md). A physical key given beside it (mass: ..., in this block or a later file) wins.
 /**:
   ros__parameters:
-    mass: 0.468                # kg
+    vehicle: paper
     gravity: 9.81              # m/s^2
-    arm_length: 0.225          # m, rotor to centre of mass
-    inertia: [4.856e-3, 4.856e-3, 8.801e-3]   # Ixx Iyy Izz, kg m^2
-    drag: [0.25, 0.25, 0.25]   # Ax Ay Az, kg/s
     rotor_model: false         # map thrust/torques through rotor speeds with limits
-    thrust_coefficient: 2.980e-6   # k, N s^2
-    torque_coefficient: 1.140e-7   # b, N m s^2
-    rotor_speed_min: 0.0       # rad/s
-    rotor_speed_max: 1000.0    # rad/s
     torque_input: euler        # euler: tau are generalised forces on the Euler angles (Luukkonen, the paper's);
                                # body: torques about the body axes (Newton-Euler; docs/plants.md)
     # The paper's scenario: start 1 m below the reference, tilted -0.7 rad on every axis.

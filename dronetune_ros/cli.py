@@ -18,6 +18,7 @@ COMMANDS = (
     ('validate', 'dronetune_ros.commands.validate', 'Monte-Carlo validation of gain sets on a scenario set'),
     ('tune', 'dronetune_ros.commands.tune', 'tune the gains through the simulator, controller and optimiser nodes'),
     ('reproduce', 'dronetune_ros.commands.reproduce', "regenerate the paper's tables and figures"),
+    ('vehicles', 'dronetune_ros.commands.vehicles', 'the vehicle presets (or vehicle files) and their key figures'),
     ('bench', 'dronetune_ros.commands.bench', 'benchmarks (figures and ratios)'),
 )
 

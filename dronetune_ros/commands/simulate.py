@@ -11,6 +11,7 @@ import threading
 import numpy as np
 
 from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
+from ..model.params import with_vehicle
 from ..tuning.files import GainSet, read_gains
 
 
@@ -54,11 +55,15 @@ def add_arguments(parser) -> None:
     parser.add_argument('--gains', type=str, default=None,
                         help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
                         'best_gains.yaml (default: conventional)')
+    parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
+                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file): its figures replace '
+                             'the parameter file\'s')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
 
 def run(args) -> int:
     params, scenario = load_config(args.params_file)
+    params = with_vehicle(params, args.vehicle)
     if args.gains is None:
         gains = GainSet.conventional()
     elif ',' in args.gains:

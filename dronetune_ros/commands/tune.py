@@ -32,6 +32,9 @@ def config_file(name: str) -> Path:
 def add_arguments(parser) -> None:
     parser.add_argument('--params-file', help='experiment parameter file, read after config/quadrotor.yaml '
                         '(default: config/paper.yaml, the paper\'s aggregation BBO run)')
+    parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
+                        help='tune for this vehicle (a preset of dronetune vehicles, or a vehicle file): its figures '
+                             'replace the parameter files\' for every node')
     parser.add_argument('--backend', choices=BACKENDS, default='ros',
                         help='ros: the nodes in processes of their own (default); inprocess: the optimiser '
                              'evaluates itself')
@@ -227,13 +230,15 @@ def check_run_dir(run_dir: Path, resume: bool, overwrite: bool) -> None:
 
 def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'results', resume: bool = False,
          namespace: str | None = None, cpu: int | None = None, progress=None, overwrite: bool = False,
-         record: bool = False, workers: int = 1, runs: int | None = None, separate: bool = False) -> TuneResult:
+         record: bool = False, workers: int = 1, runs: int | None = None, separate: bool = False,
+         vehicle: str | None = None) -> TuneResult:
     """Run one tuning with the node processes; ``progress(values)`` gets each progress message.
 
     ``cpu`` is where the simulator and controller run (None: anywhere); ``workers`` > 1 starts that
     many pairs, in ``<namespace>/w0`` ..., each on a CPU of its own. Each pair is one ``pair`` process
     (the two nodes composed, the fast lockstep), or with ``separate`` a simulator and a controller
-    process. A Ctrl-C, SIGTERM or SIGHUP stops
+    process. ``vehicle`` (a preset or a vehicle file) replaces the files' physical figures for every
+    node (a parameter file of its own, read last, kept in the logs). A Ctrl-C, SIGTERM or SIGHUP stops
     the nodes (the checkpoint stays) and gives an interrupted result instead of an exception. Bad
     input raises ValueError before any node starts.
     """
@@ -246,13 +251,19 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     experiment, out = Path(experiment), Path(out)
     namespace = check_namespace(namespace)
     files = list(dict.fromkeys([config_file('quadrotor.yaml').resolve(), experiment.resolve()]))
+    logs = out / 'logs' / (namespace.strip('/').replace('/', '_') or 'root')
+    if vehicle is not None:
+        from ..model.params import vehicle_block
+        from ..tuning.files import atomic_write, parameter_file
+        block = vehicle_block(vehicle)   # a bad vehicle stops here, before any node
+        logs.mkdir(parents=True, exist_ok=True)
+        files.append(atomic_write(logs / 'vehicle.yaml', parameter_file({'/**': block}, f'--vehicle {vehicle}')))
     pairs = [f'{namespace.rstrip("/")}/{w}' if w else namespace for w in worker_namespaces(workers)]
     run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs)]
     check_output(out)
     for run_dir in run_dirs:
         check_run_dir(run_dir, resume, overwrite)
     ns = None if namespace == '/' else namespace
-    logs = out / 'logs' / (namespace.strip('/').replace('/', '_') or 'root')
     procs, pairs_of, watcher, failure, interrupted = [], [], None, '', False
     start = time.monotonic()
     with _signals_as_interrupt():
@@ -307,7 +318,7 @@ def run(args) -> int:
     bar = ProgressBar()
     try:
         result = tune(experiment, args.backend, args.out, args.resume, args.namespace, cpu, bar.update,
-                      args.overwrite, args.record, args.workers, args.runs, args.separate)
+                      args.overwrite, args.record, args.workers, args.runs, args.separate, args.vehicle)
     finally:
         bar.close()
     if result.interrupted:

@@ -36,6 +36,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('--n', type=int, default=None, help='number of scenarios drawn (default: the set\'s)')
     parser.add_argument('--seed', type=int, default=None, help='seed of the draws (default: the set\'s)')
     parser.add_argument('--objective', choices=KINDS, default='iae', help='the cost\'s objective kind (default iae)')
+    parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
+                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file): its figures replace '
+                             'the parameter files\'')
     parser.add_argument('--backend', choices=BACKENDS, default='inprocess', help='where the episodes run')
     parser.add_argument('--out', default=None, help='directory for validation.json, validation.md and box plots')
     parser.add_argument('--json', action='store_true', help='print JSON instead of the table')
@@ -79,6 +82,10 @@ def scenario_set(args):
 def run(args) -> int:
     from ..scenarios.validation import boxplots, table, validate
     chosen = scenario_set(args)   # a bad file stops here
+    if args.vehicle is not None:
+        from ..model.params import with_vehicle
+        from ..scenarios import ScenarioSet
+        chosen = ScenarioSet(chosen.block, with_vehicle(chosen.params, args.vehicle), chosen.base, source=chosen.source)
     sets = gain_sets(args.gains)
     if args.plant is not None:
         from ..plants import compare as comparison

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kernel
+from ..vehicles import allocation
 from .kernel import NOISE_CHANNELS, NP
 from .params import QuadrotorParams, Scenario
 
@@ -38,15 +39,30 @@ def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, m
               'MOTOR_DECAY': math.exp(-substep / motor_time_constant) if lag else 0.0,
               'MOTOR_DECAY_HALF': math.exp(-0.5 * substep / motor_time_constant) if lag else 0.0,
               'TORQUE_PRIORITY': 1.0 if torque_priority else 0.0,
-              'TORQUE_BODY': 1.0 if params.torque_input == 'body' else 0.0}
+              'TORQUE_BODY': 1.0 if params.torque_input == 'body' else 0.0,
+              **_allocation(params, mixer)}
     return np.array([values[name] for name in kernel.PARAMS])
+
+
+def _allocation(params: QuadrotorParams, mixer: QuadrotorParams) -> dict:
+    """GEOMETRIC and the true, nominal and mixer matrices, for a layout other than the paper's ``+`` (zeros
+    otherwise: the ``+`` path needs none)."""
+    names = [f'{m}_{i}{j}' for m in ('ALLOC', 'NOMINAL', 'MIX') for i in range(4) for j in range(4)]
+    if not params.rotors and not mixer.rotors:
+        return dict.fromkeys(['GEOMETRIC', *names], 0.0)
+    true = allocation.matrix(params.rotors or allocation.plus_layout(params.arm_length), params.thrust_coefficient,
+                             params.torque_coefficient)
+    nominal = allocation.matrix(mixer.rotors or allocation.plus_layout(mixer.arm_length), mixer.thrust_coefficient,
+                                mixer.torque_coefficient)
+    return {'GEOMETRIC': 1.0, **dict(zip(names, np.concatenate([true.ravel(), nominal.ravel(),
+                                                                  allocation.mixer(nominal).ravel()])))}
 
 
 def unpack_params(P: np.ndarray, substep: float) -> dict:
     """The physical values of a packed vector (a scenario's true plant, for a simulator of its own):
     mass, gravity, inertia, drag, arm_length, thrust/torque_coefficient, rotor_speed_min/max,
     rotor_model, motor_time_constant (0: no lag; ``substep`` is the one it was packed for),
-    torque_priority and torque_input."""
+    torque_priority, torque_input and rotors (empty: the ``+`` layout)."""
     v = dict(zip(kernel.PARAMS, (float(x) for x in P)))
     decay = v['MOTOR_DECAY']
     return {'mass': v['MASS'], 'gravity': v['GRAVITY'], 'inertia': (v['IXX'], v['IYY'], v['IZZ']),
@@ -55,7 +71,14 @@ def unpack_params(P: np.ndarray, substep: float) -> dict:
             'rotor_speed_min': v['W_MIN'], 'rotor_speed_max': v['W_MAX'], 'rotor_model': bool(v['ROTOR_ON']),
             'motor_time_constant': -substep / math.log(decay) if v['MOTOR_LAG'] and decay > 0.0 else 0.0,
             'torque_priority': bool(v['TORQUE_PRIORITY']),
-            'torque_input': 'body' if v['TORQUE_BODY'] else 'euler'}
+            'torque_input': 'body' if v['TORQUE_BODY'] else 'euler',
+            'rotors': _rotors(v) if v['GEOMETRIC'] else ()}
+
+
+def _rotors(v: dict) -> tuple:
+    """The flat rotor layout (x y spin per rotor) of a packed true allocation matrix."""
+    k, b = v['THRUST_K'], v['TORQUE_K']
+    return tuple(x for i in range(4) for x in (-v[f'ALLOC_2{i}'] / k, v[f'ALLOC_1{i}'] / k, -v[f'ALLOC_3{i}'] / b))
 
 
 def pack_limits(scenario: Scenario) -> np.ndarray:

@@ -28,14 +28,22 @@ _INLINE = dict(inline='always', **_OPTS)
 #: ones). Each name is also the index of its entry (``P[MASS]``), a constant numba compiles in.
 #: DRAG_*_M are drag / mass, INV_I** 1 / inertia; MIXER_* the mixer's nominal k, b, l; MOTOR_LAG on/off
 #: with the motor's decay over one substep and over half of one; TORQUE_PRIORITY the desaturation;
-#: TORQUE_BODY tau as body torques (``torque_input: body``).
+#: TORQUE_BODY tau as body torques (``torque_input: body``). GEOMETRIC (a rotor layout other than the
+#: paper's ``+``) selects the allocation from geometry: the 4 x 4 matrices, row-major, of the true
+#: wrench (T, tau_phi, tau_theta, tau_psi) per squared rotor speed (ALLOC), of the nominal one
+#: (NOMINAL) and its inverse (MIX); with GEOMETRIC 0 they are unused and the ``+`` path runs as it
+#: always did.
+_MATRIX = tuple(f'{i}{j}' for i in range(4) for j in range(4))
 PARAMS = ('MASS', 'GRAVITY', 'IXX', 'IYY', 'IZZ', 'DRAG_X', 'DRAG_Y', 'DRAG_Z', 'ARM', 'THRUST_K', 'TORQUE_K',
           'W_MIN', 'W_MAX', 'ROTOR_ON', 'DRAG_X_M', 'DRAG_Y_M', 'DRAG_Z_M', 'INV_IXX', 'INV_IYY', 'INV_IZZ',
           'MIXER_K', 'MIXER_B', 'MIXER_L', 'MOTOR_LAG', 'MOTOR_DECAY', 'MOTOR_DECAY_HALF', 'TORQUE_PRIORITY',
-          'TORQUE_BODY')
+          'TORQUE_BODY', 'GEOMETRIC', *(f'ALLOC_{ij}' for ij in _MATRIX), *(f'NOMINAL_{ij}' for ij in _MATRIX),
+          *(f'MIX_{ij}' for ij in _MATRIX))
 (MASS, GRAVITY, IXX, IYY, IZZ, DRAG_X, DRAG_Y, DRAG_Z, ARM, THRUST_K, TORQUE_K, W_MIN, W_MAX, ROTOR_ON,
  DRAG_X_M, DRAG_Y_M, DRAG_Z_M, INV_IXX, INV_IYY, INV_IZZ, MIXER_K, MIXER_B, MIXER_L, MOTOR_LAG, MOTOR_DECAY,
- MOTOR_DECAY_HALF, TORQUE_PRIORITY, TORQUE_BODY) = range(len(PARAMS))
+ MOTOR_DECAY_HALF, TORQUE_PRIORITY, TORQUE_BODY, GEOMETRIC) = range(29)
+#: Where each 4 x 4 matrix starts in P.
+ALLOC, NOMINAL, MIX = (PARAMS.index(f'{name}_00') for name in ('ALLOC', 'NOMINAL', 'MIX'))
 NP = len(PARAMS)
 #: Noise channels, in the order of a noise row.
 NOISE_CHANNELS = ('phi', 'theta', 'psi', 'dphi', 'dtheta', 'dpsi', 'z', 'vz')
@@ -139,6 +147,8 @@ def mix(u, P):
     and only torques that need more than the whole range are scaled down. Returns (the four
     commands, whether the limits changed the command).
     """
+    if P[GEOMETRIC] != 0.0:
+        return _mix_geometric(u, P)
     k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
     w2_min, w2_max = P[W_MIN] * P[W_MIN], P[W_MAX] * P[W_MAX]
     base, tp, tt, ty = u[0] / (4.0 * k), u[1] / (2.0 * k * l), u[2] / (2.0 * k * l), u[3] / (4.0 * b)
@@ -160,6 +170,57 @@ def mix(u, P):
     w3 = min(max(r3, w2_min), w2_max)
     w4 = min(max(r4, w2_min), w2_max)
     return (w1, w2, w3, w4), (w1 != r1 or w2 != r2 or w3 != r3 or w4 != r4)
+
+
+@njit(**_INLINE)
+def _times(P, at, v):
+    """The 4 x 4 matrix of P starting at ``at`` times the 4-vector ``v``."""
+    return (P[at] * v[0] + P[at + 1] * v[1] + P[at + 2] * v[2] + P[at + 3] * v[3],
+            P[at + 4] * v[0] + P[at + 5] * v[1] + P[at + 6] * v[2] + P[at + 7] * v[3],
+            P[at + 8] * v[0] + P[at + 9] * v[1] + P[at + 10] * v[2] + P[at + 11] * v[3],
+            P[at + 12] * v[0] + P[at + 13] * v[1] + P[at + 14] * v[2] + P[at + 15] * v[3])
+
+
+@njit(**_INLINE)
+def _mix_geometric(u, P):
+    """:func:`mix` for any layout: w2 = MIX u, the collective share c_i T plus the torques' d_i.
+
+    Clipped per rotor, or with torque priority: the thrust t moves along c so that every c_i t + d_i
+    fits the limits; where no t does, the torques' part is scaled by the largest f <= 1 for which one
+    does (pairwise: f (e_j - e_i) <= w2_max / c_j - w2_min / c_i with e = d / c), as for ``+``.
+    """
+    w2_min, w2_max = P[W_MIN] * P[W_MIN], P[W_MAX] * P[W_MAX]
+    c = (P[MIX], P[MIX + 4], P[MIX + 8], P[MIX + 12])
+    d = _times(P, MIX, (0.0, u[1], u[2], u[3]))
+    if P[TORQUE_PRIORITY] != 0.0:
+        f = 1.0
+        for i in range(4):
+            for j in range(4):
+                de = d[j] / c[j] - d[i] / c[i]
+                if de > 0.0:
+                    f = min(f, (w2_max / c[j] - w2_min / c[i]) / de)
+        f = max(f, 0.0)
+        d = (d[0] * f, d[1] * f, d[2] * f, d[3] * f)
+        lo, hi = -math.inf, math.inf
+        for i in range(4):
+            lo = max(lo, (w2_min - d[i]) / c[i])
+            hi = min(hi, (w2_max - d[i]) / c[i])
+        t = min(max(u[0], lo), hi)
+        return ((min(max(c[0] * t + d[0], w2_min), w2_max), min(max(c[1] * t + d[1], w2_min), w2_max),
+                 min(max(c[2] * t + d[2], w2_min), w2_max), min(max(c[3] * t + d[3], w2_min), w2_max)),
+                f < 1.0 or t != u[0])
+    r = (c[0] * u[0] + d[0], c[1] * u[0] + d[1], c[2] * u[0] + d[2], c[3] * u[0] + d[3])
+    w = (min(max(r[0], w2_min), w2_max), min(max(r[1], w2_min), w2_max), min(max(r[2], w2_min), w2_max),
+         min(max(r[3], w2_min), w2_max))
+    return w, (w[0] != r[0] or w[1] != r[1] or w[2] != r[2] or w[3] != r[3])
+
+
+@njit(**_INLINE)
+def true_forces(w2, P):
+    """The plant's thrust and torques of squared rotor speeds ``w2``: its allocation (or the ``+`` one)."""
+    if P[GEOMETRIC] != 0.0:
+        return _times(P, ALLOC, w2)
+    return forces(w2, P[THRUST_K], P[TORQUE_K], P[ARM])
 
 
 @njit(**_INLINE)
@@ -187,12 +248,25 @@ def _toward(target, w, decay):
 
 
 @njit(**_INLINE)
+def _authority(P, r):
+    """An axis's authority in the nominal allocation: the sum of the |entries| of its row r."""
+    at = NOMINAL + 4 * r
+    return abs(P[at]) + abs(P[at + 1]) + abs(P[at + 2]) + abs(P[at + 3])
+
+
+@njit(**_INLINE)
 def _cut(u, w2, P):
     """Per axis (phi, theta, psi, z), 1.0 where the clipped rotor commands no longer give ``u``."""
-    k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
     w2_max = P[W_MAX] * P[W_MAX]
-    f = forces(w2, k, b, l)
     tol = CUT_TOLERANCE * w2_max
+    if P[GEOMETRIC] != 0.0:
+        f = _times(P, NOMINAL, w2)
+        return (1.0 if abs(f[1] - u[1]) > tol * _authority(P, 1) else 0.0,
+                1.0 if abs(f[2] - u[2]) > tol * _authority(P, 2) else 0.0,
+                1.0 if abs(f[3] - u[3]) > tol * _authority(P, 3) else 0.0,
+                1.0 if abs(f[0] - u[0]) > tol * _authority(P, 0) else 0.0)
+    k, b, l = P[MIXER_K], P[MIXER_B], P[MIXER_L]
+    f = forces(w2, k, b, l)
     return (1.0 if abs(f[1] - u[1]) > tol * l * k else 0.0, 1.0 if abs(f[2] - u[2]) > tol * l * k else 0.0,
             1.0 if abs(f[3] - u[3]) > tol * 2.0 * b else 0.0, 1.0 if abs(f[0] - u[0]) > tol * 4.0 * k else 0.0)
 
@@ -253,9 +327,8 @@ def plant_step(s, u, P, wind, dt, substeps, w):
         return s, zero, zero, False
     w2, clipped = mix(u, P)
     cut = _cut(u, w2, P) if clipped else zero
-    k, b, l = P[THRUST_K], P[TORQUE_K], P[ARM]
     if P[MOTOR_LAG] == 0.0:
-        applied = forces(w2, k, b, l)
+        applied = true_forces(w2, P)
         for _ in range(substeps):
             s = rk4(s, applied, applied, applied, P, wind, h)
         return s, _roots(w2), cut, clipped
@@ -263,8 +336,8 @@ def plant_step(s, u, P, wind, dt, substeps, w):
     for _ in range(substeps):
         w_half = _toward(target, w, P[MOTOR_DECAY_HALF])
         w_end = _toward(target, w, P[MOTOR_DECAY])
-        s = rk4(s, forces(_squares(w), k, b, l), forces(_squares(w_half), k, b, l),
-                forces(_squares(w_end), k, b, l), P, wind, h)
+        s = rk4(s, true_forces(_squares(w), P), true_forces(_squares(w_half), P),
+                true_forces(_squares(w_end), P), P, wind, h)
         w = w_end
     return s, w, cut, clipped
 

@@ -15,6 +15,7 @@ import numpy as np
 import yaml
 
 from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Field, Range
+from ..vehicles import load_vehicle
 
 GAIN_NAMES = ('kp_phi', 'kd_phi', 'kp_theta', 'kd_theta', 'kp_psi', 'kd_psi', 'kp_z', 'kd_z')
 KI_NAMES = ('ki_phi', 'ki_theta', 'ki_psi', 'ki_z')
@@ -110,6 +111,10 @@ class QuadrotorParams:
     rotor_speed_max: float = _key(1000.0, 'rotor speed upper limit', 'rad/s', POSITIVE)
     torque_input: str = _key('euler', "what the torques act on: euler (generalised forces on the Euler angles, the "
                                       "paper's) or body", choices=TORQUE_INPUTS)
+    vehicle: str = _key('paper', 'the vehicle the physical keys come from: a preset (dronetune vehicles) or a '
+                                 'vehicle file; keys given beside it override its figures')
+    rotors: tuple = _key((), "rotor layout x y spin per rotor (body frame FLU, m; spin +1 ccw, -1 cw seen from "
+                             "above); empty: the paper's + layout of arm_length", 'm')
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -129,6 +134,15 @@ class QuadrotorParams:
                              f'rotor_speed_min ({self.rotor_speed_min})')
         if self.torque_input not in TORQUE_INPUTS:
             raise ValueError(f'torque_input must be one of {", ".join(TORQUE_INPUTS)}, got {self.torque_input!r}')
+        if not isinstance(self.vehicle, str) or not self.vehicle:
+            raise ValueError(f'vehicle must be a preset name or a vehicle file, got {self.vehicle!r}')
+        rotors = () if self.rotors is None else self.rotors
+        if len(rotors) not in (0, 12):
+            raise ValueError(f'rotors must be empty or 12 numbers (x y spin of 4 rotors), got {self.rotors!r}')
+        rotors = _vector('rotors', rotors, len(rotors))
+        if any(s not in (-1.0, 1.0) for s in rotors[2::3]):
+            raise ValueError(f'rotors: each spin must be +1 (ccw) or -1 (cw), got {list(rotors[2::3])}')
+        set_(self, 'rotors', rotors)
 
 
 @dataclass(frozen=True)
@@ -211,11 +225,37 @@ def is_ros_standard(key: str) -> bool:
     return key in ROS_STANDARD_KEYS or key.startswith('qos_overrides.')
 
 
+def vehicle_keys(mapping: dict) -> dict:
+    """The physical keys of the mapping's ``vehicle`` (a preset or a vehicle file; none: {}), which the
+    mapping's own physical keys override; ValueError naming a bad vehicle or vehicle file key."""
+    if 'vehicle' not in mapping:
+        return {}
+    return load_vehicle(mapping['vehicle']).model_keys()
+
+
+def with_vehicle(params: QuadrotorParams, vehicle: str | None) -> QuadrotorParams:
+    """``params`` with the figures of ``vehicle`` (a preset or a vehicle file) in place of its own: what
+    ``--vehicle`` does (None: ``params`` as they are)."""
+    return params if vehicle is None else replace(params, **vehicle_keys({'vehicle': vehicle}))
+
+
+def vehicle_block(vehicle: str) -> dict:
+    """The ``/**`` keys that make the nodes fly ``vehicle`` whatever the files before said (its figures,
+    explicit; the ``+`` layout as no rotors, which rcl could not read as an empty list)."""
+    keys = vehicle_keys({'vehicle': vehicle})
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in keys.items() if not (k == 'rotors' and not v)}
+
+
 def split_config(mapping: dict, source: str = 'parameters') -> tuple[QuadrotorParams, Scenario]:
-    """Build (params, scenario) from a flat mapping of known keys; unknown keys are an error."""
+    """Build (params, scenario) from a flat mapping of known keys; unknown keys are an error. A
+    ``vehicle`` supplies the physical keys the mapping does not give."""
     if not isinstance(mapping, dict):
         raise ValueError(f'{source}: expected a mapping of parameters, got {mapping!r}')
-    physical, scenario = {}, {}
+    try:
+        vehicle = vehicle_keys(mapping)
+    except ValueError as err:
+        raise ValueError(f'{source}: {err}') from None
+    physical, scenario = dict(vehicle), {}
     for key, value in mapping.items():
         if key in PHYSICAL_KEYS:
             physical[key] = value
@@ -294,6 +334,6 @@ def with_overrides(scenario: Scenario, **changes) -> Scenario:
 __all__ = [
     'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES', 'TORQUE_INPUTS',
     'CONVENTIONAL_GAINS', 'GAIN_LOWER', 'GAIN_UPPER', 'QuadrotorParams', 'Scenario',
-    'MODEL_FIELDS', 'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'read_param_file', 'default_params_file',
+    'MODEL_FIELDS', 'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'vehicle_keys', 'with_vehicle', 'vehicle_block', 'read_param_file', 'default_params_file',
     'load_config', 'with_overrides',
 ]

@@ -7,12 +7,15 @@ file stops the node at start instead of being ignored.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import yaml
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.parameter import Parameter
 
 from ..model import QuadrotorParams, Scenario, split_config
-from ..model.params import RclLoader, is_ros_standard
+from ..model.params import RclLoader, is_ros_standard, vehicle_keys
 from ..tuning.files import ros_value
 from ..scenarios import ScenarioSet, nest
 from . import rcl
@@ -67,14 +70,17 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Tru
             descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
         else:
             descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    typed = Parameter.Type.DOUBLE_ARRAY if ros_value(default) == [] else ros_value(default)  # rclpy types [] as bytes
     try:
-        value = node.declare_parameter(name, ros_value(default), descriptor).value
+        value = node.declare_parameter(name, typed, descriptor).value
     except InvalidParameterTypeException:
         # rclpy keeps the values of --params-file and -p as overrides.
         given = rcl.parameter_overrides(node)[name].value
         raise ValueError(f'parameter {name!r} must be {TYPE_NAMES[kind]}, got {ros_value(given)!r}') from None
     except InvalidParameterValueException:
         raise ValueError(spec.refusal(name, ros_value(rcl.parameter_overrides(node)[name].value))) from None
+    if value is None:   # a typed empty list nobody set
+        return []
     return ros_value(list(value)) if not isinstance(value, (str, bool, int, float)) else value
 
 
@@ -122,7 +128,15 @@ def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
     (``scenarios.n_scenarios``, ``scenarios.success.band``, ...); each is declared with the value and
     type it was given, and together they are the set (:class:`~dronetune_ros.scenarios.ScenarioSet`).
     """
-    params, scenario = split_config(declare_table(node, MODEL), source=f'{node.get_name()} parameters')
+    source = f'{node.get_name()} parameters'
+    values = declare_table(node, {'vehicle': MODEL['vehicle']})
+    try:
+        figures = vehicle_keys(values)   # the vehicle's figures are the defaults of the physical keys
+    except ValueError as err:
+        raise ValueError(f'{source}: {err}') from None
+    values.update(declare_table(node, {name: replace(spec, default=ros_value(figures[name])) if name in figures else spec
+                                       for name, spec in MODEL.items() if name != 'vehicle'}))
+    params, scenario = split_config(values, source=source)
     descriptor = ParameterDescriptor(description='scenario set (see docs/robust.md)', read_only=True)
     flat = {name: node.declare_parameter(name, override.value, descriptor).value  # the type it was given
             for name, override in list(rcl.parameter_overrides(node).items()) if name.startswith(SCENARIO_PREFIX)}

@@ -128,8 +128,11 @@ def ros_value(value):
 
 
 def model_block(params, scenario) -> dict:
-    """The shared ``/**`` block (physical and scenario keys) of ``params`` and ``scenario``."""
-    block = {key: ros_value(getattr(params, key)) for key in PHYSICAL_KEYS}
+    """The shared ``/**`` block (physical and scenario keys) of ``params`` and ``scenario``; the paper's
+    vehicle and its ``+`` layout stay implicit (rcl refuses an empty list, and a paper run's files and
+    fingerprint stay what they were)."""
+    block = {key: ros_value(getattr(params, key)) for key in PHYSICAL_KEYS
+             if not (key == 'vehicle' and params.vehicle == 'paper') and not (key == 'rotors' and not params.rotors)}
     block.update({key: ros_value(getattr(scenario, key)) for key in SCENARIO_KEYS})
     return block
 
