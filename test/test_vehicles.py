@@ -162,3 +162,30 @@ def test_a_tuning_of_the_x500_through_the_nodes_equals_the_one_in_process(tmp_pa
         assert params['vehicle'] == 'x500' and params['mass'] == 2.0 and len(params['rotors']) == 12
     np.testing.assert_array_equal(runs['ros'], runs['inprocess'])
     assert len(read_csv(next((tmp_path / 'ros').glob('*/evaluations.csv')))['F_phi']) == 12
+
+
+@pytest.mark.parametrize('vehicle', ['paper', 'crazyflie', 'x500'])
+@pytest.mark.parametrize('plant, within', [('mujoco', 0.005), ('rotorpy', 0.02)])
+def test_each_preset_flies_on_the_independent_plants_as_on_the_model(vehicle, plant, within):
+    """The plant_check idea per vehicle: the model with body torques against MuJoCo and RotorPy, built from
+    the same description."""
+    run = dronetune('validate', '--vehicle', vehicle, '--plant', plant, '--params-file',
+                    str(ROOT / 'config' / 'plant_check.yaml'), '--gains', 'conventional', '--json')
+    assert run.returncode == 0, run.stderr
+    difference = json.loads(run.stdout)['difference']
+    assert max(abs(v) for v in difference.values()) < within, difference
+
+
+def test_rotorpy_allocates_the_x500_s_rotors_as_the_model_s_geometric_mixer_does(tmp_path):
+    """Rotor limits on: the model's mixer from geometry and RotorPy's own allocation (from the same rotor
+    positions and spins) clip the same rotors in the same steps and fly the same episode."""
+    check = yaml.safe_load((ROOT / 'config' / 'plant_check.yaml').read_text())
+    check['/**']['ros__parameters']['rotor_model'] = True
+    path = tmp_path / 'rotors.yaml'
+    path.write_text(yaml.safe_dump(check))
+    run = dronetune('validate', '--vehicle', 'x500', '--plant', 'rotorpy', '--params-file', str(path), '--gains',
+                    'conventional', '--json')
+    assert run.returncode == 0, run.stderr
+    result = json.loads(run.stdout)
+    assert result['saturation']['mean'] > 0.01   # the limits act
+    assert max(abs(v) for v in result['difference'].values()) < 1e-6, result['difference']

@@ -11,7 +11,7 @@ import threading
 import numpy as np
 
 from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
-from ..model.params import with_vehicle
+from ..model.params import read_param_file, with_vehicle
 from ..tuning.files import GainSet, read_gains
 
 
@@ -56,14 +56,15 @@ def add_arguments(parser) -> None:
                         help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
                         'best_gains.yaml (default: conventional)')
     parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
-                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file): its figures replace '
-                             'the parameter file\'s')
+                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file); a physical key the '
+                             'parameter file gives wins, as beside a vehicle key')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
 
 def run(args) -> int:
     params, scenario = load_config(args.params_file)
-    params = with_vehicle(params, args.vehicle)
+    given = read_param_file(args.params_file).get('/**', {}) if args.params_file and args.vehicle else {}
+    params = with_vehicle(params, args.vehicle, given)
     if args.gains is None:
         gains = GainSet.conventional()
     elif ',' in args.gains:

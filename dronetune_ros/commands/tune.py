@@ -33,8 +33,8 @@ def add_arguments(parser) -> None:
     parser.add_argument('--params-file', help='experiment parameter file, read after config/quadrotor.yaml '
                         '(default: config/paper.yaml, the paper\'s aggregation BBO run)')
     parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
-                        help='tune for this vehicle (a preset of dronetune vehicles, or a vehicle file): its figures '
-                             'replace the parameter files\' for every node')
+                        help='tune for this vehicle (a preset of dronetune vehicles, or a vehicle file), for every '
+                             'node; a physical key the parameter file gives wins, as beside a vehicle key')
     parser.add_argument('--backend', choices=BACKENDS, default='ros',
                         help='ros: the nodes in processes of their own (default); inprocess: the optimiser '
                              'evaluates itself')
@@ -237,8 +237,9 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     ``cpu`` is where the simulator and controller run (None: anywhere); ``workers`` > 1 starts that
     many pairs, in ``<namespace>/w0`` ..., each on a CPU of its own. Each pair is one ``pair`` process
     (the two nodes composed, the fast lockstep), or with ``separate`` a simulator and a controller
-    process. ``vehicle`` (a preset or a vehicle file) replaces the files' physical figures for every
-    node (a parameter file of its own, read last, kept in the logs). A Ctrl-C, SIGTERM or SIGHUP stops
+    process. ``vehicle`` (a preset or a vehicle file) is every node's ``vehicle`` key (a parameter file of
+    its own, read last, kept in the logs); the experiment's physical keys still win over its figures. A
+    Ctrl-C, SIGTERM or SIGHUP stops
     the nodes (the checkpoint stays) and gives an interrupted result instead of an exception. Bad
     input raises ValueError before any node starts.
     """
@@ -253,11 +254,12 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     files = list(dict.fromkeys([config_file('quadrotor.yaml').resolve(), experiment.resolve()]))
     logs = out / 'logs' / (namespace.strip('/').replace('/', '_') or 'root')
     if vehicle is not None:
-        from ..model.params import vehicle_block
+        from ..model.params import vehicle_keys
         from ..tuning.files import atomic_write, parameter_file
-        block = vehicle_block(vehicle)   # a bad vehicle stops here, before any node
+        vehicle_keys({'vehicle': vehicle})   # a bad vehicle stops here, before any node
         logs.mkdir(parents=True, exist_ok=True)
-        files.append(atomic_write(logs / 'vehicle.yaml', parameter_file({'/**': block}, f'--vehicle {vehicle}')))
+        files.append(atomic_write(logs / 'vehicle.yaml', parameter_file({'/**': {'vehicle': vehicle}},
+                                                                       f'--vehicle {vehicle}')))
     pairs = [f'{namespace.rstrip("/")}/{w}' if w else namespace for w in worker_namespaces(workers)]
     run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs)]
     check_output(out)

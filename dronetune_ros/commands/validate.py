@@ -37,8 +37,8 @@ def add_arguments(parser) -> None:
     parser.add_argument('--seed', type=int, default=None, help='seed of the draws (default: the set\'s)')
     parser.add_argument('--objective', choices=KINDS, default='iae', help='the cost\'s objective kind (default iae)')
     parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
-                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file): its figures replace '
-                             'the parameter files\'')
+                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file); a physical key the '
+                             'parameter files give wins, as beside a vehicle key')
     parser.add_argument('--backend', choices=BACKENDS, default='inprocess', help='where the episodes run')
     parser.add_argument('--out', default=None, help='directory for validation.json, validation.md and box plots')
     parser.add_argument('--json', action='store_true', help='print JSON instead of the table')
@@ -83,9 +83,12 @@ def run(args) -> int:
     from ..scenarios.validation import boxplots, table, validate
     chosen = scenario_set(args)   # a bad file stops here
     if args.vehicle is not None:
-        from ..model.params import with_vehicle
+        from ..model.params import read_param_file, with_vehicle
         from ..scenarios import ScenarioSet
-        chosen = ScenarioSet(chosen.block, with_vehicle(chosen.params, args.vehicle), chosen.base, source=chosen.source)
+        given = {k for f in (args.params_file, args.scenarios) if f not in (None, 'nominal')
+                 for k in read_param_file(f).get('/**', {})}
+        chosen = ScenarioSet(chosen.block, with_vehicle(chosen.params, args.vehicle, given), chosen.base,
+                             source=chosen.source)
     sets = gain_sets(args.gains)
     if args.plant is not None:
         from ..plants import compare as comparison

@@ -233,17 +233,13 @@ def vehicle_keys(mapping: dict) -> dict:
     return load_vehicle(mapping['vehicle']).model_keys()
 
 
-def with_vehicle(params: QuadrotorParams, vehicle: str | None) -> QuadrotorParams:
-    """``params`` with the figures of ``vehicle`` (a preset or a vehicle file) in place of its own: what
-    ``--vehicle`` does (None: ``params`` as they are)."""
-    return params if vehicle is None else replace(params, **vehicle_keys({'vehicle': vehicle}))
-
-
-def vehicle_block(vehicle: str) -> dict:
-    """The ``/**`` keys that make the nodes fly ``vehicle`` whatever the files before said (its figures,
-    explicit; the ``+`` layout as no rotors, which rcl could not read as an empty list)."""
-    keys = vehicle_keys({'vehicle': vehicle})
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in keys.items() if not (k == 'rotors' and not v)}
+def with_vehicle(params: QuadrotorParams, vehicle: str | None, given=()) -> QuadrotorParams:
+    """``params`` with the figures of ``vehicle`` (a preset or a vehicle file; None: ``params`` as they are),
+    except the keys ``given`` explicitly by the parameter files, which win as they do beside a
+    ``vehicle`` key: what ``--vehicle`` does."""
+    if vehicle is None:
+        return params
+    return replace(params, **{k: v for k, v in vehicle_keys({'vehicle': vehicle}).items() if k == 'vehicle' or k not in given})
 
 
 def split_config(mapping: dict, source: str = 'parameters') -> tuple[QuadrotorParams, Scenario]:
@@ -334,6 +330,6 @@ def with_overrides(scenario: Scenario, **changes) -> Scenario:
 __all__ = [
     'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES', 'TORQUE_INPUTS',
     'CONVENTIONAL_GAINS', 'GAIN_LOWER', 'GAIN_UPPER', 'QuadrotorParams', 'Scenario',
-    'MODEL_FIELDS', 'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'vehicle_keys', 'with_vehicle', 'vehicle_block', 'read_param_file', 'default_params_file',
+    'MODEL_FIELDS', 'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'vehicle_keys', 'with_vehicle', 'read_param_file', 'default_params_file',
     'load_config', 'with_overrides',
 ]

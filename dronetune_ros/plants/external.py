@@ -27,9 +27,6 @@ class ExternalPlant(BatchSimulator):
 
     def __init__(self, params, scenario, n, *, scenarios=None, kinds=('iae',), options=None):
         self.options = check_options(self.NAME, self.OPTIONS, options)
-        if params.rotors:   # not yet: the adapters build the + layout from arm_length
-            raise ValueError(f"plant {self.NAME!r} flies the paper's + layout only; vehicle {params.vehicle!r} has "
-                             'rotors of its own (use plant: model)')
         self._built = False
         super().__init__(params, scenario, n, scenarios=scenarios, kinds=kinds)
 

@@ -28,6 +28,7 @@ from rotorpy.vehicles.multirotor import Multirotor
 from . import frames
 from .external import ExternalPlant
 from ..schema import NON_NEGATIVE
+from ..vehicles import allocation
 from .protocol import Option
 
 #: The AscTec Hummingbird's frame drag and translational lift (RotorPy's default vehicle, 0.5 kg).
@@ -35,8 +36,23 @@ HUMMINGBIRD_AERO = {'c_Dx': 0.5e-2, 'c_Dy': 0.5e-2, 'c_Dz': 1e-2, 'k_h': 3.39e-3
 
 
 def hover_speed(p: dict) -> float:
-    """The rotor speed that holds a drone of true parameters ``p`` (``unpack_params``) in the air, rad/s."""
+    """The mean rotor speed that holds a drone of true parameters ``p`` (``unpack_params``) in the air, rad/s."""
     return math.sqrt(p['mass'] * p['gravity'] / (4.0 * p['thrust_coefficient']))
+
+
+def hover_speeds(p: dict) -> np.ndarray:
+    """Each rotor's speed in a level hover, from the drone's allocation (its own rotors, or the ``+`` layout)."""
+    rotors = p['rotors'] or allocation.plus_layout(p['arm_length'])
+    A = allocation.matrix(rotors, p['thrust_coefficient'], p['torque_coefficient'])
+    return np.sqrt(allocation.mixer(A) @ np.array([p['mass'] * p['gravity'], 0.0, 0.0, 0.0]))
+
+
+def rotor_layout(p: dict) -> dict:
+    """RotorPy's ``rotor_pos`` and ``rotor_directions`` of the drone's rotors (FLU, as RotorPy's body frame;
+    RotorPy's direction +1 yaws the body ccw: a cw rotor, our spin -1)."""
+    rotors = np.asarray(p['rotors'] or allocation.plus_layout(p['arm_length'])).reshape(4, 3)
+    return {'rotor_pos': {f'r{i + 1}': np.array([x, y, 0.0]) for i, (x, y, _) in enumerate(rotors)},
+            'rotor_directions': -rotors[:, 2].astype(int)}
 
 
 class RotorPyPlant(ExternalPlant):
@@ -64,8 +80,8 @@ class RotorPyPlant(ExternalPlant):
         o = self.options
         plants = [self.true_params(j) for j in range(self.per)]
         self._vehicles = [self._vehicle(p) for p in plants]
-        #: Per scenario: the rotor speed of a hover (within the limits), where the episode starts.
-        self._hover = [min(max(hover_speed(p), v.rotor_speed_min), v.rotor_speed_max)
+        #: Per scenario: each rotor's speed in a hover (within the limits), where the episode starts.
+        self._hover = [np.clip(hover_speeds(p), v.rotor_speed_min, v.rotor_speed_max)
                        for p, v in zip(plants, self._vehicles)]
         self._body = np.array([self.true_params(j)['torque_input'] == 'body' for j in self.scenario_of])
         self._substeps = self.scenario.substeps
@@ -74,8 +90,8 @@ class RotorPyPlant(ExternalPlant):
             vehicle.integrator_kwargs = self._integrator
 
     def _vehicle(self, p: dict) -> Multirotor:
-        """A RotorPy multirotor with the paper's constants (a scenario's true ones) in the "+" layout."""
-        o, l, k = self.options, p['arm_length'], p['thrust_coefficient']
+        """A RotorPy multirotor of a scenario's true constants and the vehicle's rotors (the paper's: "+")."""
+        o, k = self.options, p['thrust_coefficient']
         hover = hover_speed(p)
         limits = (p['rotor_speed_min'], p['rotor_speed_max']) if p['rotor_model'] else (0.0, math.inf)
         nominal = self.arrays.params.drag
@@ -83,9 +99,7 @@ class RotorPyPlant(ExternalPlant):
         params = {
             'mass': p['mass'], 'Ixx': p['inertia'][0], 'Iyy': p['inertia'][1], 'Izz': p['inertia'][2],
             'Ixy': 0.0, 'Iyz': 0.0, 'Ixz': 0.0, 'num_rotors': 4,
-            'rotor_pos': {'r1': np.array([l, 0.0, 0.0]), 'r2': np.array([0.0, -l, 0.0]),
-                          'r3': np.array([-l, 0.0, 0.0]), 'r4': np.array([0.0, l, 0.0])},
-            'rotor_directions': np.array([-1, 1, -1, 1]),
+            **rotor_layout(p),
             'c_Dx': o['parasitic_drag'][0] * factors[0], 'c_Dy': o['parasitic_drag'][1] * factors[1],
             'c_Dz': o['parasitic_drag'][2] * factors[2],
             'k_eta': k, 'k_m': p['torque_coefficient'],
@@ -100,7 +114,7 @@ class RotorPyPlant(ExternalPlant):
         p, v, q, w = frames.rigid_body(self.states)
         self._rotorpy = []
         for i, j in enumerate(self.scenario_of):
-            hover = np.full(4, self._hover[j])
+            hover = self._hover[j].copy()
             self._rotorpy.append({'x': p[i], 'v': v[i], 'q': q[i], 'w': w[i], 'wind': np.zeros(3),
                                   'rotor_speeds': hover})
             self.rotor_speeds[i] = hover
@@ -139,5 +153,5 @@ class RotorPyPlant(ExternalPlant):
             return
         demanded = np.concatenate([[control['cmd_thrust']], control['cmd_moment']])
         given = vehicle.f_to_TM @ (vehicle.k_eta * speeds ** 2)
-        top = vehicle.rotor_speed_max if math.isfinite(vehicle.rotor_speed_max) else 2.0 * hover
+        top = vehicle.rotor_speed_max if math.isfinite(vehicle.rotor_speed_max) else 2.0 * float(np.max(hover))
         self.cut[i] = (np.abs(given - demanded)[[1, 2, 3, 0]] > 1e-9 * vehicle.k_eta * top * top).astype(float)
