@@ -170,7 +170,7 @@ def test_each_preset_flies_on_the_independent_plants_as_on_the_model(vehicle, pl
     """The plant_check idea per vehicle: the model with body torques against MuJoCo and RotorPy, built from
     the same description."""
     run = dronetune('validate', '--vehicle', vehicle, '--plant', plant, '--params-file',
-                    str(ROOT / 'config' / 'plant_check.yaml'), '--gains', 'conventional', '--json')
+                    str(ROOT / 'config' / 'plant_check.yaml'), '--gains', 'default', '--json')
     assert run.returncode == 0, run.stderr
     difference = json.loads(run.stdout)['difference']
     assert max(abs(v) for v in difference.values()) < within, difference
@@ -189,3 +189,21 @@ def test_rotorpy_allocates_the_x500_s_rotors_as_the_model_s_geometric_mixer_does
     result = json.loads(run.stdout)
     assert result['saturation']['mean'] > 0.01   # the limits act
     assert max(abs(v) for v in result['difference'].values()) < 1e-6, result['difference']
+
+
+@pytest.mark.parametrize('vehicle', ['crazyflie', 'x500'])
+def test_the_default_gains_give_every_vehicle_the_paper_drone_s_closed_loop_poles(vehicle):
+    """The rule of --gains default for Luukkonen's law: the same gains, the same poles about hover on the
+    attitude axes (the law commands angular accelerations); on z the vehicle's drag per mass adds damping."""
+    from dronetune_ros.stability.poles import axis_poles
+    from dronetune_ros.tuning.files import GainSet
+    gains = GainSet.default().gains
+    paper = axis_poles(gains, QuadrotorParams(), Scenario())
+    other = axis_poles(gains, with_vehicle(QuadrotorParams(), vehicle), Scenario())
+    for axis in ('phi', 'theta', 'psi'):
+        np.testing.assert_allclose(np.sort_complex(np.asarray(other[axis].poles)),
+                                   np.sort_complex(np.asarray(paper[axis].poles)), rtol=1e-5)
+    mine, theirs = with_vehicle(QuadrotorParams(), vehicle), QuadrotorParams()
+    extra = mine.drag[2] / mine.mass - theirs.drag[2] / theirs.mass   # s^2 + (Kd + A_z / m) s + Kp
+    assert sum(np.asarray(other['z'].poles).real) == pytest.approx(sum(np.asarray(paper['z'].poles).real) - extra,
+                                                                   abs=0.03)

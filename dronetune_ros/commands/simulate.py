@@ -54,7 +54,7 @@ def add_arguments(parser) -> None:
                         '(default: config/quadrotor.yaml, the paper)')
     parser.add_argument('--gains', type=str, default=None,
                         help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
-                        'best_gains.yaml (default: conventional)')
+                        'best_gains.yaml, or "default", the vehicle\'s default gains (default: conventional)')
     parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
                         help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file); a physical key the '
                              'parameter file gives wins, as beside a vehicle key')
@@ -67,6 +67,8 @@ def run(args) -> int:
     params = with_vehicle(params, args.vehicle, given)
     if args.gains is None:
         gains = GainSet.conventional()
+    elif args.gains == 'default':
+        gains = GainSet.default()
     elif ',' in args.gains:
         gains = GainSet('given', np.array(parse_gains(args.gains)), np.zeros(4))
     else:

@@ -22,9 +22,10 @@ from ..model.objectives import KINDS
 
 def add_arguments(parser) -> None:
     from ..plants import names
-    parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional',
+    parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional|default',
                         help='a controller gains file (a run\'s best_gains.yaml, PD or PID), a run\'s front.csv (every '
-                             'row) or "conventional"; repeat for several gain sets')
+                             'row), "conventional" (the paper drone\'s) or "default" (the vehicle\'s default gains); '
+                             'repeat for several gain sets')
     parser.add_argument('--scenarios', default=None, metavar='FILE|nominal',
                         help='parameter file with a /** scenarios block (e.g. config/holdout.yaml), or "nominal" '
                              '(the base scenario alone); default: the --params-file\'s set, else nominal')
@@ -51,6 +52,8 @@ def gain_sets(specs) -> list:
     for spec in specs:
         if spec == 'conventional':
             out.append(GainSet.conventional())
+        elif spec == 'default':
+            out.append(GainSet.default())
         elif str(spec).endswith('.csv'):
             out += read_gain_rows(spec)
         else:

@@ -161,6 +161,14 @@ class GainSet:
     def conventional(cls) -> 'GainSet':
         return cls('conventional', CONVENTIONAL_GAINS.copy(), np.zeros(4))
 
+    @classmethod
+    def default(cls) -> 'GainSet':
+        """The chosen vehicle's default gains for Luukkonen's law: the conventional ones on every vehicle. The
+        law commands accelerations (torque = I (Kp e - Kd rate), thrust = m (g + ...) / cos cos), so the same
+        gains give every vehicle the paper drone's closed-loop poles about hover, s^2 + Kd s + Kp per axis
+        (z: + A_z / m, its drag), which is the rule (docs/vehicles.md; test/test_vehicles.py)."""
+        return cls('default', CONVENTIONAL_GAINS.copy(), np.zeros(4))
+
 
 def read_gains(path: str | Path) -> GainSet:
     """The gain set of a controller parameter file (a run's ``best_gains.yaml``, PD or PID).
