@@ -207,3 +207,18 @@ def test_the_default_gains_give_every_vehicle_the_paper_drone_s_closed_loop_pole
     extra = mine.drag[2] / mine.mass - theirs.drag[2] / theirs.mass   # s^2 + (Kd + A_z / m) s + Kp
     assert sum(np.asarray(other['z'].poles).real) == pytest.approx(sum(np.asarray(paper['z'].poles).real) - extra,
                                                                    abs=0.03)
+
+
+def test_the_asymmetric_h_frame_flies_on_rotorpy_as_on_the_model(tmp_path):
+    """The H frame's rotors (not a uniform thrust share) through RotorPy's allocation and the model's mixer
+    from geometry, rotor limits on, from a tilted start: the same episode."""
+    check = yaml.safe_load((ROOT / 'config' / 'plant_check.yaml').read_text())
+    check['/**']['ros__parameters'].update({'rotor_model': True, 'initial_attitude': [-0.3, 0.2, -0.3]})
+    path = tmp_path / 'rotors.yaml'
+    path.write_text(yaml.safe_dump(check))
+    frame = vehicle_file(tmp_path, H_FRAME, 'h_frame.yaml')
+    run = dronetune('validate', '--vehicle', str(frame), '--plant', 'rotorpy', '--params-file', str(path), '--gains',
+                    'default', '--json')
+    assert run.returncode == 0, run.stderr
+    result = json.loads(run.stdout)
+    assert result['diverged'] == 0 and max(abs(v) for v in result['difference'].values()) < 1e-6, result
