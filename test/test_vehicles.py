@@ -222,3 +222,25 @@ def test_the_asymmetric_h_frame_flies_on_rotorpy_as_on_the_model(tmp_path):
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert result['diverged'] == 0 and max(abs(v) for v in result['difference'].values()) < 1e-6, result
+
+
+def test_the_optimiser_refuses_nodes_that_fly_another_vehicle_or_another_rotor_layout(tmp_path, processes, probe):
+    """Nodes started with vehicle x500: an optimiser of the paper's drone is refused naming a figure, and one
+    of an x500 whose rotors spin the other way is refused naming the rotors."""
+    from dronetune_ros.nodes.ros_evaluator import RosEvaluator
+    from dronetune_ros.nodes.runtime import Spinner
+    from support import QUADROTOR, start, write_params
+    files = [QUADROTOR, write_params(tmp_path / 'x500.yaml', {'/**': {'vehicle': 'x500', 'rotor_model': True}})]
+    for node in ('simulator', 'controller'):
+        start(processes, tmp_path, node, files, '/x5')
+    p = probe('/x5')
+    spinner = Spinner(p.executor)
+    x500 = with_vehicle(QuadrotorParams(rotor_model=True), 'x500')
+    mirrored = replace(x500, rotors=tuple(-v if i % 3 == 2 else v for i, v in enumerate(x500.rotors)))
+    try:
+        for params, said in ((QuadrotorParams(rotor_model=True), r'the simulator node has mass = 2.0, the optimiser 0.468'),
+                             (mirrored, r'the simulator node has rotors = \[0.174, -0.174, 1.0')):
+            with pytest.raises(ValueError, match=said):
+                RosEvaluator(p.node, startup_timeout=patience(60.0)).connect(params, Scenario())
+    finally:
+        spinner.stop()
