@@ -450,10 +450,8 @@ def rollout_kernel(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, dela
 # loop keeps its helpers inlined (a prange over drones calling them defeats numba's array analysis;
 # calling get_num_threads inside would stop the kernel being cached), and drones never share a
 # value, so the numbers do not depend on k. Even with k = 1 this form is faster than the same range
-# called without a parallel region (0.28-0.29 against 0.39-0.41 ms a step of 1,600 robust drones on
-# one thread). A parallel region wakes as many threads as the calling thread's numba threads,
-# whatever k: with k = 1 on a pool of two a call of 100 drones took 6.7 us against 3.4 on one
-# thread idle, and 17-23 us with another process keeping a CPU busy, so the nodes set theirs.
+# called without a parallel region, and a parallel region wakes as many threads as the calling
+# thread's numba threads whatever k, so the nodes set theirs (figures: docs/ros.md, "Speed").
 @njit(**_OPTS)
 def _measure_range(lo, hi, states, history, x0, step, per, delays, noise, measured):
     for i in range(lo, hi):

@@ -11,7 +11,7 @@ of ``dronetune tune``: its lockstep crosses no process, and it steps on one thre
 ``threads`` parameter says more (``--workers`` puts a pair on each CPU instead). Started
 apart, the two take turns (one runs while the other waits), so nothing is lost by putting both on
 one CPU, and much is gained: a wake-up across CPUs costs more than the whole round trip on one
-(measured on a 2-vCPU VM: 0.7 ms against 0.3 ms per lockstep step, see docs/ros.md).
+(docs/ros.md, "Speed").
 :func:`lockstep_cpu` picks that CPU.
 """
 from __future__ import annotations

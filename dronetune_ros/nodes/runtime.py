@@ -24,15 +24,15 @@ from rclpy.signals import SignalHandlerOptions
 
 from . import rcl
 
-#: Seconds between two turns of the executor while a lockstep loop runs (services, parameters); an
-#: idle turn costs about 0.2 ms, so this is about 1 % of the time for answers within about 20 ms.
+#: Seconds between two turns of the executor while a lockstep loop runs (services, parameters): a
+#: small share of the loop's time for answers within a few tens of ms (docs/ros.md, "Speed").
 SERVICE_PERIOD = 0.02
 #: Callbacks a turn may run: one ``spin_once`` runs one, and a request queued behind a timer or a
 #: parameter event would wait a whole period more for each.
 TURN_CALLBACKS = 4
 #: Seconds after start during which a node looks for another node of its kind in its namespace
-#: before it acts: DDS discovery of an older node takes 0.09 s as a rule and up to 3.1 s with every
-#: CPU busy on this machine (``dronetune bench ros --parts discovery``, docs/ros.md).
+#: before it acts: longer than DDS discovery of an older node takes with every CPU busy
+#: (``dronetune bench ros --parts discovery``; figures in docs/ros.md, "Threat model and faults").
 GUARD_SECONDS = 3.0
 #: How the simulator's refusal of a reset begins when a second publisher of states spoils the lockstep:
 #: the optimiser fails that attempt at once (retried with back-off, then the run stops) rather than
