@@ -366,6 +366,33 @@ def _row12(a, k):
             a[k, 11])
 
 
+@njit(**_INLINE)
+def _ring12(a, i, slot):
+    return (a[i, slot, 0], a[i, slot, 1], a[i, slot, 2], a[i, slot, 3], a[i, slot, 4], a[i, slot, 5], a[i, slot, 6],
+            a[i, slot, 7], a[i, slot, 8], a[i, slot, 9], a[i, slot, 10], a[i, slot, 11])
+
+
+# The delays, one implementation for the fused and the stepwise paths: a drone's ring ``history[i]``
+# [dm + 1, 12] holds the true state of time t in slot t mod (dm + 1), and ``queue`` [da + 1, 4] its
+# commands likewise (:func:`_delayed`).
+@njit(**_INLINE)
+def _seen(now, history, i, step, dm, start):
+    """The true state drone i's sensors see at ``step``: ``now``, the one ``dm`` steps old, or ``start``
+    while there is none that old."""
+    if dm == 0:
+        return now
+    return _ring12(history, i, (step - dm) % (dm + 1)) if step >= dm else start
+
+
+@njit(**_INLINE)
+def _remember(history, i, step, dm, s):
+    """Keep the state after ``step`` (of time step + 1) in drone i's ring, when it has a measurement delay."""
+    if dm > 0:
+        slot = (step + 1) % (dm + 1)
+        for q in range(12):
+            history[i, slot, q] = s[q]
+
+
 @njit(**_OPTS)
 def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                    substeps, acc, status, trace_s, trace_u, trace_w):
@@ -378,44 +405,24 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
-    hover = (Pc[MASS] * Pc[GRAVITY], 0.0, 0.0, 0.0)
-    # Ring buffers of the true states of the last dm steps and the commands of the last da steps;
-    # at step k the slot (k + 1) mod (n + 1) holds what is due now and then takes the newest entry.
-    history = np.empty((dm + 1, 12))
-    history[0] = x0[j]
+    # This drone's delay rings, kept as the nodes' steps keep theirs (_seen, _remember, _delayed).
+    history = np.empty((1, dm + 1, 12))
+    history[0, 0] = x0[j]
     queue = np.empty((da + 1, 4))
-    h_slot, q_slot = 1 % (dm + 1), 0
+    start = _row12(x0, j)
     traced = trace_s.shape[0] > 0
     if traced:
         trace_s[i, 0] = x0[j]
     alive, k = True, 0
-    last = s   # the state one step ago: the usual one-step delay needs no buffer
     while alive and k < steps:
-        if dm == 0:
-            seen = s
-        elif dm == 1:
-            seen = last
-        elif k >= dm:
-            seen = _row12(history, h_slot)
-        else:
-            seen = _row12(x0, j)
+        seen = _seen(s, history, 0, k, dm, start)
         ref_k = _row4(R, k)
         u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
-        if da == 0:
-            act = u
-        else:
-            for q in range(4):
-                queue[q_slot, q] = u[q]
-            q_slot = q_slot + 1 if q_slot < da else 0
-            act = _row4(queue, q_slot) if k >= da else hover
-        last = s
+        act = _delayed(u, queue, k, da, Pc)
         s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
         alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
                                                  a, prev, iae)
-        if dm > 1:
-            for q in range(12):
-                history[h_slot, q] = s[q]
-            h_slot = h_slot + 1 if h_slot < dm else 0
+        _remember(history, 0, k, dm, s)
         if traced:
             for q in range(4):
                 trace_u[i, k, q] = u[q]
@@ -456,13 +463,7 @@ def rollout_kernel(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, dela
 def _measure_range(lo, hi, states, history, x0, step, per, delays, noise, measured):
     for i in range(lo, hi):
         j = i % per
-        dm = delays[j, 0]
-        if dm == 0:
-            seen = _row12(states, i)
-        elif step >= dm:
-            seen = _row12(history[i], (step - dm) % (dm + 1))
-        else:
-            seen = _row12(x0, j)
+        seen = _seen(_row12(states, i), history, i, step, delays[j, 0], _row12(x0, j))
         m = measure(seen, _row8(noise[j], step))
         for q in range(12):
             measured[i, q] = m[q]
@@ -524,10 +525,7 @@ def _score(i, s, u, cut, clipped, step, R, dm, lim, obj, want, states, history, 
     """Store drone i's state after ``step`` (and in its delay history) and add it to its objectives."""
     for q in range(12):
         states[i, q] = s[q]
-    if dm > 0:   # a loop of its own: a branch inside the one above made the whole step 25 % slower
-        slot = (step + 1) % (dm + 1)
-        for q in range(12):
-            history[i, slot, q] = s[q]
+    _remember(history, i, step, dm, s)   # a loop of its own: a branch inside the one above cost the step 25 %
     prev, iae = objectives.kept(acc[i])
     alive, prev, iae = objectives.accumulate(s, _row4(R, step + 1), _row4(R, step), lim, step + 1, u, cut, clipped,
                                              obj, want, acc[i], prev, iae)
