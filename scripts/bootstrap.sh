@@ -13,16 +13,21 @@ fi
 stamp="$venv/.dronetune-installed"
 want=$(sha256sum "$root/setup.py" | cut -d' ' -f1)
 extras="ros dev $*"
+installed=0
 if [ -f "$stamp" ] && [ "$(head -n1 "$stamp")" = "$want" ]; then
     have=$(sed -n 2p "$stamp")
-    missing=0
+    installed=1
     for extra in $extras; do
-        case " $have " in *" $extra "*) ;; *) missing=1 ;; esac
+        case " $have " in *" $extra "*) ;; *) installed=0 ;; esac
     done
-    [ "$missing" = 0 ] && exit 0
     extras="$have $extras"   # keep what is installed, add what is asked
 fi
-extras=$(echo $extras | tr ' ' '\n' | sort -u | tr '\n' ' ' | sed 's/ $//')
-"$venv/bin/python" -m pip install --quiet --upgrade pip setuptools wheel
-"$venv/bin/python" -m pip install --quiet -e "$root[$(echo "$extras" | tr ' ' ',')]"
-printf '%s\n%s\n' "$want" "$extras" > "$stamp"
+if [ "$installed" = 0 ]; then
+    extras=$(echo $extras | tr ' ' '\n' | sort -u | tr '\n' ' ' | sed 's/ $//')
+    "$venv/bin/python" -m pip install --quiet --upgrade pip setuptools wheel
+    "$venv/bin/python" -m pip install --quiet -e "$root[$(echo "$extras" | tr ' ' ',')]"
+    printf '%s\n%s\n' "$want" "$extras" > "$stamp"
+fi
+# Compile the kernels into numba's cache now (about a second once cached): a node's first start would
+# otherwise compile for longer than the optimiser waits for it (dronetune_ros/model/warm.py).
+"$venv/bin/python" -m dronetune_ros.model.warm

@@ -1,0 +1,43 @@
+"""Compile the kernels into numba's cache once, as the nodes and the in-process commands call them.
+
+A node compiles (or loads) its kernels before it offers its services; compiling takes 30-60 s on 2
+cores, longer than the optimiser's ``startup_timeout`` waits for a first start. The set-up script runs
+this after an install (``python -m dronetune_ros.model.warm``); with the cache warm a node starts in
+about a second. Numba keys its cache on the kernel's source, so an edited kernel compiles again here.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+
+def warm() -> float:
+    """Fly one short episode of the paper's drone through the stepwise pair (as the simulator and the
+    controller nodes do) and the fused rollout (as the in-process path does); the seconds it took."""
+    from ..plants import make_plant
+    from ..scenarios import ScenarioSet
+    from . import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, rollout
+    start = time.perf_counter()
+    params, scenario = QuadrotorParams(), Scenario(duration=0.05)
+    arrays = ScenarioSet.nominal(params, scenario).arrays()
+    for kinds in (('iae',), 'all'):
+        sim = make_plant('model', params, scenario, 1, scenarios=arrays, kinds=kinds)
+        law = BatchController(params, scenario, CONVENTIONAL_GAINS[None, :], repeat=1)
+        observed, commands = np.zeros((1, 16)), np.zeros((1, 4))
+        sim.reset()
+        while not sim.done:
+            sim.observe(observed)
+            law.command(observed, commands)
+            sim.step(commands)
+        sim.result()
+    for kinds in (('iae',), 'all'):
+        rollout(CONVENTIONAL_GAINS, params, scenario, kinds=kinds)
+    rollout(CONVENTIONAL_GAINS, params, scenario, traces=True)
+    return time.perf_counter() - start
+
+
+if __name__ == '__main__':
+    seconds = warm()
+    print(f'dronetune: kernels compiled or loaded in {seconds:.1f} s', file=sys.stderr)
