@@ -115,9 +115,10 @@ OPTIMISER = {
                                   'running episode counts as failed', range=POSITIVE),
     'max_retries': Spec(3, 'retries of a failed episode (after 1, 2, 4, ... s) before the run stops',
                         range=NON_NEGATIVE),
-    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start (the first start '
-                                  'after an install compiles their kernels: 20-60 s on 2 cores; raise it then), and '
-                                  'for their answers before each episode', range=POSITIVE),
+    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start, and for their '
+                                  'answers before each episode; a start that must compile their kernels takes 30-60 s '
+                                  'on 2 cores (the set-up compiles them: python -m dronetune_ros.model.warm after an '
+                                  'install or a kernel edit, or raise this)', range=POSITIVE),
     'workers': Spec(1, 'simulator/controller pairs that run the episodes: 1, the pair in this namespace; K > 1, the '
                        'pairs in the namespaces w0 ... w<K-1> under it (on this machine or any of the DDS domain)',
                     range=AT_LEAST_ONE),
