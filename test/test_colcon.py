@@ -2,7 +2,10 @@
 
 The environment is what ``source install/setup.bash`` gives (colcon-ros writes the
 ``ament_prefix_path`` and ``pythonpath`` hooks), and the executables are resolved as
-``ros2 run dronetune_ros NAME`` resolves them: package prefix + ``lib/dronetune_ros/NAME``.
+``ros2 run dronetune_ros NAME`` resolves them: package prefix + ``lib/dronetune_ros/NAME``. As the
+README says, the workspace compiles the kernels once (``python3 -m dronetune_ros.model.warm``); then
+the nodes' first start fits the optimiser's default startup_timeout (without it a fresh install's
+first start compiled for longer than the 30 s the optimiser waits).
 """
 import os
 import shutil
@@ -47,14 +50,18 @@ def test_colcon_build_installs_executables_that_run_a_tuning(tmp_path, processes
     assert (Path(share) / 'launch' / 'tune.launch.py').exists()
     compile((Path(share) / 'launch' / 'tune.launch.py').read_text(), 'tune.launch.py', 'exec')
 
+    warm = subprocess.run([sys.executable, '-m', 'dronetune_ros.model.warm'], env=env, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=patience(600))
+    assert warm.returncode == 0 and 'kernels compiled or loaded' in warm.stderr, warm.stderr
+    assert list((Path(module).parent / 'model' / '__pycache__').glob('kernel.*.nbi'))   # the install's own cache
+
     experiment = tmp_path / 'tiny.yaml'
     experiment.write_text(yaml.safe_dump({
         '/**': {'ros__parameters': {'duration': 0.5}},
         '/**/simulator': {'ros__parameters': {'batch_size': 4, 'publish_clock': False}},
         '/**/controller': {'ros__parameters': {'batch_size': 4}},
         '/**/optimiser': {'ros__parameters': {'algorithm': 'vepso', 'population_size': 4, 'iterations': 2,
-                                              'output_dir': str(tmp_path / 'out'),
-                                              'startup_timeout': patience(60)}}}))
+                                              'output_dir': str(tmp_path / 'out')}}}))   # default timeouts
     files = ['--params-file', str(Path(share) / 'config' / 'quadrotor.yaml'), '--params-file', str(experiment)]
     procs = {name: processes.start([str(Path(found_prefix) / 'lib' / 'dronetune_ros' / name), '--ros-args', *files,
                                     '-r', '__ns:=/colcon'], env=env, cwd=tmp_path)
