@@ -10,6 +10,7 @@ import threading
 
 import numpy as np
 
+from . import add_vehicle_argument
 from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
 from ..model.params import read_param_file, with_vehicle
 from ..tuning.files import GainSet, read_gains
@@ -55,9 +56,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--gains', type=str, default=None,
                         help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
                         'best_gains.yaml, or "default", the vehicle\'s default gains (default: conventional)')
-    parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
-                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file); a physical key the '
-                             'parameter file gives wins, as beside a vehicle key')
+    add_vehicle_argument(parser)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
 

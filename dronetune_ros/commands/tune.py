@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import add_vehicle_argument
 from ..backend import BACKENDS
 from ..model.params import default_params_file, read_param_file
 
@@ -32,9 +33,7 @@ def config_file(name: str) -> Path:
 def add_arguments(parser) -> None:
     parser.add_argument('--params-file', help='experiment parameter file, read after config/quadrotor.yaml '
                         '(default: config/paper.yaml, the paper\'s aggregation BBO run)')
-    parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
-                        help='tune for this vehicle (a preset of dronetune vehicles, or a vehicle file), for every '
-                             'node; a physical key the parameter file gives wins, as beside a vehicle key')
+    add_vehicle_argument(parser, 'tune every node for')
     parser.add_argument('--backend', choices=BACKENDS, default='ros',
                         help='ros: the nodes in processes of their own (default); inprocess: the optimiser '
                              'evaluates itself')

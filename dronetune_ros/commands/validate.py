@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from . import add_vehicle_argument
 from ..backend import BACKENDS, open_evaluator
 from ..model.objectives import KINDS
 
@@ -37,9 +38,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--n', type=int, default=None, help='number of scenarios drawn (default: the set\'s)')
     parser.add_argument('--seed', type=int, default=None, help='seed of the draws (default: the set\'s)')
     parser.add_argument('--objective', choices=KINDS, default='iae', help='the cost\'s objective kind (default iae)')
-    parser.add_argument('--vehicle', default=None, metavar='NAME|FILE',
-                        help='fly this vehicle (a preset of dronetune vehicles, or a vehicle file); a physical key the '
-                             'parameter files give wins, as beside a vehicle key')
+    add_vehicle_argument(parser)
     parser.add_argument('--backend', choices=BACKENDS, default='inprocess', help='where the episodes run')
     parser.add_argument('--out', default=None, help='directory for validation.json, validation.md and box plots')
     parser.add_argument('--json', action='store_true', help='print JSON instead of the table')
