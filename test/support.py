@@ -17,6 +17,7 @@ from dronetune_ros.tuning.settings import TuningSettings
 from dronetune_ros.tuning.tuning import Tuning
 from patience import patience
 
+RESEND = 2.0  # s without an answer before a probe sends its request again
 QUADROTOR = Path(__file__).resolve().parents[1] / 'config' / 'quadrotor.yaml'
 
 
@@ -104,10 +105,20 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def call(self, client, request, timeout: float = 20.0):
-        self.spin_until(client.service_is_ready, timeout, client.srv_name)
-        future = client.call_async(request)
-        self.spin_until(future.done, timeout, f'an answer of {client.srv_name}')
-        return future.result()
+        """The answer to ``request``, sent again every RESEND s: a server drops its answer when it has
+        not yet discovered the client's reader 100 ms after the request came (rmw_fastrtps PR #390, #467),
+        which a loaded machine's discovery takes; the nodes' own clients resend the same way."""
+        deadline = time.monotonic() + patience(timeout)
+        while True:
+            self.spin_until(client.service_is_ready, timeout, client.srv_name)
+            future = client.call_async(request)
+            resend = min(deadline, time.monotonic() + RESEND)
+            while not future.done() and time.monotonic() < resend:
+                self.executor.spin_once(timeout_sec=0.05)
+            if future.done():
+                return future.result()
+            client.remove_pending_request(future)
+            assert time.monotonic() < deadline, f'timed out waiting for an answer of {client.srv_name}'
 
     def close(self):
         self.executor.shutdown()
