@@ -1,7 +1,8 @@
 """``dronetune simulate``: one episode of the scenario with given (default: conventional) gains.
 
-The gains are eight comma-separated numbers or a gains file (a run's ``best_gains.yaml``, PD or
-PID with its integral gains and anti-windup limit).
+For Luukkonen's law the gains are eight comma-separated numbers or a gains file (a run's
+``best_gains.yaml``, PD or PID with its integral gains and anti-windup limit); for ``--controller px4``
+PX4's defaults, a QGroundControl ``.params`` file or NAME=VALUE pairs over the defaults.
 """
 from __future__ import annotations
 
@@ -11,9 +12,14 @@ import threading
 import numpy as np
 
 from . import add_vehicle_argument
+from ..controllers.px4 import parameters as px4
+from ..controllers.px4.rollout import rollout as px4_rollout
 from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
 from ..model.params import read_param_file, with_vehicle
 from ..tuning.files import GainSet, read_gains
+
+#: The control laws a command flies.
+CONTROLLERS = ('luukkonen', 'px4')
 
 
 def parse_gains(text: str):
@@ -56,24 +62,45 @@ def add_arguments(parser) -> None:
     parser.add_argument('--gains', type=str, default=None,
                         help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
                         'best_gains.yaml, or "default", the vehicle\'s default gains (default: conventional)')
+    parser.add_argument('--controller', choices=CONTROLLERS, default='luukkonen',
+                        help='the control law: luukkonen (the paper\'s PD/PID) or px4 (PX4\'s cascade, whose --gains '
+                             'are default, a QGroundControl .params file, or NAME=VALUE pairs over its defaults)')
     add_vehicle_argument(parser)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
+
+
+def _luukkonen(text) -> GainSet:
+    """The gain set of --gains for Luukkonen's law."""
+    if text is None:
+        gains = GainSet.conventional()
+    elif text == 'default':
+        gains = GainSet.default()
+    elif ',' in text:
+        gains = GainSet('given', np.array(parse_gains(text)), np.zeros(4))
+    else:
+        gains = read_gains(text)
+    return gains
+
+
+def _px4_gains(text, params) -> np.ndarray:
+    """The px4 gain vector of --gains: PX4's defaults, a .params file, or NAME=VALUE pairs over the defaults."""
+    if text is None or text == 'default':
+        return px4.defaults(params)
+    if '=' in text:
+        return px4.parse(text, params)
+    return px4.read(text, params)
 
 
 def run(args) -> int:
     params, scenario = load_config(args.params_file)
     given = read_param_file(args.params_file).get('/**', {}) if args.params_file and args.vehicle else {}
     params = with_vehicle(params, args.vehicle, given)
-    if args.gains is None:
-        gains = GainSet.conventional()
-    elif args.gains == 'default':
-        gains = GainSet.default()
-    elif ',' in args.gains:
-        gains = GainSet('given', np.array(parse_gains(args.gains)), np.zeros(4))
+    if args.controller == 'px4':
+        result = run_interruptibly(px4_rollout, _px4_gains(args.gains, params), params, scenario)
     else:
-        gains = read_gains(args.gains)
-    result = run_interruptibly(rollout, gains.gains, params, scenario, ki=gains.ki, integral_limit=gains.integral_limit,
-                     integral_gate=gains.integral_gate)
+        gains = _luukkonen(args.gains)
+        result = run_interruptibly(rollout, gains.gains, params, scenario, ki=gains.ki,
+                                   integral_limit=gains.integral_limit, integral_gate=gains.integral_gate)
     objectives = {name: float(v) for name, v in zip(OBJECTIVE_NAMES, result.objectives[0])}
     cost, diverged = float(result.cost[0]), bool(result.diverged[0])
     if args.json:

@@ -393,6 +393,49 @@ def _remember(history, i, step, dm, s):
             history[i, slot, q] = s[q]
 
 
+@njit(**_INLINE)
+def rings(i, j, x0, dm, da, trace_s):
+    """Drone i's delay rings for a fused episode in scenario j, kept as the nodes' steps keep theirs
+    (_seen, _remember, _delayed), and whether it is traced (its first state then in ``trace_s``)."""
+    history = np.empty((1, dm + 1, 12))
+    history[0, 0] = x0[j]
+    queue = np.empty((da + 1, 4))
+    traced = trace_s.shape[0] > 0
+    if traced:
+        trace_s[i, 0] = x0[j]
+    return history, queue, traced
+
+
+@njit(**_INLINE)
+def fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history, da, dm, a, prev, iae, traced,
+        trace_s, trace_u, trace_w):
+    """Drone i's step k of a fused episode after its controller commanded ``u``: the actuation delay, the
+    plant, the objectives, the measurement delay's ring and the traces; (state, rotor speeds, alive,
+    objective sums)."""
+    act = _delayed(u, queue, k, da, Pc)
+    s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
+    alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), _row4(R, k), lim, k + 1, u, cut, clipped, obj, want,
+                                             a, prev, iae)
+    _remember(history, 0, k, dm, s)
+    if traced:
+        trace(i, k, alive, s, u, w, trace_s, trace_u, trace_w)
+    return s, w, alive, prev, iae
+
+
+@njit(**_INLINE)
+def trace(i, k, alive, s, u, w, trace_s, trace_u, trace_w):
+    """Keep drone i's command, rotor speeds and state after step k; NaN after it diverged."""
+    for q in range(4):
+        trace_u[i, k, q] = u[q]
+        trace_w[i, k, q] = w[q]
+    for q in range(12):
+        trace_s[i, k + 1, q] = s[q]
+    if not alive:
+        trace_s[i, k + 2:] = np.nan
+        trace_u[i, k + 1:] = np.nan
+        trace_w[i, k + 1:] = np.nan
+
+
 @njit(**_OPTS)
 def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                    substeps, acc, status, trace_s, trace_u, trace_w):
@@ -405,34 +448,15 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
-    # This drone's delay rings, kept as the nodes' steps keep theirs (_seen, _remember, _delayed).
-    history = np.empty((1, dm + 1, 12))
-    history[0, 0] = x0[j]
-    queue = np.empty((da + 1, 4))
+    history, queue, traced = rings(i, j, x0, dm, da, trace_s)
     start = _row12(x0, j)
-    traced = trace_s.shape[0] > 0
-    if traced:
-        trace_s[i, 0] = x0[j]
     alive, k = True, 0
     while alive and k < steps:
         seen = _seen(s, history, 0, k, dm, start)
         ref_k = _row4(R, k)
         u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
-        act = _delayed(u, queue, k, da, Pc)
-        s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
-        alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
-                                                 a, prev, iae)
-        _remember(history, 0, k, dm, s)
-        if traced:
-            for q in range(4):
-                trace_u[i, k, q] = u[q]
-                trace_w[i, k, q] = w[q]
-            for q in range(12):
-                trace_s[i, k + 1, q] = s[q]
-            if not alive:
-                trace_s[i, k + 2:] = np.nan
-                trace_u[i, k + 1:] = np.nan
-                trace_w[i, k + 1:] = np.nan
+        s, w, alive, prev, iae = fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history, da, dm,
+                                     a, prev, iae, traced, trace_s, trace_u, trace_w)
         k += 1
     objectives.keep(a, prev, iae)
     st = status[i]

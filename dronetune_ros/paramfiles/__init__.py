@@ -1,0 +1,1 @@
+"""Flight stacks' parameter files: QGroundControl's .params (PX4)."""
