@@ -21,7 +21,11 @@ def test_a_probe_sends_again_when_a_server_drops_its_answer(probe):
 
     server.node.create_service(Trigger, 'reset', answer, callback_group=ReentrantCallbackGroup())
     stop = threading.Event()
-    spinning = threading.Thread(target=lambda: [server.executor.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+
+    def serve():
+        while not stop.is_set():
+            server.executor.spin_once(timeout_sec=0.05)
+    spinning = threading.Thread(target=serve)
     spinning.start()
     try:
         reply = client.call(client.node.create_client(Trigger, 'reset'), Trigger.Request(), timeout=10.0)

@@ -423,6 +423,14 @@ def fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history
 
 
 @njit(**_INLINE)
+def ended(a, prev, iae, alive, k, st):
+    """A fused episode's end: keep its objective sums, and its status ``st`` (alive, or the step it diverged at)."""
+    objectives.keep(a, prev, iae)
+    st[0] = 1.0 if alive else 0.0
+    st[1] = 0.0 if alive else k
+
+
+@njit(**_INLINE)
 def trace(i, k, alive, s, u, w, trace_s, trace_u, trace_w):
     """Keep drone i's command, rotor speeds and state after step k; NaN after it diverged."""
     for q in range(4):
@@ -458,10 +466,7 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
         s, w, alive, prev, iae = fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history, da, dm,
                                      a, prev, iae, traced, trace_s, trace_u, trace_w)
         k += 1
-    objectives.keep(a, prev, iae)
-    st = status[i]
-    st[0] = 1.0 if alive else 0.0
-    st[1] = 0.0 if alive else k
+    ended(a, prev, iae, alive, k, status[i])
 
 
 @njit(parallel=True, **_OPTS)

@@ -117,33 +117,43 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
     the result has C * S rows, candidate-major. ``kinds`` are the objective kinds computed besides
     IAE (``'all'``: every kind and the envelope rows); the others come out NaN in ``metrics``.
     """
-    if scenarios is None:
-        scenarios = ScenarioArrays.nominal(params or QuadrotorParams(), scenario or Scenario())
-    elif params is not None or scenario is not None:
-        raise ValueError('give either params and scenario or scenarios, not both')
-    arr = scenarios
+    arr = episode_arrays(params, scenario, scenarios)
     g = as_gain_matrix(gains, None)
     k_i = np.zeros((len(g), 4)) if ki is None else as_gain_matrix(ki, len(g), KI_NAMES, 'ki')
     windup = windup_bounds(k_i, integral_limit, integral_gate)
     base = arr.scenario
-    steps, n = base.steps, len(g) * len(arr)
-    acc = np.empty((n, objectives.ACC_ROWS, 4))
-    status = np.empty((n, 2))
-    metrics = np.empty((n, objectives.ROWS + 1, 4))
-    if traces:
-        trace_s = np.empty((n, steps + 1, 12))
-        trace_u = np.empty((n, steps, 4))
-        trace_w = np.zeros((n, steps, 4))
-    else:
-        trace_s, trace_u, trace_w = np.empty((0, 1, 12)), np.empty((0, 1, 4)), np.empty((0, 1, 4))
+    acc, status, metrics, trace_s, trace_u, trace_w = buffers(len(g) * len(arr), base.steps, traces)
     kernel.rollout_kernel(len(arr), arr.initial_states, g, k_i, windup, arr.controller, arr.plant, arr.references,
-                          arr.wind, arr.noise, arr.delays, arr.limits, arr.objective, wanted(kinds), base.dt, steps,
+                          arr.wind, arr.noise, arr.delays, arr.limits, arr.objective, wanted(kinds), base.dt, base.steps,
                           base.substeps, acc, status, metrics, trace_s, trace_u, trace_w)
-    tr = None
-    if traces:
-        rotors = arr.params.rotor_model
-        tr = Traces(np.arange(steps + 1) * base.dt, trace_s, trace_u, trace_w if rotors else None)
+    tr = traces_of(arr, trace_s, trace_u, trace_w) if traces else None
     return _result(metrics, status, base, tr)
+
+
+def episode_arrays(params: QuadrotorParams | None, scenario: Scenario | None,
+                   scenarios: ScenarioArrays | None) -> ScenarioArrays:
+    """The scenarios a rollout flies: ``scenarios``, or the one of ``params`` and ``scenario`` (the paper's
+    by default); not both."""
+    if scenarios is None:
+        return ScenarioArrays.nominal(params or QuadrotorParams(), scenario or Scenario())
+    if params is not None or scenario is not None:
+        raise ValueError('give either params and scenario or scenarios, not both')
+    return scenarios
+
+
+def buffers(n: int, steps: int, traces: bool) -> tuple:
+    """A fused kernel's outputs for n drones: objective sums, status, metrics and the three traces
+    (empty unless ``traces``)."""
+    acc, status, metrics = np.empty((n, objectives.ACC_ROWS, 4)), np.empty((n, 2)), np.empty((n, objectives.ROWS + 1, 4))
+    if traces:
+        return acc, status, metrics, np.empty((n, steps + 1, 12)), np.empty((n, steps, 4)), np.zeros((n, steps, 4))
+    return acc, status, metrics, np.empty((0, 1, 12)), np.empty((0, 1, 4)), np.empty((0, 1, 4))
+
+
+def traces_of(arr: ScenarioArrays, trace_s, trace_u, trace_w) -> Traces:
+    """The traces a fused kernel filled (rotor speeds only with the rotor model)."""
+    base = arr.scenario
+    return Traces(np.arange(base.steps + 1) * base.dt, trace_s, trace_u, trace_w if arr.params.rotor_model else None)
 
 
 def _result(metrics, status, scenario: Scenario, tr=None) -> RolloutResult:

@@ -4,7 +4,7 @@ import numpy as np
 from numba import njit, prange
 
 from ...model import objectives
-from ...model.kernel import _row4, _row8, _row12, _seen, fly, hover_speeds, measure, rings
+from ...model.kernel import _row4, _row8, _row12, _seen, ended, fly, hover_speeds, measure, rings
 from . import law as px4
 
 _OPTS = dict(cache=True, error_model='numpy', nogil=True)
@@ -29,10 +29,7 @@ def _rollout_drone(i, per, x0, law, mem, Pc, plant, ref, wind, noise, delays, li
         s, w, alive, prev, iae = fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history, da, dm,
                                      a, prev, iae, traced, trace_s, trace_u, trace_w)
         k += 1
-    objectives.keep(a, prev, iae)
-    st = status[i]
-    st[0] = 1.0 if alive else 0.0
-    st[1] = 0.0 if alive else k
+    ended(a, prev, iae, alive, k, status[i])
 
 
 @njit(parallel=True, **_OPTS)

@@ -282,15 +282,12 @@ def allocate(torque, thrust, law, c):
 def _saturation(torque, u, law, c, mem, i):
     """The allocator's status for the next step's integrator: where the torque was not achieved, each
     axis whose unallocated part is positive or negative."""
-    short = [0.0, 0.0, 0.0]
-    total = 0.0
+    at = EFFECT
+    short = (torque[0] - (law[c, at] * u[0] + law[c, at + 1] * u[1] + law[c, at + 2] * u[2] + law[c, at + 3] * u[3]),
+             torque[1] - (law[c, at + 4] * u[0] + law[c, at + 5] * u[1] + law[c, at + 6] * u[2] + law[c, at + 7] * u[3]),
+             torque[2] - (law[c, at + 8] * u[0] + law[c, at + 9] * u[1] + law[c, at + 10] * u[2] + law[c, at + 11] * u[3]))
+    missed = short[0] * short[0] + short[1] * short[1] + short[2] * short[2] >= 1e-6
     for a in range(3):
-        at = EFFECT + 4 * a
-        short[a] = torque[a] - (law[c, at] * u[0] + law[c, at + 1] * u[1] + law[c, at + 2] * u[2]
-                                + law[c, at + 3] * u[3])
-        total += short[a] * short[a]
-    for a in range(3):
-        missed = total >= 1e-6
         mem[i, M_SAT_POS + a] = 1.0 if missed and short[a] > FLT_EPSILON else 0.0
         mem[i, M_SAT_NEG + a] = 1.0 if missed and short[a] < -FLT_EPSILON else 0.0
 

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from ...paramfiles import qgc
 from ...schema import Field, Range
 from ...vehicles import allocation
 from . import law as px4
@@ -81,10 +82,10 @@ def check(values: dict, where: str = 'px4') -> dict:
     return out
 
 
-def vector(values: dict | None = None) -> np.ndarray:
-    """The gain vector (NAMES order) of PX4's defaults with ``values`` (checked) in their places."""
-    out = DEFAULTS.copy()
-    for name, value in check(values or {}).items():
+def vector(values: dict | None = None, base: np.ndarray = DEFAULTS, where: str = 'px4') -> np.ndarray:
+    """The gain vector (NAMES order) ``base`` (PX4's defaults) with ``values`` (checked) in their places."""
+    out = base.copy()
+    for name, value in check(values or {}, where).items():
         out[NAMES.index(name)] = value
     return out
 
@@ -108,10 +109,15 @@ def alpha(cutoff: float, dt: float) -> float:
     return dt / (1.0 / (2.0 * math.pi * cutoff) + dt)
 
 
+def _rotors(params) -> np.ndarray:
+    """The vehicle's rotors [n, 3]: x, y (FLU, m) and spin (+1 ccw) each."""
+    return np.asarray(params.rotors or allocation.plus_layout(params.arm_length), dtype=float).reshape(-1, 3)
+
+
 def normalised_allocation(params) -> tuple:
     """PX4's normalised mix and effectiveness of the vehicle ``params``'s rotors, in the model's FLU frame:
     (MIX [4 rotors, roll pitch yaw thrust], EFFECT [roll pitch yaw thrust, 4 rotors])."""
-    rotors = np.asarray(params.rotors or allocation.plus_layout(params.arm_length), dtype=float).reshape(-1, 3)
+    rotors = _rotors(params)
     km = params.torque_coefficient / params.thrust_coefficient
     px, py = rotors[:, 0], -rotors[:, 1]         # FRD positions (CA_ROTORn_PX, PY)
     B = np.array([-py, px, km * rotors[:, 2], -np.ones(len(rotors))])   # CT 1: the normalised mix does not depend on it
@@ -162,7 +168,7 @@ def law_vector(gains: np.ndarray, params, dt: float) -> np.ndarray:
 def hover_thrust(params) -> float:
     """The normalised thrust that hovers the vehicle ``params`` (rotor speeds spread over its range): the
     value PX4's hover-thrust estimator converges to, which its defaults' MPC_THR_HOVER only seeds."""
-    per_rotor = params.mass * params.gravity / (params.thrust_coefficient * len(normalised_allocation(params)[0]))
+    per_rotor = params.mass * params.gravity / (params.thrust_coefficient * len(_rotors(params)))
     return (math.sqrt(per_rotor) - params.rotor_speed_min) / (params.rotor_speed_max - params.rotor_speed_min)
 
 
@@ -176,11 +182,7 @@ def defaults(params) -> np.ndarray:
 def read(path, params) -> np.ndarray:
     """The gain vector of a QGroundControl ``.params`` file: PX4's defaults on ``params`` with the file's
     values in their places; ValueError naming a parameter the family does not know or out of PX4's range."""
-    from ...paramfiles import qgc
-    out = defaults(params)
-    for name, value in check(qgc.read(path), str(path)).items():
-        out[NAMES.index(name)] = value
-    return out
+    return vector(qgc.read(path), defaults(params), str(path))
 
 
 def parse(text: str, params) -> np.ndarray:
@@ -194,7 +196,4 @@ def parse(text: str, params) -> np.ndarray:
             values[name.strip()] = float(value)
         except ValueError:
             raise ValueError(f'--gains: {name.strip()} is not a number: {value!r}') from None
-    out = defaults(params)
-    for name, value in check(values, '--gains').items():
-        out[NAMES.index(name)] = value
-    return out
+    return vector(values, defaults(params), '--gains')

@@ -3,10 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...model import objectives
 from ...model.arrays import ScenarioArrays
 from ...model.params import QuadrotorParams, Scenario
-from ...model.rollout import RolloutResult, Traces, _result, wanted
+from ...model.rollout import RolloutResult, _result, buffers, episode_arrays, traces_of, wanted
 from . import kernel, law
 from .parameters import NAMES, law_vector
 
@@ -31,23 +30,14 @@ def gain_matrix(gains) -> np.ndarray:
 def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None, traces: bool = False, *,
             scenarios: ScenarioArrays | None = None, kinds=('iae',)) -> RolloutResult:
     """One episode for each gain vector [C, len(NAMES)] in each scenario; rows candidate-major."""
-    if scenarios is None:
-        scenarios = ScenarioArrays.nominal(params or QuadrotorParams(), scenario or Scenario())
-    elif params is not None or scenario is not None:
-        raise ValueError('give either params and scenario or scenarios, not both')
-    arr, base = scenarios, scenarios.scenario
+    arr = episode_arrays(params, scenario, scenarios)
+    base = arr.scenario
     flyable(arr.params)
     g = gain_matrix(gains)
-    steps, n = base.steps, len(g) * len(arr)
-    acc = np.empty((n, objectives.ACC_ROWS, 4))
-    status, metrics = np.empty((n, 2)), np.empty((n, objectives.ROWS + 1, 4))
-    mem = np.zeros((n, law.NM))
-    if traces:
-        trace_s, trace_u, trace_w = np.empty((n, steps + 1, 12)), np.empty((n, steps, 4)), np.zeros((n, steps, 4))
-    else:
-        trace_s, trace_u, trace_w = np.empty((0, 1, 12)), np.empty((0, 1, 4)), np.empty((0, 1, 4))
-    kernel.rollout_kernel(len(arr), arr.initial_states, law_vector(g, arr.params, base.dt), mem, arr.controller,
-                          arr.plant, arr.references, arr.wind, arr.noise, arr.delays, arr.limits, arr.objective,
-                          wanted(kinds), base.dt, steps, base.substeps, acc, status, metrics, trace_s, trace_u, trace_w)
-    tr = Traces(np.arange(steps + 1) * base.dt, trace_s, trace_u, trace_w) if traces else None
-    return _result(metrics, status, base, tr)
+    n = len(g) * len(arr)
+    acc, status, metrics, trace_s, trace_u, trace_w = buffers(n, base.steps, traces)
+    kernel.rollout_kernel(len(arr), arr.initial_states, law_vector(g, arr.params, base.dt), np.zeros((n, law.NM)),
+                          arr.controller, arr.plant, arr.references, arr.wind, arr.noise, arr.delays, arr.limits,
+                          arr.objective, wanted(kinds), base.dt, base.steps, base.substeps, acc, status, metrics, trace_s,
+                          trace_u, trace_w)
+    return _result(metrics, status, base, traces_of(arr, trace_s, trace_u, trace_w) if traces else None)
