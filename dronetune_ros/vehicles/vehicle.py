@@ -41,6 +41,10 @@ FIELDS = {
 OPTIONAL = {'name': None, 'inertia_products': [0.0, 0.0, 0.0], 'drag': [0.0, 0.0, 0.0],
             'rotor_speed_min': 0.0, 'motor_time_constant_up': 0.0, 'motor_time_constant_down': 0.0}
 SPINS = {'ccw': 1.0, 'cw': -1.0}
+#: The keys of each entry of ``rotors``.
+ROTOR_FIELDS = {'position': Field([0.0], 'position of the rotor in the body frame (FLU)', 'm', length=3),
+                'spin': Field('ccw', 'spin seen from above', choices=tuple(SPINS)),
+                'axis': Field([0.0, 0.0, 1.0], 'thrust axis in the body frame (only [0, 0, 1])', length=3)}
 
 
 @dataclass(frozen=True)
@@ -75,10 +79,10 @@ class Vehicle:
         """The physical keys of the model's ``/**`` block (``QuadrotorParams``) this vehicle gives: a ``+``
         layout as the paper's (arm_length, no rotors: its mixer), any other as its rotors."""
         return {'vehicle': self.source, 'mass': self.mass, 'inertia': self.inertia, 'drag': self.drag,
-                   'thrust_coefficient': self.thrust_coefficient, 'torque_coefficient': self.torque_coefficient,
-                   'rotor_speed_min': self.rotor_speed_min, 'rotor_speed_max': self.rotor_speed_max,
-                   'arm_length': self.rotors[0] if self.is_plus else self.arm_length,
-                   'rotors': () if self.is_plus else self.rotors}
+                'thrust_coefficient': self.thrust_coefficient, 'torque_coefficient': self.torque_coefficient,
+                'rotor_speed_min': self.rotor_speed_min, 'rotor_speed_max': self.rotor_speed_max,
+                'arm_length': self.rotors[0] if self.is_plus else self.arm_length,
+                'rotors': () if self.is_plus else self.rotors}
 
     def figures(self, gravity: float = 9.81) -> dict:
         """The key figures ``dronetune vehicles`` lists: hover rotor speed, thrust-to-weight and the rest."""
@@ -108,14 +112,14 @@ def _rotors(where: str, value) -> tuple:
         at = f'{where}.rotors[{i}]'
         if not isinstance(rotor, dict):
             raise ValueError(f'{at} must be a mapping with position, spin (and axis), got {rotor!r}')
-        unknown = sorted(set(rotor) - {'position', 'spin', 'axis'})
+        unknown = sorted(set(rotor) - set(ROTOR_FIELDS))
         if unknown:
             raise ValueError(f'{at}: unknown key {unknown[0]!r} (known: position, spin, axis)')
         if 'position' not in rotor or 'spin' not in rotor:
             raise ValueError(f'{at}: {"position" if "position" not in rotor else "spin"} is missing')
-        x, y, _ = Field([0.0], 'position', length=3).check(f'{at}.position', rotor['position'])
-        spin = Field('ccw', 'spin', choices=tuple(SPINS)).check(f'{at}.spin', rotor['spin'])
-        axis = Field([0.0], 'axis', length=3).check(f'{at}.axis', rotor.get('axis', [0.0, 0.0, 1.0]))
+        x, y, _ = ROTOR_FIELDS['position'].check(f'{at}.position', rotor['position'])
+        spin = ROTOR_FIELDS['spin'].check(f'{at}.spin', rotor['spin'])
+        axis = ROTOR_FIELDS['axis'].check(f'{at}.axis', rotor.get('axis', ROTOR_FIELDS['axis'].default))
         if not np.allclose(np.asarray(axis) / np.linalg.norm(axis), [0.0, 0.0, 1.0], atol=1e-9):
             raise ValueError(f'{at}.axis must be [0, 0, 1]: the model has thrust along body z only, got {axis}')
         flat += [x, y, SPINS[spin]]
