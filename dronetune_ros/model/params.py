@@ -242,13 +242,15 @@ def with_vehicle(params: QuadrotorParams, vehicle: str | None, given=()) -> Quad
     return replace(params, **{k: v for k, v in vehicle_keys({'vehicle': vehicle}).items() if k == 'vehicle' or k not in given})
 
 
-def split_config(mapping: dict, source: str = 'parameters') -> tuple[QuadrotorParams, Scenario]:
+def split_config(mapping: dict, source: str = 'parameters',
+                 figures: dict | None = None) -> tuple[QuadrotorParams, Scenario]:
     """Build (params, scenario) from a flat mapping of known keys; unknown keys are an error. A
-    ``vehicle`` supplies the physical keys the mapping does not give."""
+    ``vehicle`` supplies the physical keys the mapping does not give (``figures``: its keys, where the
+    caller has read the vehicle already)."""
     if not isinstance(mapping, dict):
         raise ValueError(f'{source}: expected a mapping of parameters, got {mapping!r}')
     try:
-        vehicle = vehicle_keys(mapping)
+        vehicle = vehicle_keys(mapping) if figures is None else figures
     except ValueError as err:
         raise ValueError(f'{source}: {err}') from None
     physical, scenario = dict(vehicle), {}

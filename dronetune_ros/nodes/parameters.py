@@ -136,7 +136,7 @@ def declare_model(node) -> tuple[QuadrotorParams, Scenario, ScenarioSet]:
         raise ValueError(f'{source}: {err}') from None
     values.update(declare_table(node, {name: replace(spec, default=ros_value(figures[name])) if name in figures else spec
                                        for name, spec in MODEL.items() if name != 'vehicle'}))
-    params, scenario = split_config(values, source=source)
+    params, scenario = split_config(values, source=source, figures=figures)
     descriptor = ParameterDescriptor(description='scenario set (see docs/robust.md)', read_only=True)
     flat = {name: node.declare_parameter(name, override.value, descriptor).value  # the type it was given
             for name, override in list(rcl.parameter_overrides(node).items()) if name.startswith(SCENARIO_PREFIX)}
