@@ -393,6 +393,9 @@ def _remember(history, i, step, dm, s):
             history[i, slot, q] = s[q]
 
 
+# The steps of a fused episode around a controller (rings, fly, ended, trace), for the other controller
+# families (controllers/). Luukkonen's loop below spells them out: through them it ran 4 % slower
+# (bench sim, 1 core, best of 5 alternating with the loop written out: 4057 against 4227 episodes/s).
 @njit(**_INLINE)
 def rings(i, j, x0, dm, da, trace_s):
     """Drone i's delay rings for a fused episode in scenario j, kept as the nodes' steps keep theirs
@@ -456,17 +459,39 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
-    history, queue, traced = rings(i, j, x0, dm, da, trace_s)
+    # This drone's delay rings, kept as the nodes' steps keep theirs (_seen, _remember, _delayed).
+    history = np.empty((1, dm + 1, 12))
+    history[0, 0] = x0[j]
+    queue = np.empty((da + 1, 4))
     start = _row12(x0, j)
+    traced = trace_s.shape[0] > 0
+    if traced:
+        trace_s[i, 0] = x0[j]
     alive, k = True, 0
     while alive and k < steps:
         seen = _seen(s, history, 0, k, dm, start)
         ref_k = _row4(R, k)
         u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
-        s, w, alive, prev, iae = fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history, da, dm,
-                                     a, prev, iae, traced, trace_s, trace_u, trace_w)
+        act = _delayed(u, queue, k, da, Pc)
+        s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
+        alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
+                                                 a, prev, iae)
+        _remember(history, 0, k, dm, s)
+        if traced:
+            for q in range(4):
+                trace_u[i, k, q] = u[q]
+                trace_w[i, k, q] = w[q]
+            for q in range(12):
+                trace_s[i, k + 1, q] = s[q]
+            if not alive:
+                trace_s[i, k + 2:] = np.nan
+                trace_u[i, k + 1:] = np.nan
+                trace_w[i, k + 1:] = np.nan
         k += 1
-    ended(a, prev, iae, alive, k, status[i])
+    objectives.keep(a, prev, iae)
+    st = status[i]
+    st[0] = 1.0 if alive else 0.0
+    st[1] = 0.0 if alive else k
 
 
 @njit(parallel=True, **_OPTS)
