@@ -1,11 +1,66 @@
-# PX4's cascade (dronetune simulate --controller px4) on the Holybro X500 as PX4's gz model defines it
-# (dronetune_ros/vehicles/presets/x500.yaml). PX4 allocates normalised commands across the rotors' speed
-# range, so the rotor model is on, and its torques act on the body axes. The control step is the gz
-# x500's IMU period, 250 Hz, the rate at which PX4's SITL runs its rate loop (docs/flight_stacks.md).
+# PX4's cascade (controller: px4) on the Holybro X500 as PX4's gz model defines it
+# (dronetune_ros/vehicles/presets/x500.yaml), tuned over 32 scenarios of the kinds config/robust.yaml
+# draws for the paper's drone. PX4 allocates normalised commands across the rotors' speed range, so the
+# rotor model is on, and its torques act on the body axes. The control step is the gz x500's IMU
+# period, 250 Hz, the rate at which PX4's SITL runs its rate loop (docs/flight_stacks.md).
+#   dronetune tune --params-file config/px4_x500.yaml --backend inprocess     (writes best_gains.params)
+#   dronetune validate --params-file config/px4_x500_holdout.yaml --gains default \
+#       --gains results/aggregate_bbo_seed1/best_gains.params
+#   dronetune simulate --params-file config/px4_x500.yaml --gains default     (the base scenario alone)
 /**:
   ros__parameters:
     vehicle: x500
+    controller: px4
     rotor_model: true
     torque_input: body
     dt: 0.004                  # s
     duration: 10.0             # s
+    # Wind carries a drone whose controller holds attitude and altitude only (as config/robust.yaml).
+    max_distance: 100.0        # m
+    scenarios:
+      seed: 10
+      n_scenarios: 32
+      # Start: the paper's disturbance (-0.7 rad on every axis, 1 m below) inside the ranges.
+      initial_attitude: [-0.7, 0.7]     # rad, phi theta psi each
+      initial_altitude: [-1.0, 1.0]     # m from the setpoint
+      initial_rate: [-0.5, 0.5]         # rad/s
+      profiles: [hover, altitude_step, yaw_step, roll_doublet, pitch_doublet]
+      step_time: [2.0, 5.0]             # s
+      ramp_time: [0.0, 0.5]             # s
+      altitude_step: [-1.0, 1.0]        # m
+      yaw_step: [-0.8, 0.8]             # rad
+      doublet_amplitude: [0.1, 0.3]     # rad
+      doublet_width: [0.5, 1.0]         # s
+      # Model uncertainty as config/robust.yaml's: a payload or battery of +-20 % of the 2 kg, inertia
+      # +-30 %, the gz model's zero body drag to 1.5x its rotor-plane drag, propellers +-10 %.
+      mass: [0.8, 1.2]
+      inertia: [0.7, 1.3]
+      drag: [0.5, 1.5]
+      thrust_coefficient: [0.9, 1.1]
+      torque_coefficient: [0.9, 1.1]
+      # Motor lag: the gz x500's timeConstantUp 0.0125 s and timeConstantDown 0.025 s span the range.
+      motor_time_constant: [0.0125, 0.025]   # s
+      # Wind, turbulence and gusts as config/robust.yaml's (MIL-F-8785C light turbulence, CS-25.341 gusts).
+      wind_speed: [0.0, 5.0]            # m/s
+      wind_vertical: [-0.5, 0.5]        # m/s
+      turbulence: [0.0, 7.7]            # W20, m/s
+      turbulence_altitude: 10.0         # m
+      gusts: [0, 2]
+      gust_amplitude: [0.5, 3.0]        # m/s
+      gust_duration: [0.5, 2.0]         # s
+      # Estimator and sensor grade as config/robust.yaml's (docs/robust.md says where each comes from).
+      noise_attitude: 0.01              # rad
+      noise_rate: 0.02                  # rad/s
+      noise_altitude: 0.1               # m
+      noise_vertical_speed: 0.1         # m/s
+      bias_attitude: [-0.01, 0.01]      # rad
+      bias_rate: [-0.005, 0.005]        # rad/s
+      bias_altitude: [-0.1, 0.1]        # m
+      bias_vertical_speed: [-0.02, 0.02]   # m/s
+      # Latency: 1-2 steps of 4 ms (config/robust.yaml's 10 ms of estimator and bus latency at most).
+      measurement_delay: [1, 2]         # control steps
+      actuation_delay: 0
+      success:                          # as config/robust.yaml
+        envelope: [1.2, 1.2, 3.2, 2.5]  # rad, rad, rad, m
+        band: [0.1, 0.1, 0.1, 0.5]      # rad, rad, rad, m
+        final_window: 2.0               # s

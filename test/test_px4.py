@@ -35,9 +35,10 @@ def test_the_rate_controller_is_p_on_the_error_plus_the_integrator_minus_d_on_th
                  MC_PITCHRATE_P=0.1, MC_YAWRATE_P=0.3)
     assert law.rate_torque((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), gains, 0, _mem(), 0) == (0.0, 0.0, 0.0)
     torque = law.rate_torque((0.1, 0.2, -0.3), (0.5, 0.0, 0.1), (2.0, 0.0, 0.0), gains, 0, _mem(INT_X=0.07), 0)
-    # K scales P and D, not FF
-    assert torque[0] == pytest.approx(1.5 * 0.2 * 0.4 + 0.07 - 1.5 * 0.004 * 2.0 + 0.05 * 0.5, rel=1e-15)
-    assert torque[1] == pytest.approx(0.1 * -0.2, rel=1e-15) and torque[2] == pytest.approx(0.3 * 0.4, rel=1e-15)
+    # K scales P and D, not FF; a gain is the float32 PX4 holds
+    f = qgc.float32
+    assert torque[0] == pytest.approx(1.5 * f(0.2) * 0.4 + 0.07 - 1.5 * f(0.004) * 2.0 + f(0.05) * 0.5, rel=1e-15)
+    assert torque[1] == pytest.approx(f(0.1) * -0.2, rel=1e-15) and torque[2] == pytest.approx(f(0.3) * 0.4, rel=1e-15)
 
 
 def test_the_integrator_fades_with_the_i_factor_stops_at_its_limit_and_freezes_into_saturation():
@@ -51,7 +52,7 @@ def test_the_integrator_fades_with_the_i_factor_stops_at_its_limit_and_freezes_i
     assert mem[0, law.M_INT] == 0.0                      # beyond 400 deg/s of error the i-factor is 0
     mem = _mem(INT_X=0.099)
     law.rate_integrate((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), gains, 0, mem, 0, dt)
-    assert mem[0, law.M_INT] == 0.1                      # MC_RR_INT_LIM
+    assert mem[0, law.M_INT] == qgc.float32(0.1)         # MC_RR_INT_LIM
     mem = _mem(INT_X=0.05, SAT_POS_X=1.0)
     law.rate_integrate((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), gains, 0, mem, 0, dt)
     assert mem[0, law.M_INT] == 0.05                     # saturated upward: a positive error does not wind up

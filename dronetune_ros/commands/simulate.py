@@ -15,11 +15,8 @@ from . import add_vehicle_argument
 from ..controllers.px4 import parameters as px4
 from ..controllers.px4.rollout import rollout as px4_rollout
 from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
-from ..model.params import read_param_file, with_vehicle
+from ..model.params import CONTROLLERS, read_param_file, with_vehicle
 from ..tuning.files import GainSet, read_gains
-
-#: The control laws a command flies.
-CONTROLLERS = ('luukkonen', 'px4')
 
 
 def parse_gains(text: str):
@@ -62,9 +59,11 @@ def add_arguments(parser) -> None:
     parser.add_argument('--gains', type=str, default=None,
                         help='comma-separated ' + ','.join(GAIN_NAMES) + ', or a gains file such as a run\'s '
                         'best_gains.yaml, or "default", the vehicle\'s default gains (default: conventional)')
-    parser.add_argument('--controller', choices=CONTROLLERS, default='luukkonen',
-                        help='the control law: luukkonen (the paper\'s PD/PID) or px4 (PX4\'s cascade, whose --gains '
-                             'are default, a QGroundControl .params file, or NAME=VALUE pairs over its defaults)')
+    parser.add_argument('--controller', choices=CONTROLLERS, default=None,
+                        help='the control law (default: the parameter file\'s controller key, else luukkonen): '
+                             'luukkonen (the paper\'s PD/PID) or px4 (PX4\'s cascade, whose --gains are default, a '
+                             'QGroundControl .params file such as a run\'s best_gains.params, or NAME=VALUE pairs over '
+                             'its defaults)')
     add_vehicle_argument(parser)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
@@ -95,7 +94,7 @@ def run(args) -> int:
     params, scenario = load_config(args.params_file)
     given = read_param_file(args.params_file).get('/**', {}) if args.params_file and args.vehicle else {}
     params = with_vehicle(params, args.vehicle, given)
-    if args.controller == 'px4':
+    if (args.controller or scenario.controller) == 'px4':
         result = run_interruptibly(px4_rollout, _px4_gains(args.gains, params), params, scenario)
     else:
         gains = _luukkonen(args.gains)

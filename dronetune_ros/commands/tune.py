@@ -161,7 +161,7 @@ def _node_blocks(files, namespace: str) -> dict:
 
 
 def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', pair: str | None = None,
-                 runs: int | None = None) -> list:
+                 runs: int | None = None, record: bool = False) -> list:
     """The settings of every run the optimiser will tune (``runs`` seeds from its ``seed``; default:
     its ``runs``), after checking every node's block in ``files`` as the node would at start
     (ValueError naming the first problem); the simulator and controller are checked as they would
@@ -180,9 +180,13 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
         raise ValueError(f"optimiser: parameter 'algorithm' must be a string, got {algorithm!r}")
     if runs is not None:
         optimiser = {**optimiser, 'runs': runs}
-    specs.check_block('optimiser', optimiser, specs.optimiser_table(algorithm), specs.check_optimiser)
     model = {k: v for k, v in optimiser.items() if k in specs.MODEL}
     params, scenario = split_config(model, source=' + '.join(map(str, files)))
+    tuned = optimiser.get('tuned')
+    tuned = tuned if isinstance(tuned, list) and all(isinstance(n, str) for n in tuned) else None   # else refused below
+    table = specs.optimiser_table(algorithm, controller=scenario.controller, tuned=tuned, params=params)
+    specs.check_block('optimiser', optimiser, table, specs.check_optimiser)
+    specs.check_family(scenario.controller, backend, record or optimiser.get('record') is True)
     scenarios = optimiser.get('scenarios', {})
     return TuningSettings.campaign({**optimiser, 'output_dir': str(out)}, params, scenario, scenarios=scenarios,
                                    namespace=namespace)
@@ -260,7 +264,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
         files.append(atomic_write(logs / 'vehicle.yaml', parameter_file({'/**': {'vehicle': vehicle}},
                                                                        f'--vehicle {vehicle}')))
     pairs = [f'{namespace.rstrip("/")}/{w}' if w else namespace for w in worker_namespaces(workers)]
-    run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs)]
+    run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs, record)]
     check_output(out)
     for run_dir in run_dirs:
         check_run_dir(run_dir, resume, overwrite)
@@ -339,6 +343,8 @@ def run(args) -> int:
         chosen = summary.get('selection', {})
         print(f'results: {where}')
         if chosen:
-            print(f'chosen by {chosen["rule"]}: cost {chosen["cost"]:.6g} '
-                  f'(conventional {summary["reference_cost"]:.6g}); gains in {where}/best_gains.yaml')
+            reference = 'PX4 defaults' if summary.get('controller') == 'px4' else 'conventional'
+            reference = 'PX4 defaults' if summary.get('controller') == 'px4' else 'conventional'
+            print(f'chosen by {chosen["rule"]}: cost {chosen["cost"]:.6g} ({reference} {summary["reference_cost"]:.6g}); '
+                  f'gains in {where}/{summary.get("gains_file", "best_gains.yaml")}')
     return 0

@@ -25,7 +25,8 @@ def add_arguments(parser) -> None:
     from ..plants import names
     parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional|default',
                         help='a controller gains file (a run\'s best_gains.yaml, PD or PID), a run\'s front.csv (every '
-                             'row), "conventional" (the paper drone\'s) or "default" (the vehicle\'s default gains); '
+                             'row), "conventional" (the paper drone\'s) or "default" (the vehicle\'s default gains); for '
+                             'controller px4 "default" or a QGroundControl .params file (a run\'s best_gains.params); '
                              'repeat for several gain sets')
     parser.add_argument('--scenarios', default=None, metavar='FILE|nominal',
                         help='parameter file with a /** scenarios block (e.g. config/holdout.yaml), or "nominal" '
@@ -44,9 +45,13 @@ def add_arguments(parser) -> None:
     parser.add_argument('--json', action='store_true', help='print JSON instead of the table')
 
 
-def gain_sets(specs) -> list:
-    """``conventional``, gains files or a run's CSV of gain sets, as GainSets (a bad file raises ValueError naming it)."""
+def gain_sets(specs, scenario_set=None) -> list:
+    """``conventional``, gains files or a run's CSV of gain sets, as GainSets (a bad file raises ValueError naming it);
+    for a px4 ``scenario_set``, ``default`` or QGroundControl ``.params`` files over the vehicle's PX4 defaults."""
     from ..tuning.files import GainSet, read_gain_rows, read_gains
+    if scenario_set is not None and scenario_set.base.controller == 'px4':
+        from ..controllers.px4.tuning import GainSet as Px4GainSet
+        return [Px4GainSet.of(spec, scenario_set.params) for spec in specs]
     out = []
     for spec in specs:
         if spec == 'conventional':
@@ -91,7 +96,12 @@ def run(args) -> int:
                  for k in read_param_file(f).get('/**', {})}
         chosen = ScenarioSet(chosen.block, with_vehicle(chosen.params, args.vehicle, given), chosen.base,
                              source=chosen.source)
-    sets = gain_sets(args.gains)
+    sets = gain_sets(args.gains, chosen)
+    if chosen.base.controller == 'px4':
+        from ..nodes.specs import check_family
+        check_family('px4', args.backend)
+        if args.plant is not None:
+            raise ValueError(f'controller px4 flies on the model only so far, not on --plant {args.plant}')
     if args.plant is not None:
         from ..plants import compare as comparison
         from ..plants.registry import plant_options

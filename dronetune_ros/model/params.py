@@ -31,6 +31,8 @@ GAIN_UPPER = np.array([20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0])
 
 #: How the controller's torques act on the body (``QuadrotorParams.torque_input``).
 TORQUE_INPUTS = ('euler', 'body')
+#: The control laws that fly an episode (``Scenario.controller``): the paper's, and PX4's cascade.
+CONTROLLERS = ('luukkonen', 'px4')
 #: ROS parameters every node takes without declaring them itself (rclpy's), so they may stand in a
 #: ``/**`` block; with them, any ``qos_overrides.`` key (rclpy's QoS overrides).
 ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -147,7 +149,7 @@ class QuadrotorParams:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One episode: start state, reference, timing and divergence limits.
+    """One episode: start state, reference, timing, divergence limits, and the control law that flies it.
 
     ``reference`` is (phi_d, theta_d, psi_d, z_d); reference rates are zero. A drone whose tilt
     reaches ``max_tilt``, whose yaw error exceeds ``max_yaw_error``, whose distance from the
@@ -167,9 +169,13 @@ class Scenario:
                            Range(0.0, math.pi / 2, True, True))
     max_yaw_error: float = _key(2.0 * math.pi, 'divergence: yaw error beyond this', 'rad', POSITIVE)
     max_distance: float = _key(50.0, 'divergence: distance from the reference beyond this', 'm', POSITIVE)
+    controller: str = _key('luukkonen', "the control law: luukkonen (the paper's PD/PID) or px4 (PX4's attitude, rate "
+                                        'and altitude cascade, docs/flight_stacks.md)', choices=CONTROLLERS)
 
     def __post_init__(self):
         set_ = object.__setattr__
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f'controller must be one of {", ".join(CONTROLLERS)}, got {self.controller!r}')
         set_(self, 'dt', _ranged('dt', self.dt))
         set_(self, 'duration', _ranged('duration', self.duration))
         steps = self.duration / self.dt
@@ -316,12 +322,13 @@ def default_params_file() -> Path:
 
 
 def load_config(path: str | Path | None = None) -> tuple[QuadrotorParams, Scenario]:
-    """Read the shared ``/**`` block of a parameter file (default: the paper's table)."""
+    """Read the shared ``/**`` block of a parameter file (default: the paper's table): its vehicle and base
+    scenario (a ``scenarios`` block, a set drawn around that base, is left to ``ScenarioSet``)."""
     path = default_params_file() if path is None else Path(path)
     if not path.exists() and path == default_params_file():
         return QuadrotorParams(), Scenario()
-    blocks = read_param_file(path)
-    return split_config(blocks.get('/**', {}), source=str(path))
+    model = read_param_file(path).get('/**', {})
+    return split_config({k: v for k, v in model.items() if k != 'scenarios'}, source=str(path))
 
 
 def with_overrides(scenario: Scenario, **changes) -> Scenario:
@@ -330,7 +337,7 @@ def with_overrides(scenario: Scenario, **changes) -> Scenario:
 
 
 __all__ = [
-    'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES', 'TORQUE_INPUTS',
+    'CONTROLLERS', 'GAIN_NAMES', 'KI_NAMES', 'OBJECTIVE_NAMES', 'STATE_NAMES', 'COMMAND_NAMES', 'TORQUE_INPUTS',
     'CONVENTIONAL_GAINS', 'GAIN_LOWER', 'GAIN_UPPER', 'QuadrotorParams', 'Scenario',
     'MODEL_FIELDS', 'PHYSICAL_KEYS', 'SCENARIO_KEYS', 'split_config', 'vehicle_keys', 'with_vehicle', 'read_param_file', 'default_params_file',
     'load_config', 'with_overrides',

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
 
 def warm() -> float:
     """Fly one short episode of the paper's drone through the stepwise pair (as the simulator and the
-    controller nodes do) and the fused rollout (as the in-process path does); the seconds it took."""
+    controller nodes do) and the fused rollout (as the in-process path does), and one of the x500 with
+    the px4 family; the seconds it took."""
     from ..plants import make_plant
     from ..scenarios import ScenarioSet
     from . import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, rollout
@@ -35,6 +37,12 @@ def warm() -> float:
     for kinds in (('iae',), 'all'):
         rollout(CONVENTIONAL_GAINS, params, scenario, kinds=kinds)
     rollout(CONVENTIONAL_GAINS, params, scenario, traces=True)
+    from ..controllers.px4 import parameters as px4
+    from ..controllers.px4.rollout import rollout as px4_rollout
+    from .params import with_vehicle
+    x500 = replace(with_vehicle(params, 'x500'), rotor_model=True, torque_input='body')
+    for kinds, traces in ((('iae',), False), ('all', False), (('iae',), True)):
+        px4_rollout(px4.defaults(x500), x500, replace(scenario, controller='px4'), traces=traces, kinds=kinds)
     return time.perf_counter() - start
 
 

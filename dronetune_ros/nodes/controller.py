@@ -45,7 +45,7 @@ class ControllerNode(Node):
         self.instance_id = declare_identity(self)
         values = declare_table(self, CONTROLLER)
         reject_unknown(self, partner_keys)
-        check_controller(values)
+        check_controller({**values, 'controller': self.scenario.controller})
         self.batch_size, self.repeat = values['batch_size'], len(scenario_set)
         self.n_drones = self.batch_size * self.repeat
         self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),

@@ -1,7 +1,8 @@
 """The optimiser node: runs a tuning (:class:`dronetune_ros.tuning.tuning.Tuning`) and reports it over ROS.
 
 Parameters: ``algorithm`` and that algorithm's own (population_size, iterations, ...), ``seed``,
-``lower_bounds``/``upper_bounds``/``initial_gains`` (GAIN_NAMES order), ``selection`` (knee or
+``lower_bounds``/``upper_bounds``/``initial_gains`` (GAIN_NAMES order; for ``controller: px4`` the order
+of ``tuned``, the PX4 parameters varied), ``selection`` (knee or
 weighted), ``output_dir``/``run_id``/``resume``, ``backend`` (ros: episodes on the simulator and
 controller nodes; inprocess: the model in this process), ``episode_timeout``, ``max_retries``,
 ``startup_timeout``, and the shared model block. Publishes ``optimiser/progress``
@@ -29,7 +30,7 @@ from .messages import pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
 from .runtime import NamespaceGuard, Spinner, run_node, stopping
-from .specs import OPTIMISER, check_optimiser, hint, optimiser_table, worker_namespaces
+from .specs import OPTIMISER, check_family, check_optimiser, hint, optimiser_table, worker_namespaces
 
 class OptimiserNode(Node):
     """Thin ROS shell around a :class:`Tuning` with a ROS or in-process evaluator."""
@@ -41,11 +42,14 @@ class OptimiserNode(Node):
         algorithm = declare(self, 'algorithm', OPTIMISER['algorithm'].default, OPTIMISER['algorithm'].description)
         tune_integral = declare(self, 'tune_integral', OPTIMISER['tune_integral'].default,
                                 OPTIMISER['tune_integral'].description)
-        table = optimiser_table(algorithm, tune_integral is True)   # the search box's defaults follow it
-        record = {'algorithm': algorithm, 'tune_integral': tune_integral,
-                  **declare_table(self, {k: v for k, v in table.items() if k not in ('algorithm', 'tune_integral')})}
+        controller, first = self.scenario.controller, {'algorithm': algorithm, 'tune_integral': tune_integral}
+        if controller == 'px4':   # the PX4 parameters tuned, before the search box that follows them
+            first['tuned'] = declare_table(self, {'tuned': optimiser_table(algorithm, controller='px4')['tuned']})['tuned']
+        table = optimiser_table(algorithm, tune_integral is True, controller, first.get('tuned'), self.params)
+        record = {**first, **declare_table(self, {k: v for k, v in table.items() if k not in first})}
         reject_unknown(self)
         check_optimiser(record)
+        check_family(controller, record['backend'], record['record'])
         self.record = record
         self.settings = TuningSettings.campaign(record, self.params, self.scenario, scenarios=self.scenario_set.block,
                                                 namespace=self.get_namespace())

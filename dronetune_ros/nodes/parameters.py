@@ -19,7 +19,7 @@ from ..model.params import RclLoader, is_ros_standard, vehicle_keys
 from ..tuning.files import ros_value
 from ..scenarios import ScenarioSet, nest
 from . import rcl
-from .specs import MODEL, SCENARIO_PREFIX, TYPE_NAMES, Spec
+from .specs import MODEL, SCENARIO_PREFIX, TYPE_NAMES, Spec, kind as rcl_kind
 
 #: ``--ros-args`` options that take a value (the value is not an argument of its own).
 _WITH_VALUE = {'-r', '--remap', '--params-file', '-e', '--enclave', '--log-level', '--log-config-file',
@@ -63,7 +63,7 @@ def declare(node, name: str, default, description: str, *, read_only: bool = Tru
     """
     descriptor = ParameterDescriptor(description=description, read_only=read_only,
                                      additional_constraints=constraints)
-    kind = type(ros_value(default))
+    kind = rcl_kind(default)
     if spec is not None and spec.range is not None and kind in (int, float):
         lo, hi = spec.range.ros_bounds(kind is int)
         if kind is int:

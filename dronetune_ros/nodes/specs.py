@@ -142,10 +142,13 @@ def hint(launcher: str, *keys: str) -> str:
     return command + ' or '.join(option.format(key=key) for key in keys)
 
 
-def optimiser_table(algorithm: str, tune_integral: bool = False) -> dict:
+def optimiser_table(algorithm: str, tune_integral: bool = False, controller: str = 'luukkonen', tuned=None,
+                    params=None) -> dict:
     """The optimiser's parameters when it runs ``algorithm``: the algorithm's own (its aggregation
     weights are the model's ``weights``), then the node's, whose search box and initial gains default
-    to the 12 of a PID tuning with ``tune_integral``. ValueError for an unknown algorithm."""
+    to the 12 of a PID tuning with ``tune_integral``; with ``controller`` px4 a ``tuned`` list of PX4
+    parameters (default TUNED) in PX4's ranges, seeded by the vehicle ``params``'s defaults. ValueError
+    for an unknown algorithm."""
     from ..optim import ALGORITHMS
     from ..optim.drone import conventional, default_bounds
     if algorithm not in ALGORITHMS:
@@ -159,7 +162,32 @@ def optimiser_table(algorithm: str, tune_integral: bool = False) -> dict:
                         initial_gains=conventional(True))
         table.update({name: replace(table[name], default=list(value), description=table[name].description.replace(
             _ORDER, _PID_ORDER).replace('8 values', '12 values')) for name, value in defaults.items()})
+    if controller == 'px4':
+        from ..controllers.px4.tuning import TUNED, bounds, seeds
+        from ..model import QuadrotorParams
+        tuned = tuple(tuned or TUNED)
+        table['tuned'] = Spec(list(TUNED), 'the PX4 parameters a px4 tuning varies (docs/flight_stacks.md); the '
+                                           'others stay at the vehicle\'s PX4 defaults', constraints='px4 parameter names')
+        order = 'tuned order'
+        defaults = dict(zip(('lower_bounds', 'upper_bounds'), bounds(tuned)),
+                        initial_gains=seeds(tuned, params or QuadrotorParams()))
+        words = {'lower_bounds': f'search box, lower ({order}; default PX4\'s minima)',
+                 'upper_bounds': f'search box, upper ({order}; default PX4\'s maxima)',
+                 'initial_gains': f'gain sets seeding the first population, one value per tuned parameter each '
+                                  f'({order}; default the vehicle\'s PX4 defaults)'}
+        table.update({name: replace(table[name], default=list(value), description=words[name])
+                      for name, value in defaults.items()})
     return table
+
+
+def check_family(controller: str, backend: str, record: bool = False) -> None:
+    """ValueError unless the nodes of ``backend`` fly ``controller``: the controller node runs Luukkonen's
+    law only so far, so a px4 tuning evaluates in process (and has no recording, whose bags replay that law)."""
+    if controller == 'px4' and backend == 'ros':
+        raise ValueError('controller px4 is tuned in process only so far (backend inprocess; dronetune tune '
+                         '--backend inprocess): the controller node flies the luukkonen law')
+    if controller == 'px4' and record:
+        raise ValueError("record: a px4 run has no recording yet (the bags replay the luukkonen law's episodes)")
 
 
 def check_optimiser(values: dict) -> None:
@@ -169,19 +197,25 @@ def check_optimiser(values: dict) -> None:
     if values.get('launcher', 'ros2 run') not in LAUNCHERS:
         raise ValueError(f"parameter 'launcher' must be one of {', '.join(LAUNCHERS)}, got {values['launcher']!r}")
 
+#: A list of strings' kind (``tuple``, so that it differs from a list of doubles').
+STRINGS = tuple
 TYPE_NAMES = {float: 'a double (write 1.0, not 1)', int: 'an integer', bool: 'true or false',
-              str: 'a string', list: 'a list of doubles (write 1.0, not 1)'}
+              str: 'a string', list: 'a list of doubles (write 1.0, not 1)', STRINGS: 'a list of strings'}
 
 
-def _kind(value) -> type:
+def kind(value) -> type:
+    """The type rcl gives ``value``: ``list`` for doubles, ``STRINGS`` for strings, else the value's."""
     value = ros_value(value)
-    return list if isinstance(value, list) else type(value)
+    if isinstance(value, list):
+        return STRINGS if value and all(isinstance(v, str) for v in value) else list
+    return type(value)
 
 
 def type_error(name: str, default, value) -> str | None:
     """Why ``value`` cannot be given to a parameter declared with ``default`` (as rcl types it), or None."""
-    want = _kind(default)
+    want = kind(default)
     ok = (isinstance(value, list) and all(isinstance(v, float) for v in value) if want is list
+          else isinstance(value, list) and bool(value) and all(isinstance(v, str) for v in value) if want is STRINGS
           else type(value) is want)
     return None if ok else f'parameter {name!r} must be {TYPE_NAMES[want]}, got {value!r}'
 
@@ -226,6 +260,7 @@ def check_simulator(values: dict) -> None:
 
 def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
+    check_family(values.get('controller', 'luukkonen'), 'ros')
     n = values.get('batch_size', 50)
     for name in (*GAIN_NAMES, *KI_NAMES):
         reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)

@@ -1,4 +1,4 @@
-"""The tuning problem: 8 PD gains (or 12 with the integral gains) in a box, 4 per-axis objectives.
+"""The tuning problem: 8 PD gains (or 12 with the integral gains), or PX4 parameters, in a box; 4 per-axis objectives.
 
 By default the paper's: the IAE of one episode of the nominal scenario. With a scenario set each
 candidate flies every scenario and each axis's objective is aggregated over them.
@@ -38,23 +38,29 @@ def conventional(tune_integral: bool) -> np.ndarray:
 
 
 class InProcessEvaluator:
-    """Evaluator ``X[N, 8 or 12] -> objectives[N, 4]`` that runs the model in this process.
+    """Evaluator ``X[N, n_var] -> objectives[N, 4]`` that runs the model in this process.
 
-    Each row of X is PD gains (GAIN_NAMES) optionally followed by the integral gains (KI_NAMES);
-    every candidate flies every scenario of ``scenarios`` (default: the nominal scenario of
-    ``params`` and ``scenario``) and ``evaluation`` (:class:`~dronetune_ros.scenarios.evaluate.Evaluation`)
-    makes its objectives. ``plant`` (with its ``plant_options``) flies the episodes: the model, or
-    another plant in process.
+    For Luukkonen's law each row of X is PD gains (GAIN_NAMES) optionally followed by the integral gains
+    (KI_NAMES); for the px4 family (the scenarios' ``controller``) the values of the PX4 parameters
+    ``tuned`` over the vehicle's defaults. Every candidate flies every scenario of ``scenarios``
+    (default: the nominal scenario of ``params`` and ``scenario``) and ``evaluation``
+    (:class:`~dronetune_ros.scenarios.evaluate.Evaluation`) makes its objectives. ``plant`` (with its
+    ``plant_options``) flies the episodes: the model, or another plant in process.
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None, *,
                  scenarios: ScenarioSet | None = None, evaluation: Evaluation = Evaluation(), plant: str = 'model',
-                 plant_options: dict | None = None):
+                 plant_options: dict | None = None, tuned: tuple = ()):
         self.scenario_set = scenarios if scenarios is not None else ScenarioSet.nominal(params, scenario)
         self.params, self.scenario = self.scenario_set.params, self.scenario_set.base
         self.evaluation = evaluation
         kinds = (evaluation.objective,)
-        if plant == 'model':
+        if self.scenario.controller == 'px4':
+            if plant != 'model':
+                raise ValueError(f'controller px4 flies on the model only so far, not on plant {plant!r}')
+            from ..controllers.px4.tuning import Episodes
+            self.episodes = Episodes(self.scenario_set, tuned, kinds)
+        elif plant == 'model':
             self.episodes = SetEvaluation(self.scenario_set, kinds=kinds)
         else:
             from ..plants import plant_rollout
@@ -63,8 +69,10 @@ class InProcessEvaluator:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        ki = X[:, 8:12] if X.shape[1] == 12 else None
         e = self.evaluation
+        if self.scenario.controller == 'px4':
+            return e.objectives(self.episodes.run(X))
+        ki = X[:, 8:12] if X.shape[1] == 12 else None
         return e.objectives(self.episodes.run(X[:, :8], ki, e.integral_limit, e.integral_gate))
 
 
@@ -73,24 +81,44 @@ class DroneTuningProblem(Problem):
 
     ``evaluator`` is any callable X[N, n_var] -> objectives[N, 4] (the ROS evaluator plugs in
     here); the default runs the model in process with ``options`` (``scenarios``, ``evaluation``,
-    ``plant``, ``plant_options``: see :class:`InProcessEvaluator`). With
-    ``tune_integral`` the variables are the 8 PD gains and the 4 integral gains. Bounds default
-    to the paper's (and KI_LOWER/KI_UPPER). ``reference_point`` is the objective vector of the
-    conventional gains, so hypervolume measures how much of "better than hand-tuned" a front
-    covers; it is computed in process on the plant the run flies (``plant``, ``plant_options``: a
-    remote evaluator over that plant gives the same numbers and need not spend an episode on it).
+    ``plant``, ``plant_options``, ``tuned``: see :class:`InProcessEvaluator`). For Luukkonen's law the
+    variables are the 8 PD gains, with ``tune_integral`` also the 4 integral gains, in the paper's box (and
+    KI_LOWER/KI_UPPER); for the px4 family the PX4 parameters ``tuned`` in PX4's ranges
+    (:mod:`dronetune_ros.controllers.px4.tuning`). ``reference_point`` is the objective vector of the
+    conventional gains (px4: the vehicle's PX4 defaults), so hypervolume measures how much of "better than
+    hand-tuned" a front covers; it is computed in process on the plant the run flies (``plant``,
+    ``plant_options``: a remote evaluator over that plant gives the same numbers and need not spend an
+    episode on it).
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None,
                  evaluator=None, lower_bounds=None, upper_bounds=None, *, tune_integral: bool = False, **options):
-        lower, upper = default_bounds(tune_integral)
-        super().__init__(12 if tune_integral else 8, 4, lower if lower_bounds is None else lower_bounds,
-                         upper if upper_bounds is None else upper_bounds, name='drone')
         in_process = InProcessEvaluator(params, scenario, **options)
+        lower, upper = family_bounds(in_process.scenario.controller, tune_integral, options.get('tuned', ()))
+        super().__init__(len(lower), 4, lower if lower_bounds is None else lower_bounds,
+                         upper if upper_bounds is None else upper_bounds, name='drone')
         self.evaluator = evaluator if evaluator is not None else in_process
         self.tune_integral = tune_integral
-        self.conventional_gains = conventional(tune_integral)
+        self.conventional_gains = family_conventional(in_process.scenario.controller, tune_integral,
+                                                      options.get('tuned', ()), in_process.params)
         self.reference_point = in_process(self.conventional_gains[None, :])[0]
 
     def _evaluate(self, X):
         return self.evaluator(X)
+
+
+def family_bounds(controller: str, tune_integral: bool, tuned=()) -> tuple:
+    """(lower, upper) of a tuning's variables: the paper's box for Luukkonen's law, PX4's ranges of ``tuned``."""
+    if controller == 'px4':
+        from ..controllers.px4.tuning import bounds
+        return bounds(tuned)
+    return default_bounds(tune_integral)
+
+
+def family_conventional(controller: str, tune_integral: bool, tuned, params) -> np.ndarray:
+    """The hand-tuned reference of a tuning's variables: the paper's conventional gains, or the vehicle
+    ``params``'s PX4 defaults of ``tuned``."""
+    if controller == 'px4':
+        from ..controllers.px4.tuning import seeds
+        return seeds(tuned, params)
+    return conventional(tune_integral)

@@ -19,13 +19,18 @@ def float32(value: float) -> float:
     return float(np.float32(value))
 
 
-def write(path: Path, values: dict, comments=(), vehicle_id: int = 1, component_id: int = 1) -> Path:
-    """Write ``values`` (name -> number) to ``path``; ``comments`` are lines of the header."""
+def text(values: dict, comments=(), vehicle_id: int = 1, component_id: int = 1) -> str:
+    """The file of ``values`` (name -> number); ``comments`` are lines of the header."""
     lines = [f'# {line}'.rstrip() for line in comments] + ['#', f'# {HEADER}']
     for name, value in values.items():
         lines.append(f'{vehicle_id}\t{component_id}\t{name}\t{float32(value):.18f}\t{REAL32}')
+    return '\n'.join(lines) + '\n'
+
+
+def write(path: Path, values: dict, comments=(), vehicle_id: int = 1, component_id: int = 1) -> Path:
+    """Write the file of ``values`` to ``path`` (see :func:`text`)."""
     path = Path(path)
-    path.write_text('\n'.join(lines) + '\n')
+    path.write_text(text(values, comments, vehicle_id, component_id))
     return path
 
 

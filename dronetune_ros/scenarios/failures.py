@@ -8,7 +8,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from ..model import OBJECTIVE_NAMES, rollout
+from ..model import OBJECTIVE_NAMES
 from ..model.objectives import FINAL_ERROR, MAX_ERROR
 from .evaluate import SetResult
 
@@ -48,9 +48,7 @@ def failures(result: SetResult, c: int, gain_set, retrace: bool = True) -> list:
             entry['why'] = f'diverged at {t:.3g} s'
             if retrace:
                 arrays = scenario_set.arrays(int(j), int(j) + 1)
-                states = rollout(gain_set.gains, ki=gain_set.ki, traces=True, scenarios=arrays,
-                                 integral_limit=gain_set.integral_limit,
-                                 integral_gate=gain_set.integral_gate).traces.states[0]
+                states = gain_set.fly(arrays, traces=True).traces.states[0]
                 k = int(round(t / arrays.scenario.dt))
                 entry['why'] += ': ' + crossed(states[k], arrays.references[0, k], arrays.limits)
         else:

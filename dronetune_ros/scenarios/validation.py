@@ -27,13 +27,16 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
     # the limit a diverged drone crossed is found by flying it again on the model: right only if the
     # episodes flew the model (in process, or a ROS evaluator over a model simulator)
     retrace = evaluation is None or getattr(evaluation, 'plant', None) == 'model'
-    evaluation = SetEvaluation(scenario_set) if evaluation is None else evaluation
+    px4 = scenario_set.base.controller == 'px4'   # px4 gain sets (controllers.px4.tuning.GainSet): no margins yet
+    if evaluation is None:
+        from ..controllers.px4.tuning import evaluation as px4_evaluation
+        evaluation = px4_evaluation(scenario_set) if px4 else SetEvaluation(scenario_set)
     conditions = loop_conditions(scenario_set)
     summaries, results = [], []
     for g in gain_sets:
         result = evaluation.run(g.gains, g.ki, g.integral_limit, g.integral_gate)
         summary = {'gains': g.label, **result.summary(0, objective),
-                   'margins': gain_set_margins(g.gains, g.ki, scenario_set, conditions),
+                   'margins': None if px4 else gain_set_margins(g.gains, g.ki, scenario_set, conditions),
                    'failures': failures(result, 0, g, retrace)}
         summaries.append(plain(summary))
         results.append(result)
@@ -42,15 +45,18 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
 
 def table(summaries: list, scenario_set: ScenarioSet) -> str:
     """A Markdown table of the summaries: success, cost statistics, saturation, phase margins."""
-    kind, delay = summaries[0]['objective'], summaries[0]['margins']['conditions']['delay_steps']
+    kind, margins = summaries[0]['objective'], summaries[0]['margins']
+    delay = margins['conditions']['delay_steps'] if margins else None
     lines = [f'{summaries[0]["episodes"]} episodes of {scenario_set.name} per gain set; cost = weighted '
-             f'{kind} (phi + theta + psi + z); phase margin (deg) per axis at a delay of {delay} '
-             f'step{"" if delay == 1 else "s"}.', '',
+             f'{kind} (phi + theta + psi + z); '
+             + (f'phase margin (deg) per axis at a delay of {delay} step{"" if delay == 1 else "s"}.' if margins else
+                'no margins of the px4 loops yet.'), '',
              '| gains | success | diverged | cost mean | p50 | p95 | worst | saturation | PM phi | theta | psi | z |',
              '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for s in summaries:
         c, m = s['cost'], s['margins']
-        pm = ['-' if m[a]['phase_margin_deg'] is None else f'{m[a]["phase_margin_deg"]:.1f}' for a in OBJECTIVE_NAMES]
+        pm = ['-' if not m or m[a]['phase_margin_deg'] is None else f'{m[a]["phase_margin_deg"]:.1f}'
+              for a in OBJECTIVE_NAMES]
         lines.append(f'| {s["gains"]} | {100 * s["success_rate"]:.1f} % | {s["diverged"]} | {c["mean"]:.4g} | '
                      f'{c["p50"]:.4g} | {c["p95"]:.4g} | {c["worst"]:.4g} | {100 * s["saturation"]["mean"]:.1f} % | '
                      + ' | '.join(pm) + ' |')

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, OBJECTIVE_NAMES, read_param_file
+from ..model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, OBJECTIVE_NAMES, read_param_file, rollout
 from ..model.params import PHYSICAL_KEYS, SCENARIO_KEYS
 
 OBJECTIVE_COLUMNS = tuple(f'F_{name}' for name in OBJECTIVE_NAMES)
@@ -129,11 +129,12 @@ def ros_value(value):
 
 def model_block(params, scenario) -> dict:
     """The shared ``/**`` block (physical and scenario keys) of ``params`` and ``scenario``; the paper's
-    vehicle and its ``+`` layout stay implicit (rcl refuses an empty list, and a paper run's files and
+    vehicle, its ``+`` layout and its controller stay implicit (rcl refuses an empty list, and a paper run's files and
     fingerprint stay what they were)."""
     block = {key: ros_value(getattr(params, key)) for key in PHYSICAL_KEYS
              if not (key == 'vehicle' and params.vehicle == 'paper') and not (key == 'rotors' and not params.rotors)}
-    block.update({key: ros_value(getattr(scenario, key)) for key in SCENARIO_KEYS})
+    block.update({key: ros_value(getattr(scenario, key)) for key in SCENARIO_KEYS
+                  if not (key == 'controller' and scenario.controller == 'luukkonen')})
     return block
 
 
@@ -168,6 +169,11 @@ class GainSet:
         gains give every vehicle the paper drone's closed-loop poles about hover, s^2 + Kd s + Kp per axis
         (z: + A_z / m, its drag), which is the rule (docs/vehicles.md; test/test_vehicles.py)."""
         return cls('default', CONVENTIONAL_GAINS.copy(), np.zeros(4))
+
+    def fly(self, scenarios, traces: bool = False):
+        """Its episodes in ``scenarios`` (ScenarioArrays) on the model, with their trajectories if ``traces``."""
+        return rollout(self.gains, ki=self.ki, traces=traces, scenarios=scenarios, integral_limit=self.integral_limit,
+                       integral_gate=self.integral_gate)
 
 
 def read_gains(path: str | Path) -> GainSet:
@@ -299,6 +305,7 @@ class RunFiles:
         self.evaluations = self.dir / 'evaluations.csv'
         self.front = self.dir / 'front.csv'
         self.best_gains = self.dir / 'best_gains.yaml'
+        self.best_params = self.dir / 'best_gains.params'   # a px4 run's, for QGroundControl
         self.checkpoint = self.dir / 'checkpoint.npz'
         self.summary = self.dir / 'summary.json'
         self.report = self.dir / 'report.md'
@@ -308,7 +315,7 @@ class RunFiles:
     @property
     def results(self) -> tuple:
         """Every file a run writes (parameters.yaml aside)."""
-        return (self.checkpoint, self.history, self.evaluations, self.front, self.best_gains, self.summary,
+        return (self.checkpoint, self.history, self.evaluations, self.front, self.best_gains, self.best_params, self.summary,
                 self.report, self.history_plot, self.front_plot, self.dir / 'checkpoint.pkl')
 
     def holds_run(self) -> bool:

@@ -11,7 +11,7 @@ import numpy as np
 from ..model import QuadrotorParams, Scenario, read_param_file, split_config
 from ..model.params import default_params_file
 from ..optim import algorithm_parameters, make_algorithm
-from ..optim.drone import conventional, default_bounds, variable_names
+from ..optim.drone import family_bounds, family_conventional, variable_names
 from ..optim.selection import METHODS
 from ..scenarios import ScenarioSet
 from ..scenarios.evaluate import Evaluation
@@ -19,7 +19,7 @@ from .files import model_block, ros_value
 
 #: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
 RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id',
-            'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate')
+            'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned')
 #: Anti-windup of a PID tuning. The limit of each integral term (phi, theta, psi in rad/s^2, z in
 #: m/s^2): 4 m/s^2 covers the hover thrust of a drone 40 % heavier than the controller believes.
 DEFAULT_INTEGRAL_LIMIT = (1.0, 1.0, 1.0, 4.0)
@@ -43,9 +43,11 @@ class TuningSettings:
     ``options`` are the algorithm's parameters (``population_size`` and ``iterations`` among them);
     aggregation algorithms take their ``weights`` from the scenario. The variables are the 8 PD
     gains, or with ``tune_integral`` also the 4 integral gains (clamped by ``integral_limit``, the
-    anti-windup). ``initial_gains`` holds one or more gain sets (one value per variable each)
-    seeding the first population; bounds and seeds default to the paper's box and the conventional
-    gains (and KI bounds, zero integral gains). ``scenarios`` is the ``scenarios`` block of the
+    anti-windup); with the scenario's ``controller`` px4, the PX4 parameters ``tuned`` (default
+    ``controllers.px4.tuning.TUNED``). ``initial_gains`` holds one or more gain sets (one value per
+    variable each) seeding the first population; bounds and seeds default to the paper's box and the
+    conventional gains (and KI bounds, zero integral gains), for px4 to PX4's ranges and the vehicle's
+    PX4 defaults. ``scenarios`` is the ``scenarios`` block of the
     model (empty: the one scenario of ``scenario``); each axis's ``objective`` is aggregated over
     it by ``aggregate`` (``cvar`` with ``cvar_alpha``). ``run_id`` defaults to
     ``<algorithm>_seed<seed>``, so that a stopped run resumes under the same name, behind the ROS
@@ -75,6 +77,7 @@ class TuningSettings:
     namespace: str = '/'
     plant: str = 'model'
     plant_options: dict = field(default_factory=dict)
+    tuned: tuple = ()
     scenario_set: ScenarioSet = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -86,8 +89,9 @@ class TuningSettings:
             raise ValueError(f'seed must be an integer >= 0, got {self.seed!r}')
         if not isinstance(self.tune_integral, (bool, np.bool_)):
             raise ValueError(f'tune_integral must be true or false, got {self.tune_integral!r}')
+        self._check_tuned()
         names = self.variables
-        lower, upper = default_bounds(self.tune_integral)
+        lower, upper = family_bounds(self.controller, self.tune_integral, self.tuned)
         lower = _gain_vector('lower_bounds', self.lower_bounds if len(self.lower_bounds) else lower, names)
         upper = _gain_vector('upper_bounds', self.upper_bounds if len(self.upper_bounds) else upper, names)
         for name, lo, hi in zip(names, lower, upper):
@@ -95,7 +99,8 @@ class TuningSettings:
                 raise ValueError(f'bounds of {name} must satisfy 0 <= lower <= upper, got [{lo}, {hi}]')
         set_(self, 'lower_bounds', lower)
         set_(self, 'upper_bounds', upper)
-        seeds = conventional(self.tune_integral) if self.initial_gains is None else self.initial_gains
+        seeds = (family_conventional(self.controller, self.tune_integral, self.tuned, self.params)
+                 if self.initial_gains is None else self.initial_gains)
         initial = np.asarray(seeds, dtype=float).ravel()
         if initial.size % len(names) or not np.all(np.isfinite(initial)):
             raise ValueError(f'initial_gains must be finite gain sets of {len(names)} values each, '
@@ -115,6 +120,31 @@ class TuningSettings:
         if Path(run_id).name != run_id or run_id in ('.', '..'):
             raise ValueError(f'run_id must be a plain directory name, got {run_id!r}')
         set_(self, 'run_id', run_id)
+
+    def _check_tuned(self) -> None:
+        """``tuned`` names PX4 parameters of a px4 tuning (default: TUNED); Luukkonen's variables are fixed."""
+        if self.controller != 'px4':
+            if self.tuned:
+                raise ValueError(f'tuned names px4 parameters; controller {self.controller} tunes '
+                                 f'{", ".join(self.variables)} (tune_integral adds the integral gains)')
+            return
+        from ..controllers.px4.tuning import TUNED, check_tuned
+        object.__setattr__(self, 'tuned', check_tuned(self.tuned or TUNED))
+        if self.plant != 'model':
+            raise ValueError(f'controller px4 flies on the model only so far, not on plant {self.plant!r}')
+        if self.tune_integral:
+            raise ValueError('tune_integral is the luukkonen law\'s; a px4 tuning names its integral gains in tuned '
+                             '(MC_ROLLRATE_I, ...)')
+
+    @property
+    def controller(self) -> str:
+        """The control law tuned (the scenario's ``controller``)."""
+        return self.scenario.controller
+
+    @property
+    def reference_name(self) -> str:
+        """What the hand-tuned reference of the run is called: the paper's conventional gains, or PX4's defaults."""
+        return 'PX4 defaults' if self.controller == 'px4' else 'conventional'
 
     @classmethod
     def from_parameters(cls, values: dict, params: QuadrotorParams, scenario: Scenario,
@@ -165,8 +195,8 @@ class TuningSettings:
 
     @property
     def variables(self) -> tuple:
-        """Names of the tuned gains: GAIN_NAMES, then KI_NAMES with ``tune_integral``."""
-        return variable_names(self.tune_integral)
+        """Names of the tuned gains: GAIN_NAMES, then KI_NAMES with ``tune_integral``; px4: ``tuned``."""
+        return self.tuned if self.controller == 'px4' else variable_names(self.tune_integral)
 
     def algorithm_options(self) -> dict:
         options = dict(self.options)
@@ -189,13 +219,14 @@ class TuningSettings:
         options = make_algorithm(self.algorithm, **self.algorithm_options()).params
         out = {'algorithm': self.algorithm, **{k: ros_value(v) for k, v in options.items() if k != 'weights'}}
         for key in RUN_KEYS[1:]:
-            out[key] = ros_value(getattr(self, key))
+            if key != 'tuned' or self.controller == 'px4':
+                out[key] = ros_value(getattr(self, key))
         return out
 
     def fingerprint(self) -> dict:
         """Everything the numbers of a run depend on (what a checkpoint must agree with)."""
         keep = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'objective', 'aggregate',
-                'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate')
+                'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned')
         out = {k: v for k, v in self.parameters().items() if k not in RUN_KEYS or k in keep}
         out.update(model_block(self.params, self.scenario))
         out.update(self.scenario_set.describe())

@@ -19,7 +19,8 @@ import numpy as np
 from ..metrics import hypervolume, nondominated
 from ..model import OBJECTIVE_NAMES
 from ..optim import make_algorithm
-from ..optim.drone import DroneTuningProblem, conventional
+from ..optim.drone import DroneTuningProblem
+from ..paramfiles import qgc
 from ..optim.selection import select
 from ..stability import describe as describe_margins
 from ..stability import gain_set_margins
@@ -64,7 +65,8 @@ class Tuning:
         self.lock = RunLock(self.files.dir)   # two runs never write one directory (issue 27)
         self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds,
                                           tune_integral=s.tune_integral, scenarios=s.scenario_set,
-                                          evaluation=s.evaluation, plant=s.plant, plant_options=s.plant_options)
+                                          evaluation=s.evaluation, plant=s.plant, plant_options=s.plant_options,
+                                          tuned=s.tuned)
         self.evaluator = self.problem.evaluator
         self.weights = np.array(s.scenario.weights)
         self.seconds = {'run': 0.0, 'evaluation': 0.0}
@@ -216,18 +218,25 @@ class Tuning:
         atomic_write(files.evaluations, points_csv(result.X_evaluated, result.F_evaluated, self.weights, generations,
                                                    names))
         atomic_write(files.front, points_csv(X, F, self.weights, names=names))
-        margins = gain_set_margins(gains[:8], gains[8:] if s.tune_integral else None, s.scenario_set)
         over = '' if s.scenario_set.is_nominal else f' over {len(s.scenario_set)} scenarios ({s.aggregate})'
-        atomic_write(files.best_gains, parameter_file(
-            {'/**/controller': gains_block(gains, (s.integral_limit, s.integral_gate) if s.tune_integral else None)},
-            f'Gains of run {s.run_id} ({s.algorithm}, seed {s.seed}), chosen by {chosen.describe()}.\n'
-            + f'{s.objective.upper() if s.objective in ("iae", "itae", "ise") else s.objective}{over}: '
-            + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n'
-            + '\n'.join(describe_margins(margins)) + '\n'
-            'Load with: controller --ros-args --params-file best_gains.yaml'))
+        head = (f'Gains of run {s.run_id} ({s.algorithm}, seed {s.seed}), chosen by {chosen.describe()}.\n'
+                + f'{s.objective.upper() if s.objective in ("iae", "itae", "ise") else s.objective}{over}: '
+                + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n')
+        if s.controller == 'px4':
+            margins = None   # the margins are of Luukkonen's loops so far (issue 23)
+            atomic_write(files.best_params, qgc.text(dict(zip(names, gains)), (
+                head + f'Vehicle {s.params.vehicle}; the other parameters at its PX4 v1.15.4 defaults.\n'
+                'Load in QGroundControl: Vehicle Setup > Parameters > Tools > Load from file.').splitlines()))
+        else:
+            margins = gain_set_margins(gains[:8], gains[8:] if s.tune_integral else None, s.scenario_set)
+            atomic_write(files.best_gains, parameter_file(
+                {'/**/controller': gains_block(gains, (s.integral_limit, s.integral_gate) if s.tune_integral else None)},
+                head + '\n'.join(describe_margins(margins)) + '\n'
+                'Load with: controller --ros-args --params-file best_gains.yaml'))
         stats = getattr(self.evaluator, 'stats', None)
         summary = {
-            'complete': True, 'run_id': s.run_id, 'algorithm': s.algorithm, 'seed': s.seed,
+            'complete': True, 'run_id': s.run_id, 'algorithm': s.algorithm, 'seed': s.seed, 'controller': s.controller,
+            'gains_file': (files.best_params if s.controller == 'px4' else files.best_gains).name,
             'generations': result.n_gen, 'evaluations': result.n_evals,
             'seconds': dict(self.seconds),
             'evaluator': stats() if callable(stats) else {'backend': 'inprocess'},
@@ -241,7 +250,7 @@ class Tuning:
             'objective': s.objective, 'aggregate': s.aggregate, 'scenarios': len(s.scenario_set),
             'margins': margins,
         }
-        atomic_write(files.report, _report(s, summary))
+        atomic_write(files.report, _report(s, summary, self.problem.conventional_gains))
         self._plots(X, F, chosen.index, ref)
         files.write_json(files.summary, summary)  # last: "complete" only once every other file is there
         self.lock.release()
@@ -263,7 +272,7 @@ class Tuning:
         for ax, (i, j) in zip(fig.subplots(2, 3).ravel(), pairs):
             ax.scatter(F[:, i], F[:, j], s=12, label='front')
             ax.scatter(F[index, i], F[index, j], s=60, marker='*', color='C3', label='chosen')
-            ax.scatter(ref[i], ref[j], s=40, marker='x', color='k', label='conventional')
+            ax.scatter(ref[i], ref[j], s=40, marker='x', color='k', label=self.settings.reference_name)
             ax.set(xlabel=_objective_label(i), ylabel=_objective_label(j))
         fig.axes[0].legend(fontsize=7)
         fig.tight_layout()
@@ -283,9 +292,9 @@ def _same_settings(saved: dict, current: dict, path) -> None:
                              f'these settings have {current.get(key)!r} (use the same settings or another run_id)')
 
 
-def _report(s: TuningSettings, summary: dict) -> str:
+def _report(s: TuningSettings, summary: dict, conventional_gains) -> str:
     sel = summary['selection']
-    rows = [f'| {n} | {sel["gains"][n]:.6g} | {c:.6g} |' for n, c in zip(s.variables, conventional(s.tune_integral))]
+    rows = [f'| {n} | {sel["gains"][n]:.6g} | {c:.6g} |' for n, c in zip(s.variables, conventional_gains)]
     rows += [f'| F_{n} | {sel["objectives"][n]:.6g} | {summary["reference_point"][n]:.6g} |' for n in OBJECTIVE_NAMES]
     rows.append(f'| cost | {sel["cost"]:.6g} | {summary["reference_cost"]:.6g} |')
     seconds = summary['seconds']
@@ -294,10 +303,11 @@ def _report(s: TuningSettings, summary: dict) -> str:
         f'{s.algorithm}, seed {s.seed}: {summary["generations"]} generations, {summary["evaluations"]} evaluations '
         f'in {seconds["run"]:.1f} s ({seconds["evaluation"]:.1f} s evaluating, backend '
         f'{summary["evaluator"].get("backend", "inprocess")}).', '',
-        f'Front: {summary["front_size"]} points, hypervolume {summary["hypervolume"]:.6g} below the conventional '
-        f'gains\' objectives. Chosen by {sel["rule"]}:', '',
-        '| | chosen | conventional |', '|---|---|---|', *rows, '',
-        'Files: `best_gains.yaml` (controller parameter file), `front.csv`, `evaluations.csv`, `history.csv`, '
+        f'Front: {summary["front_size"]} points, hypervolume {summary["hypervolume"]:.6g} below the objectives of '
+        f'the {s.reference_name}{" gains" if s.controller != "px4" else ""}. Chosen by {sel["rule"]}:', '',
+        f'| | chosen | {s.reference_name} |', '|---|---|---|', *rows, '',
+        ('Files: `best_gains.params` (QGroundControl parameter file)' if s.controller == 'px4' else
+         'Files: `best_gains.yaml` (controller parameter file)') + ', `front.csv`, `evaluations.csv`, `history.csv`, '
         '`parameters.yaml`, `summary.json`, `checkpoint.npz`, `history.png`, `front.png`.', '']
     return '\n'.join(lines)
 

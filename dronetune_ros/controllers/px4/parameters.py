@@ -68,7 +68,8 @@ PARAMETERS = {
     'MPC_VELD_LP': _p(5.0, 'vertical acceleration (velocity derivative) low-pass cutoff', 0.0, 10.0, 'Hz'),
 }
 NAMES = tuple(PARAMETERS)
-DEFAULTS = np.array([PARAMETERS[n].default for n in NAMES])
+#: PX4 holds every parameter as a float32: a gain vector holds those values.
+DEFAULTS = np.array([qgc.float32(PARAMETERS[n].default) for n in NAMES])
 
 
 def check(values: dict, where: str = 'px4') -> dict:
@@ -83,10 +84,11 @@ def check(values: dict, where: str = 'px4') -> dict:
 
 
 def vector(values: dict | None = None, base: np.ndarray = DEFAULTS, where: str = 'px4') -> np.ndarray:
-    """The gain vector (NAMES order) ``base`` (PX4's defaults) with ``values`` (checked) in their places."""
+    """The gain vector (NAMES order) ``base`` (PX4's defaults) with ``values`` (checked, as the float32 PX4
+    holds) in their places."""
     out = base.copy()
     for name, value in check(values or {}, where).items():
-        out[NAMES.index(name)] = value
+        out[NAMES.index(name)] = qgc.float32(value)
     return out
 
 

@@ -1,0 +1,146 @@
+"""A tuning of the px4 family as a user runs it: ``dronetune tune`` writes the QGroundControl file of the
+chosen gains, which ``simulate`` and ``validate`` fly as the tuning did; a stopped run resumes to the
+uninterrupted result; what the family cannot do yet is refused in one line before anything runs."""
+import json
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from dronetune_ros.controllers.px4 import parameters as px4p
+from dronetune_ros.controllers.px4.tuning import TUNED, bounds
+from dronetune_ros.paramfiles import qgc
+from dronetune_ros.tuning.settings import TuningSettings
+from dronetune_ros.tuning.tuning import Tuning
+from support import patience
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+QUADROTOR = CONFIG / 'quadrotor.yaml'
+#: The x500 with PX4's cascade in the paper's upset, 2 s, a small budget.
+MODEL = {'vehicle': 'x500', 'controller': 'px4', 'rotor_model': True, 'torque_input': 'body', 'dt': 0.004,
+         'duration': 2.0}
+OPTIMISER = {'algorithm': 'aggregate_bbo', 'population_size': 8, 'iterations': 3, 'seed': 3, 'selection': 'weighted'}
+
+
+def _experiment(tmp_path, model=None, optimiser=None, name='px4.yaml') -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {**MODEL, **(model or {})}},
+                                    '/**/optimiser': {'ros__parameters': {**OPTIMISER, **(optimiser or {})}}}))
+    return path
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run([sys.executable, '-m', 'dronetune_ros.cli', *map(str, args)], capture_output=True, text=True,
+                          timeout=patience(timeout))
+
+
+def test_a_tuning_writes_the_params_file_that_flies_its_chosen_numbers(tmp_path):
+    exp, out = _experiment(tmp_path), tmp_path / 'out'
+    run = _cli('tune', '--params-file', exp, '--out', out, '--backend', 'inprocess')
+    assert run.returncode == 0, run.stderr
+    run_dir = out / 'aggregate_bbo_seed3'
+    summary = json.loads((run_dir / 'summary.json').read_text())
+    assert summary['controller'] == 'px4' and summary['gains_file'] == 'best_gains.params'
+    assert f'(PX4 defaults {summary["reference_cost"]:.6g}); gains in {run_dir}/best_gains.params' in run.stdout
+    assert not (run_dir / 'best_gains.yaml').exists()   # the controller node does not fly px4 yet
+    chosen = summary['selection']
+    assert list(chosen['gains']) == list(TUNED)
+    params = qgc.read(run_dir / 'best_gains.params')
+    assert params == {name: qgc.float32(v) for name, v in chosen['gains'].items()}   # only the tuned ones
+    lower, upper = bounds(TUNED)
+    assert all(lo <= params[n] <= hi for n, lo, hi in zip(TUNED, lower, upper))
+    # the file is what the tuning flew: simulate gives its objectives bit for bit, and PX4's defaults the reference
+    flown = _cli('simulate', '--params-file', exp, '--gains', run_dir / 'best_gains.params', '--json')
+    assert json.loads(flown.stdout)['objectives'] == chosen['objectives'], flown.stderr
+    default = json.loads(_cli('simulate', '--params-file', exp, '--gains', 'default', '--json').stdout)
+    assert default['objectives'] == summary['reference_point']
+    assert chosen['cost'] <= summary['reference_cost']   # PX4's defaults seed the run, the lowest cost is chosen
+    report = (run_dir / 'report.md').read_text()
+    assert '| | chosen | PX4 defaults |' in report and '| MC_ROLLRATE_P |' in report
+    recorded = yaml.safe_load((run_dir / 'parameters.yaml').read_text())
+    assert recorded['/**']['ros__parameters']['controller'] == 'px4'
+    assert recorded['/**/optimiser']['ros__parameters']['tuned'] == list(TUNED)
+    # validate compares "the gains on my vehicle now" with the tuned file on one set
+    checked = _cli('validate', '--params-file', exp, '--gains', 'default', '--gains', run_dir / 'best_gains.params',
+                   '--json')
+    assert checked.returncode == 0, checked.stderr
+    default_row, tuned_row = json.loads(checked.stdout)['results']
+    assert tuned_row['cost']['mean'] == pytest.approx(chosen['cost'], rel=1e-12)
+    assert default_row['cost']['mean'] == pytest.approx(summary['reference_cost'], rel=1e-12)
+
+
+def test_a_stopped_px4_tuning_resumes_to_the_uninterrupted_result(tmp_path):
+    def settings(out):
+        s = TuningSettings.from_files([_experiment(tmp_path, optimiser={'iterations': 4,
+                                                                        'tuned': ['MC_ROLLRATE_P', 'MC_ROLL_P']})],
+                                      output_dir=str(out))
+        return s
+    whole = Tuning(settings(tmp_path / 'whole')).run()
+    stopped = Tuning(settings(tmp_path / 'stopped'))
+    assert stopped.run(should_stop=lambda: stopped.generation >= 2) is None
+    resumed = Tuning(settings(tmp_path / 'stopped'), resume=True)
+    assert resumed.generation == 2
+    outcome = resumed.run()
+    assert np.array_equal(outcome.X, whole.X) and np.array_equal(outcome.F, whole.F)
+    assert (tmp_path / 'stopped' / resumed.settings.run_id / 'evaluations.csv').read_bytes() == \
+        (tmp_path / 'whole' / whole.run_dir.name / 'evaluations.csv').read_bytes()
+    # another choice of tuned parameters is another run: the checkpoint refuses it by name
+    other = replace(settings(tmp_path / 'stopped'), tuned=('MC_ROLLRATE_P', 'MC_PITCH_P'))
+    with pytest.raises(ValueError, match="written with tuned = \\['MC_ROLLRATE_P', 'MC_ROLL_P'\\]"):
+        Tuning(other, resume=True)
+
+
+def test_the_search_box_and_seed_come_from_pxs_ranges_and_the_vehicles_defaults(tmp_path):
+    s = TuningSettings.from_files([_experiment(tmp_path, optimiser={'tuned': ['MPC_THR_HOVER', 'MC_YAWRATE_I']})])
+    assert s.variables == ('MPC_THR_HOVER', 'MC_YAWRATE_I')
+    assert s.lower_bounds == (0.1, 0.0) and s.upper_bounds == (0.8, 0.5)   # PX4's range; ours where PX4 has no max
+    hover = px4p.defaults(s.params)[px4p.NAMES.index('MPC_THR_HOVER')]
+    assert s.initial_gains == (hover, qgc.float32(0.1)) and 0.7 < hover < 0.8   # the x500 hovers at 0.76
+
+
+@pytest.mark.parametrize('model, optimiser, backend, named', [
+    ({}, {}, 'ros', 'controller px4 is tuned in process only so far (backend inprocess; dronetune tune --backend '
+                    'inprocess)'),
+    ({}, {'tuned': ['MC_ROLLRATE_P', 'MC_ROLLRATE_Q']}, 'inprocess', "tuned: 'MC_ROLLRATE_Q' is not a parameter of "
+                                                                   'the px4 family'),
+    ({}, {'tuned': ['MC_ROLLRATE_P', 'MC_ROLLRATE_P']}, 'inprocess', "tuned: 'MC_ROLLRATE_P' is given twice"),
+    ({}, {'tuned': 'MC_ROLLRATE_P'}, 'inprocess', "parameter 'tuned' must be a list of strings, got 'MC_ROLLRATE_P'"),
+    ({}, {'tune_integral': True}, 'inprocess', "tune_integral is the luukkonen law's"),
+    ({}, {'lower_bounds': [0.0] * 3}, 'inprocess', 'lower_bounds must be 14 finite numbers (MC_ROLLRATE_P, '),
+    ({'controller': 'luukkonen'}, {'tuned': ['MC_ROLLRATE_P']}, 'inprocess', "unknown parameter 'tuned' for node "
+                                                                           'optimiser'),
+    ({'controller': 'px5'}, {}, 'inprocess', "controller must be one of luukkonen, px4, got 'px5'"),
+    ({}, {'record': True}, 'inprocess', 'record: a px4 run has no recording yet'),
+])
+def test_what_a_px4_tuning_cannot_be_is_refused_in_one_line_before_it_starts(tmp_path, model, optimiser, backend,
+                                                                            named):
+    exp, out = _experiment(tmp_path, model, optimiser), tmp_path / 'out'
+    run = _cli('tune', '--params-file', exp, '--out', out, '--backend', backend)
+    assert run.returncode == 2 and named in run.stderr, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1 and not out.exists() or not any(out.iterdir())
+
+
+def test_the_nodes_that_cannot_fly_px4_refuse_it_at_start(tmp_path):
+    exp = _experiment(tmp_path)
+    for node, extra in (('controller', []), ('optimiser', ['-p', f'output_dir:={tmp_path / "out"}'])):
+        run = subprocess.run([sys.executable, '-m', f'dronetune_ros.nodes.{node}', '--ros-args', '--params-file',
+                              str(QUADROTOR), '--params-file', str(exp), *extra, '-r', '__ns:=/px4_refused'],
+                             capture_output=True, text=True, timeout=patience(60))
+        assert run.returncode == 2 and 'controller px4 is tuned in process only so far' in run.stderr, (node, run.stderr)
+    assert not (tmp_path / 'out').exists()
+
+
+def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
+    exp = _experiment(tmp_path)
+    run = _cli('validate', '--params-file', exp, '--gains', 'conventional')
+    assert run.returncode == 2 and 'a px4 gain set is "default" or a QGroundControl .params file' in run.stderr
+    bad = qgc.write(tmp_path / 'bad.params', {'MC_ROLLRATE_P': 0.9})
+    run = _cli('validate', '--params-file', exp, '--gains', bad)
+    assert run.returncode == 2 and 'MC_ROLLRATE_P must be >= 0.01 and <= 0.5, got 0.899999976158142' in run.stderr, \
+        run.stderr
+    run = _cli('validate', '--params-file', exp, '--gains', 'default', '--backend', 'ros')
+    assert run.returncode == 2 and 'controller px4 is tuned in process only so far' in run.stderr, run.stderr
