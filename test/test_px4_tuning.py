@@ -71,6 +71,13 @@ def test_a_tuning_writes_the_params_file_that_flies_its_chosen_numbers(tmp_path)
     default_row, tuned_row = json.loads(checked.stdout)['results']
     assert tuned_row['cost']['mean'] == pytest.approx(chosen['cost'], rel=1e-12)
     assert default_row['cost']['mean'] == pytest.approx(summary['reference_cost'], rel=1e-12)
+    # the margins of each loop, in the file's header, the run's summary and validate's figures alike
+    assert tuned_row['margins'] == summary['margins'] and tuned_row['margins']['roll']['rate']['phase_margin_deg'] > 0
+    rate = summary['margins']['roll']['rate']
+    assert (f'#   roll rate: gain margin {rate["gain_margin_db"]:.3g} dB at {rate["phase_crossover_rad_s"]:.3g} rad/s'
+            in (run_dir / 'best_gains.params').read_text())
+    table = _cli('validate', '--params-file', exp, '--gains', 'default').stdout
+    assert '| saturation | PM rate roll | pitch | yaw | PM attitude roll | pitch | yaw |' in table, table
 
 
 def test_a_stopped_px4_tuning_resumes_to_the_uninterrupted_result(tmp_path):

@@ -27,16 +27,20 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
     # the limit a diverged drone crossed is found by flying it again on the model: right only if the
     # episodes flew the model (in process, or a ROS evaluator over a model simulator)
     retrace = evaluation is None or getattr(evaluation, 'plant', None) == 'model'
-    px4 = scenario_set.base.controller == 'px4'   # px4 gain sets (controllers.px4.tuning.GainSet): no margins yet
-    if evaluation is None:
+    px4 = scenario_set.base.controller == 'px4'   # px4 gain sets (controllers.px4.tuning.GainSet)
+    if px4:
+        from ..controllers.px4.margins import loop_margins
         from ..controllers.px4.tuning import evaluation as px4_evaluation
-        evaluation = px4_evaluation(scenario_set) if px4 else SetEvaluation(scenario_set)
+        evaluation = px4_evaluation(scenario_set) if evaluation is None else evaluation
+    else:
+        evaluation = SetEvaluation(scenario_set) if evaluation is None else evaluation
     conditions = loop_conditions(scenario_set)
     summaries, results = [], []
     for g in gain_sets:
         result = evaluation.run(g.gains, g.ki, g.integral_limit, g.integral_gate)
         summary = {'gains': g.label, **result.summary(0, objective),
-                   'margins': None if px4 else gain_set_margins(g.gains, g.ki, scenario_set, conditions),
+                   'margins': (loop_margins(g.gains, scenario_set, conditions) if px4 else
+                               gain_set_margins(g.gains, g.ki, scenario_set, conditions)),
                    'failures': failures(result, 0, g, retrace)}
         summaries.append(plain(summary))
         results.append(result)
@@ -45,18 +49,16 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
 
 def table(summaries: list, scenario_set: ScenarioSet) -> str:
     """A Markdown table of the summaries: success, cost statistics, saturation, phase margins."""
-    kind, margins = summaries[0]['objective'], summaries[0]['margins']
-    delay = margins['conditions']['delay_steps'] if margins else None
+    kind, delay = summaries[0]['objective'], summaries[0]['margins']['conditions']['delay_steps']
+    columns = _margin_columns(scenario_set)
     lines = [f'{summaries[0]["episodes"]} episodes of {scenario_set.name} per gain set; cost = weighted '
-             f'{kind} (phi + theta + psi + z); '
-             + (f'phase margin (deg) per axis at a delay of {delay} step{"" if delay == 1 else "s"}.' if margins else
-                'no margins of the px4 loops yet.'), '',
-             '| gains | success | diverged | cost mean | p50 | p95 | worst | saturation | PM phi | theta | psi | z |',
-             '|---|---|---|---|---|---|---|---|---|---|---|---|']
+             f'{kind} (phi + theta + psi + z); phase margin (deg) per {"loop" if len(columns) > 4 else "axis"} at a '
+             f'delay of {delay} step{"" if delay == 1 else "s"}.', '',
+             '| gains | success | diverged | cost mean | p50 | p95 | worst | saturation | '
+             + ' | '.join(label for label, _ in columns) + ' |', '|---' * (8 + len(columns)) + '|']
     for s in summaries:
-        c, m = s['cost'], s['margins']
-        pm = ['-' if not m or m[a]['phase_margin_deg'] is None else f'{m[a]["phase_margin_deg"]:.1f}'
-              for a in OBJECTIVE_NAMES]
+        c = s['cost']
+        pm = ['-' if m is None else f'{m:.1f}' for m in (where(s['margins'])['phase_margin_deg'] for _, where in columns)]
         lines.append(f'| {s["gains"]} | {100 * s["success_rate"]:.1f} % | {s["diverged"]} | {c["mean"]:.4g} | '
                      f'{c["p50"]:.4g} | {c["p95"]:.4g} | {c["worst"]:.4g} | {100 * s["saturation"]["mean"]:.1f} % | '
                      + ' | '.join(pm) + ' |')
@@ -68,6 +70,16 @@ def table(summaries: list, scenario_set: ScenarioSet) -> str:
                       'with its drawn values, in the JSON):']
             lines += [f'- {f["scenario"]}: {f["why"]}' for f in shown]
     return '\n'.join(lines) + '\n'
+
+
+def _margin_columns(scenario_set: ScenarioSet) -> list:
+    """(label, where in a summary's margins) of the table's phase margins: each axis of Luukkonen's law, or each
+    rate and attitude loop of the px4 family."""
+    if scenario_set.base.controller == 'px4':
+        from ..controllers.px4.margins import AXES, LOOPS
+        return [(f'{"PM " + loop + " " if axis == AXES[0] else ""}{axis}', lambda m, a=axis, lp=loop: m[a][lp])
+                for loop in LOOPS for axis in AXES]
+    return [(f'{"PM " if a == 0 else ""}{axis}', lambda m, axis=axis: m[axis]) for a, axis in enumerate(OBJECTIVE_NAMES)]
 
 
 def boxplots(summaries: list, results: list, kind: str = 'iae'):

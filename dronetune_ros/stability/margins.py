@@ -65,20 +65,28 @@ class AxisLoop:
         the gain and phase crossover frequencies (rad/s)."""
         import control as ct
         omega = np.logspace(-3.0, math.log10(0.999 * math.pi / self.dt), GRID)
-        with warnings.catch_warnings():
-            warnings.simplefilter('ignore')
-            gm, pm, _, wpc, wgc, _ = ct.stability_margins(ct.FRD(self.system(), omega, smooth=False), returnall=True)
-        gm, pm, wpc, wgc = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (gm, pm, wpc, wgc))
-        out = {'gain_margin_db': None, 'phase_margin_deg': None, 'crossover_rad_s': None,
-               'phase_crossover_rad_s': None}
-        if wgc.size:
-            k = int(np.argmin(pm))
-            out['phase_margin_deg'], out['crossover_rad_s'] = float(pm[k]), float(wgc[k])
-        above = wpc > (wgc.max() if wgc.size else 0.0)
-        if above.any():
-            k = int(np.flatnonzero(above)[np.argmin(gm[above])])
-            out['gain_margin_db'], out['phase_crossover_rad_s'] = float(20.0 * np.log10(gm[k])), float(wpc[k])
-        return out
+        return response_margins(omega, ct.FRD(self.system(), omega, smooth=False))
+
+
+def response_margins(omega, response) -> dict:
+    """The margins of an open loop given by its frequency ``response`` (an FRD, or complex values at
+    ``omega`` rad/s), as :meth:`AxisLoop.margins` says them."""
+    import control as ct
+    frd = response if isinstance(response, ct.FRD) else ct.FRD(np.asarray(response, dtype=complex), omega, smooth=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        gm, pm, _, wpc, wgc, _ = ct.stability_margins(frd, returnall=True)
+    gm, pm, wpc, wgc = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (gm, pm, wpc, wgc))
+    out = {'gain_margin_db': None, 'phase_margin_deg': None, 'crossover_rad_s': None,
+           'phase_crossover_rad_s': None}
+    if wgc.size:
+        k = int(np.argmin(pm))
+        out['phase_margin_deg'], out['crossover_rad_s'] = float(pm[k]), float(wgc[k])
+    above = wpc > (wgc.max() if wgc.size else 0.0)
+    if above.any():
+        k = int(np.flatnonzero(above)[np.argmin(gm[above])])
+        out['gain_margin_db'], out['phase_crossover_rad_s'] = float(20.0 * np.log10(gm[k])), float(wpc[k])
+    return out
 
 
 def axis_loops(gains, ki, params: QuadrotorParams, dt: float, delay_steps: int = 0,
@@ -107,16 +115,17 @@ def gain_set_margins(gains, ki, scenario_set, conditions: dict | None = None) ->
     return {'conditions': dict(conditions), **{axis: loop.margins() for axis, loop in loops.items()}}
 
 
-def describe(margins: dict) -> list:
-    """One line per axis, e.g. ``phi: gain margin 14.7 dB at 48.2 rad/s, phase margin 43.8 deg at 5.58 rad/s``."""
+def describe(margins: dict, loops=None, what: str = 'Stability margins') -> list:
+    """One line per loop, e.g. ``phi: gain margin 14.7 dB at 48.2 rad/s, phase margin 43.8 deg at 5.58 rad/s``;
+    ``loops`` are (label, the loop's margins) (default: Luukkonen's axes), under a line of ``what`` and the
+    conditions."""
     def figure(value, unit, at):
         return 'infinite' if value is None else f'{value:.3g} {unit} at {at:.3g} rad/s'
     c = margins['conditions']
     steps = c['delay_steps']
-    lines = [f'Stability margins, linearised about hover (delay {steps} step{"" if steps == 1 else "s"}, '
+    lines = [f'{what}, linearised about hover (delay {steps} step{"" if steps == 1 else "s"}, '
              f'motor time constant {c["motor_time_constant"]:g} s):']
-    for axis in OBJECTIVE_NAMES:
-        m = margins[axis]
-        lines.append(f'  {axis}: gain margin {figure(m["gain_margin_db"], "dB", m["phase_crossover_rad_s"] or 0.0)}, '
+    for label, m in (loops if loops is not None else [(axis, margins[axis]) for axis in OBJECTIVE_NAMES]):
+        lines.append(f'  {label}: gain margin {figure(m["gain_margin_db"], "dB", m["phase_crossover_rad_s"] or 0.0)}, '
                      f'phase margin {figure(m["phase_margin_deg"], "deg", m["crossover_rad_s"] or 0.0)}')
     return lines

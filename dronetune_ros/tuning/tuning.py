@@ -223,9 +223,11 @@ class Tuning:
                 + f'{s.objective.upper() if s.objective in ("iae", "itae", "ise") else s.objective}{over}: '
                 + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n')
         if s.controller == 'px4':
-            margins = None   # the margins are of Luukkonen's loops so far (issue 23)
+            from ..controllers.px4 import margins as px4_margins, parameters as px4
+            margins = px4_margins.loop_margins(px4.vector(dict(zip(names, gains)), px4.defaults(s.params)), s.scenario_set)
             atomic_write(files.best_params, qgc.text(dict(zip(names, gains)), (
                 head + f'Vehicle {s.params.vehicle}; the other parameters at its PX4 v1.15.4 defaults.\n'
+                + '\n'.join(px4_margins.describe(margins)) + '\n'
                 'Load in QGroundControl: Vehicle Setup > Parameters > Tools > Load from file.').splitlines()))
         else:
             margins = gain_set_margins(gains[:8], gains[8:] if s.tune_integral else None, s.scenario_set)

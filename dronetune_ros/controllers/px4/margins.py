@@ -1,0 +1,94 @@
+"""Gain and phase margins of PX4's rate loop and attitude loop on each axis, linearised about hover.
+
+About hover each body axis is ``omega_dot = g u`` for the normalised torque ``u``: ``g`` is the rotors'
+torque per unit of the axis's normalised command (PX4's mix of the vehicle's rotors, each rotor's speed
+spread over its range, thrust ``k w^2`` linearised at the hover speed) over the axis's inertia. The
+rotors add their lag ``1 / (tau s + 1)``, the control step its zero-order hold, and the set's delays
+whole steps ``z^-d``. The law as ``law.control`` runs it: the rate measured through the gyro's biquad
+``F(z)``, ``u = (P + I dt / (z - 1)) (r - F omega) - D A(z) (1 - 1/z) / dt F omega + FF r``
+(``A`` PX4's first-order D-term filter, the integrator used before its update), so the rate loop broken
+at the torque command is ``L_rate = ((P + I dt / (z - 1)) + D A (1 - 1/z) / dt) F G_omega z^-d``; the
+attitude loop, broken at the rate setpoint with the rate loop closed, is
+``L_att = P_att (P + I dt / (z - 1) + FF) G_theta z^-d / (1 + L_rate)``. Their frequency responses are
+evaluated exactly on the unit circle and read by ``stability.margins.response_margins``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...stability.margins import GRID, describe as describe_loops, response_margins
+from ...vehicles import allocation
+from .parameters import NAMES, _rotors, alpha, biquad, normalised_allocation
+
+AXES = ('roll', 'pitch', 'yaw')
+LOOPS = ('rate', 'attitude')
+
+
+def torque_gains(params) -> np.ndarray:
+    """Angular acceleration (rad/s^2) per unit of normalised roll, pitch and yaw torque about hover."""
+    rotors = _rotors(params)
+    mix, _ = normalised_allocation(params)
+    A = allocation.matrix(rotors.ravel(), params.thrust_coefficient, params.torque_coefficient)   # wrench per w^2
+    hover = math.sqrt(params.mass * params.gravity / (params.thrust_coefficient * len(rotors)))
+    span = params.rotor_speed_max - params.rotor_speed_min
+    dw2 = 2.0 * hover * span * mix[:, :3]          # d(w^2) per unit normalised torque, [rotor, axis]
+    torque = A[1:4] @ dw2                          # [torque axis, command axis]
+    return np.abs(np.diag(torque)) / np.asarray(params.inertia)
+
+
+def _hold(omega, dt, gain, tau, integrators):
+    """The zero-order-hold response of ``gain / (s^integrators (tau s + 1))`` at ``z = e^(j omega dt)``."""
+    import control as ct
+    n = integrators + (1 if tau > 0.0 else 0)
+    A = np.eye(n, k=1)
+    B = np.zeros((n, 1))
+    if tau > 0.0:
+        A[-1, -1] = -1.0 / tau
+        B[-1, 0] = gain / tau
+    else:
+        B[-1, 0] = gain
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    return ct.c2d(ct.ss(A, B, C, [[0.0]]), dt, 'zoh')(np.exp(1j * omega * dt))
+
+
+def axis_loops(gains, params, dt: float, delay_steps: int = 0, motor_time_constant: float = 0.0) -> dict:
+    """Frequency grid and responses ``{axis: {'rate': L_rate, 'attitude': L_att}}`` of a px4 gain vector."""
+    v = dict(zip(NAMES, np.asarray(gains, dtype=float)))
+    omega = np.logspace(-3.0, math.log10(0.999 * math.pi / dt), GRID)
+    z = np.exp(1j * omega * dt)
+    tau = motor_time_constant if params.rotor_model else 0.0
+    b0, b1, b2, a1, a2 = biquad(v['IMU_GYRO_CUTOFF'], 1.0 / dt)
+    gyro = (b0 + b1 / z + b2 / z ** 2) / (1.0 + a1 / z + a2 / z ** 2)
+    a = alpha(v['IMU_DGYRO_CUTOFF'], dt)
+    d_filter = a / (1.0 - (1.0 - a) / z)
+    delay = z ** -int(delay_steps)
+    out = {}
+    for axis, name, g in zip(AXES, ('ROLL', 'PITCH', 'YAW'), torque_gains(params)):
+        k = v[f'MC_{name}RATE_K']
+        p, i, d, ff = k * v[f'MC_{name}RATE_P'], k * v[f'MC_{name}RATE_I'], k * v[f'MC_{name}RATE_D'], v[f'MC_{name}RATE_FF']
+        pi = p + i * dt / (z - 1.0)
+        rate = (pi + d * d_filter * (1.0 - 1.0 / z) / dt) * gyro * _hold(omega, dt, g, tau, 1) * delay
+        outer = v[f'MC_{name}_P']   # the yaw P over the yaw weight, times the weight of a pure yaw error
+        attitude = outer * (pi + ff) * _hold(omega, dt, g, tau, 2) * delay / (1.0 + rate)
+        out[axis] = {'rate': rate, 'attitude': attitude}
+    return omega, out
+
+
+def loop_margins(gains, scenario_set, conditions: dict | None = None) -> dict:
+    """Margins of every loop of a px4 gain vector on a set's nominal vehicle, at the set's worst delay and
+    motor lag (``stability.loop_conditions``): ``{'conditions', axis: {loop: margins}}``."""
+    from ...stability import loop_conditions
+    conditions = conditions or loop_conditions(scenario_set)
+    omega, loops = axis_loops(gains, scenario_set.params, scenario_set.base.dt, **conditions)
+    return {'conditions': dict(conditions),
+            **{axis: {loop: response_margins(omega, values) for loop, values in pair.items()}
+               for axis, pair in loops.items()}}
+
+
+def describe(margins: dict) -> list:
+    """One line per axis and loop, as ``stability.describe`` says Luukkonen's."""
+    return describe_loops(margins, [(f'{axis} {loop}', margins[axis][loop]) for axis in AXES for loop in LOOPS],
+                          'Stability margins of the px4 loops')
