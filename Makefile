@@ -28,5 +28,6 @@ bench: bootstrap
 	$(BIN)/dronetune bench moo
 	$(BIN)/dronetune bench ros
 	$(BIN)/dronetune bench robust
+	$(BIN)/dronetune bench stacks
 	@scripts/bootstrap.sh plants
 	$(BIN)/dronetune bench plants

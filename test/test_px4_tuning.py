@@ -151,3 +151,28 @@ def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
         run.stderr
     run = _cli('validate', '--params-file', exp, '--gains', 'default', '--backend', 'ros')
     assert run.returncode == 2 and 'controller px4 is tuned in process only so far' in run.stderr, run.stderr
+
+
+def test_bench_stacks_tunes_holds_out_and_times_the_px4_family(tmp_path):
+    tuning = _experiment(tmp_path, {'scenarios': {'seed': 1, 'n_scenarios': 2, 'wind_speed': [0.0, 2.0],
+                                                  'measurement_delay': [1, 2]}}, name='set.yaml')
+    holdout = tmp_path / 'holdout.yaml'
+    holdout.write_text(yaml.safe_dump({'/**': {'ros__parameters': {**MODEL, 'scenarios': {
+        'seed': 2, 'n_scenarios': 3, 'wind_speed': [0.0, 3.0], 'measurement_delay': [1, 3]}}}}))
+    run = _cli('bench', 'stacks', '--json', '--params-file', tuning, '--holdout', holdout, '--out', tmp_path / 'out',
+               '--repeats', '1', timeout=300)
+    assert run.returncode == 0, run.stderr
+    r = json.loads(run.stdout)
+    p = r['px4']
+    assert r['ardupilot'] is None and r['episodes_per_s_ratio_px4'] == p['speed']['ratio'] > 0
+    assert p['episodes'] == 3 and 0 <= p['success_rate'] <= 1 and 0 <= p['default_success_rate'] <= 1
+    assert p['cost_ratio_default'] == p['cost_mean'] / p['default_cost_mean']
+    assert p['margin_conditions']['delay_steps'] == 3 and p['min_phase_margin_deg'] is not None
+    summary = json.loads((Path(p['params_file']).parent / 'summary.json').read_text())
+    assert qgc.read(p['params_file']) == {n: qgc.float32(v) for n, v in summary['selection']['gains'].items()}
+    assert p['speed']['episodes'] == 20 * 2
+    # a held-out set of another family is refused in one line
+    holdout.write_text(yaml.safe_dump({'/**': {'ros__parameters': {**MODEL, 'controller': 'luukkonen',
+                                                                   'scenarios': {'n_scenarios': 3}}}}))
+    run = _cli('bench', 'stacks', '--params-file', tuning, '--holdout', holdout, '--out', tmp_path / 'out')
+    assert run.returncode == 2 and 'the held-out set must fly the px4 family' in run.stderr, run.stderr

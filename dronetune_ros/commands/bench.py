@@ -10,6 +10,8 @@ BENCHMARKS = (
     ('ros', 'dronetune_ros.bench.ros', 'the paper run through three ROS processes vs in-process'),
     ('robust', 'dronetune_ros.bench.robust', 'robust evaluation speed vs one scenario, and the robust tuning'),
     ('plants', 'dronetune_ros.bench.plants', "each plant's drone-seconds per second; gain sets on RotorPy with aero on"),
+    ('stacks', 'dronetune_ros.bench.stacks', "flight stacks' families tuned and held out beside their defaults, margins, "
+                                             'speed'),
 )
 
 
