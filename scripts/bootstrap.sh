@@ -2,7 +2,8 @@
 # Create .venv (Python 3.11) and install the package with the PyPI ROS 2 Jazzy wheels and dev tools, plus the
 # extras named as arguments (`scripts/bootstrap.sh plants`: RotorPy and MuJoCo, which `make test` installs
 # for the suite's cross-checks; the main job, `make tune`, does not need them).
-# Idempotent: skips pip when setup.py is unchanged since the last successful install of these extras.
+# Idempotent: skips pip when setup.py and requirements.txt (its install_requires) are unchanged since the last
+# successful install of these extras.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 venv="$root/.venv"
@@ -11,7 +12,7 @@ if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv"
 fi
 stamp="$venv/.dronetune-installed"
-want=$(sha256sum "$root/setup.py" | cut -d' ' -f1)
+want=$(cat "$root/setup.py" "$root/requirements.txt" | sha256sum | cut -d' ' -f1)
 extras="ros dev $*"
 installed=0
 if [ -f "$stamp" ] && [ "$(head -n1 "$stamp")" = "$want" ]; then

@@ -184,3 +184,34 @@ def test_simulate_flies_pxs_defaults_a_params_file_and_pairs_and_refuses_a_param
     assert len(run.stderr.strip().splitlines()) == 1
     run, _ = _simulate('--gains', 'MC_ROLLRATE_P=0.9')
     assert run.returncode == 2 and 'MC_ROLLRATE_P must be >= 0.01 and <= 0.5, got 0.9' in run.stderr
+
+
+LOG = Path(__file__).resolve().parent / 'data' / 'px4_ulog' / 'sample_log_small.ulg'
+
+
+def test_a_px4_flight_logs_parameters_are_a_gain_set_of_the_vehicle_that_flew_it(tmp_path):
+    from dronetune_ros.paramfiles import ulog
+    values = ulog.read(LOG)
+    assert len(values) == 980 and values['MC_ROLLRATE_MAX'] == 60.0 and values['IMU_DGYRO_CUTOFF'] == 15.0
+    gains = px4p.read(LOG, X500)
+    for name in px4p.NAMES:
+        if name != 'MPC_THR_HOVER':
+            assert gains[px4p.NAMES.index(name)] == values[name], name   # the log's float32, every one
+    # the log's vehicle estimated its hover thrust (MPC_USE_HTE 1): the model flies its own hover there
+    assert values['MPC_USE_HTE'] == 1.0 and gains[px4p.NAMES.index('MPC_THR_HOVER')] == px4p.defaults(X500)[
+        px4p.NAMES.index('MPC_THR_HOVER')]
+    assert px4p.from_log({**values, 'MPC_USE_HTE': 0.0})['MPC_THR_HOVER'] == values['MPC_THR_HOVER']
+    # simulate flies the log's gains as the same values given by name
+    changed = {n: values[n] for n in px4p.NAMES if n != 'MPC_THR_HOVER' and values[n] != px4p.DEFAULTS[px4p.NAMES.index(n)]}
+    assert changed   # the log's vehicle was not on every default
+    _, from_log = _simulate('--gains', str(LOG), '--json')
+    _, by_name = _simulate('--gains', ','.join(f'{n}={v!r}' for n, v in changed.items()), '--json')
+    assert from_log == by_name
+    # a log cut short before its parameters, or another file, is named in one line
+    short = tmp_path / 'short.ulg'
+    short.write_bytes(LOG.read_bytes()[:5000])
+    other = tmp_path / 'other.ulg'
+    other.write_bytes(b'not a log at all')
+    for path, words in ((short, 'the log holds no parameters'), (other, 'not a PX4 ULog')):
+        run, _ = _simulate('--gains', str(path))
+        assert run.returncode == 2 and f'{path}: {words}' in run.stderr and len(run.stderr.strip().splitlines()) == 1

@@ -143,8 +143,11 @@ def test_the_nodes_that_cannot_fly_px4_refuse_it_at_start(tmp_path):
 
 def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
     exp = _experiment(tmp_path)
+    log = Path(__file__).resolve().parent / 'data' / 'px4_ulog' / 'sample_log_small.ulg'
+    run = _cli('validate', '--params-file', exp, '--gains', log, '--json')   # a flight log's gains fly
+    assert run.returncode == 0 and json.loads(run.stdout)['gains'] == str(log), run.stderr
     run = _cli('validate', '--params-file', exp, '--gains', 'conventional')
-    assert run.returncode == 2 and 'a px4 gain set is "default" or a QGroundControl .params file' in run.stderr
+    assert run.returncode == 2 and 'a px4 gain set is "default", a QGroundControl .params file or a PX4 log' in run.stderr
     bad = qgc.write(tmp_path / 'bad.params', {'MC_ROLLRATE_P': 0.9})
     run = _cli('validate', '--params-file', exp, '--gains', bad)
     assert run.returncode == 2 and 'MC_ROLLRATE_P must be >= 0.01 and <= 0.5, got 0.899999976158142' in run.stderr, \

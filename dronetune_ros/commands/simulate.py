@@ -2,7 +2,7 @@
 
 For Luukkonen's law the gains are eight comma-separated numbers or a gains file (a run's
 ``best_gains.yaml``, PD or PID with its integral gains and anti-windup limit); for ``--controller px4``
-PX4's defaults, a QGroundControl ``.params`` file or NAME=VALUE pairs over the defaults.
+PX4's defaults, a QGroundControl ``.params`` file, a PX4 log's parameters or NAME=VALUE pairs over the defaults.
 """
 from __future__ import annotations
 
@@ -62,8 +62,8 @@ def add_arguments(parser) -> None:
     parser.add_argument('--controller', choices=CONTROLLERS, default=None,
                         help='the control law (default: the parameter file\'s controller key, else luukkonen): '
                              'luukkonen (the paper\'s PD/PID) or px4 (PX4\'s cascade, whose --gains are default, a '
-                             'QGroundControl .params file such as a run\'s best_gains.params, or NAME=VALUE pairs over '
-                             'its defaults)')
+                             'QGroundControl .params file such as a run\'s best_gains.params, a PX4 flight log (.ulg) '
+                             'whose parameters it flies, or NAME=VALUE pairs over its defaults)')
     add_vehicle_argument(parser)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
@@ -82,7 +82,8 @@ def _luukkonen(text) -> GainSet:
 
 
 def _px4_gains(text, params) -> np.ndarray:
-    """The px4 gain vector of --gains: PX4's defaults, a .params file, or NAME=VALUE pairs over the defaults."""
+    """The px4 gain vector of --gains: PX4's defaults, a .params file or a PX4 log's parameters, or NAME=VALUE
+    pairs over the defaults."""
     if text is None or text == 'default':
         return px4.defaults(params)
     if '=' in text:

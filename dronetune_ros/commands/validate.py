@@ -26,7 +26,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional|default',
                         help='a controller gains file (a run\'s best_gains.yaml, PD or PID), a run\'s front.csv (every '
                              'row), "conventional" (the paper drone\'s) or "default" (the vehicle\'s default gains); for '
-                             'controller px4 "default" or a QGroundControl .params file (a run\'s best_gains.params); '
+                             'controller px4 "default", a QGroundControl .params file (a run\'s best_gains.params) or a PX4 log (.ulg); '
                              'repeat for several gain sets')
     parser.add_argument('--scenarios', default=None, metavar='FILE|nominal',
                         help='parameter file with a /** scenarios block (e.g. config/holdout.yaml), or "nominal" '

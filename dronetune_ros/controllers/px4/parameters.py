@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ...paramfiles import qgc
+from ...paramfiles import qgc, ulog
 from ...schema import Field, Range
 from ...vehicles import allocation
 from . import law as px4
@@ -182,9 +182,22 @@ def defaults(params) -> np.ndarray:
 
 
 def read(path, params) -> np.ndarray:
-    """The gain vector of a QGroundControl ``.params`` file: PX4's defaults on ``params`` with the file's
-    values in their places; ValueError naming a parameter the family does not know or out of PX4's range."""
+    """The gain vector of a QGroundControl ``.params`` file or of the parameters a PX4 flight log (``.ulg``)
+    began with: PX4's defaults on ``params`` with the file's values in their places; ValueError naming a
+    parameter of a ``.params`` file the family does not know, or a value out of PX4's range."""
+    if str(path).endswith('.ulg'):
+        return vector(from_log(ulog.read(path)), defaults(params), str(path))
     return vector(qgc.read(path), defaults(params), str(path))
+
+
+def from_log(values: dict) -> dict:
+    """The family's parameters among a vehicle's whole set (a log holds every PX4 parameter); MPC_THR_HOVER only
+    with the hover-thrust estimator off (MPC_USE_HTE 0): on, PX4 flies the estimate, which ``defaults`` stands
+    for with the vehicle's hover thrust."""
+    out = {name: value for name, value in values.items() if name in PARAMETERS}
+    if values.get('MPC_USE_HTE', 1.0) != 0.0:
+        out.pop('MPC_THR_HOVER', None)
+    return out
 
 
 def parse(text: str, params) -> np.ndarray:

@@ -92,11 +92,13 @@ class GainSet:
 
     @classmethod
     def of(cls, spec: str, params) -> 'GainSet':
-        """``default`` (the vehicle ``params``'s PX4 defaults) or a QGroundControl ``.params`` file over them."""
+        """``default`` (the vehicle ``params``'s PX4 defaults), or a QGroundControl ``.params`` file or the
+        parameters of a PX4 flight log (``.ulg``) over them."""
         if spec == 'default':
             return cls('default', defaults(params))
-        if not str(spec).endswith('.params'):
-            raise ValueError(f'--gains {spec}: a px4 gain set is "default" or a QGroundControl .params file')
+        if not str(spec).endswith(('.params', '.ulg')):
+            raise ValueError(f'--gains {spec}: a px4 gain set is "default", a QGroundControl .params file or a PX4 '
+                             'log (.ulg)')
         return cls(str(spec), read(spec, params))
 
     def fly(self, scenarios, traces: bool = False):
