@@ -215,3 +215,30 @@ def test_a_px4_flight_logs_parameters_are_a_gain_set_of_the_vehicle_that_flew_it
     for path, words in ((short, 'the log holds no parameters'), (other, 'not a PX4 ULog')):
         run, _ = _simulate('--gains', str(path))
         assert run.returncode == 2 and f'{path}: {words}' in run.stderr and len(run.stderr.strip().splitlines()) == 1
+
+
+def test_the_stepwise_cascade_on_any_plant_flies_the_fused_episodes_bit_for_bit_and_rotorpy_agrees():
+    from dronetune_ros.controllers.px4.rollout import BatchController
+    from dronetune_ros.plants import plant_rollout
+    from dronetune_ros.scenarios import ScenarioSet, load_scenario_set
+    robust = load_scenario_set(CONFIG)      # wind, noise, biases, delays, motor lag, uncertain vehicles
+    arrays = robust.arrays(0, 3)
+    gains = np.stack([px4p.defaults(robust.params), px4p.vector({'MC_ROLLRATE_P': 0.25, 'MC_YAWRATE_I': 0.2})])
+    fused = rollout(gains, scenarios=arrays, kinds='all')
+    stepwise = plant_rollout('model', gains, arrays, kinds='all')     # the lockstep a plant node runs
+    assert np.array_equal(fused.metrics, stepwise.metrics, equal_nan=True)
+    assert np.array_equal(fused.diverged, stepwise.diverged)
+    # a drone whose observation is not finite keeps its command and its state
+    law_ = BatchController(robust.params, robust.base, gains[:1], repeat=2)
+    observed = np.hstack([np.zeros((2, 12)), np.zeros((2, 4))])
+    out = np.full((2, 4), 7.0)
+    observed[1, 3] = np.nan
+    law_.command(observed, out)
+    assert np.all(out[1] == 7.0) and np.all(law_.mem[1] == 0.0) and out[0, 0] > 0 and np.any(law_.mem[0] != 0.0)
+    # RotorPy's rigid body and rotors under PX4's cascade: within 2 % of the model on the x500 in wind and lag
+    base = Scenario(dt=DT, duration=2.0, controller='px4')
+    small = ScenarioSet({'seed': 3, 'n_scenarios': 2, 'wind_speed': [0.0, 3.0], 'motor_time_constant': [0.0125, 0.025]},
+                        X500, base)
+    model = rollout(gains[:1], scenarios=small.arrays(), kinds='all').cost
+    flown = plant_rollout('rotorpy', gains[:1], small.arrays(), kinds='all').cost   # measured: -0.22 % in the mean
+    assert np.all(np.abs(flown / model - 1.0) < 0.02), (model, flown)

@@ -146,6 +146,8 @@ def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
     log = Path(__file__).resolve().parent / 'data' / 'px4_ulog' / 'sample_log_small.ulg'
     run = _cli('validate', '--params-file', exp, '--gains', log, '--json')   # a flight log's gains fly
     assert run.returncode == 0 and json.loads(run.stdout)['gains'] == str(log), run.stderr
+    run = _cli('validate', '--params-file', exp, '--gains', 'default', '--plant', 'rotorpy', '--json')
+    assert run.returncode == 0 and abs(json.loads(run.stdout)['difference']['cost']) < 0.05, run.stderr
     run = _cli('validate', '--params-file', exp, '--gains', 'conventional')
     assert run.returncode == 2 and 'a px4 gain set is "default", a QGroundControl .params file or a PX4 log' in run.stderr
     bad = qgc.write(tmp_path / 'bad.params', {'MC_ROLLRATE_P': 0.9})

@@ -100,8 +100,6 @@ def run(args) -> int:
     if chosen.base.controller == 'px4':
         from ..nodes.specs import check_family
         check_family('px4', args.backend)
-        if args.plant is not None:
-            raise ValueError(f'controller px4 flies on the model only so far, not on --plant {args.plant}')
     if args.plant is not None:
         from ..plants import compare as comparison
         from ..plants.registry import plant_options

@@ -38,11 +38,12 @@ def warm() -> float:
         rollout(CONVENTIONAL_GAINS, params, scenario, kinds=kinds)
     rollout(CONVENTIONAL_GAINS, params, scenario, traces=True)
     from ..controllers.px4 import parameters as px4
-    from ..controllers.px4.rollout import rollout as px4_rollout
+    from ..controllers.px4.rollout import BatchController as Px4Controller, rollout as px4_rollout
     from .params import with_vehicle
     x500 = replace(with_vehicle(params, 'x500'), rotor_model=True, torque_input='body')
     for kinds, traces in ((('iae',), False), ('all', False), (('iae',), True)):
         px4_rollout(px4.defaults(x500), x500, replace(scenario, controller='px4'), traces=traces, kinds=kinds)
+    Px4Controller(x500, scenario, px4.defaults(x500)).compute(np.zeros((1, 12)))   # the stepwise cascade
     return time.perf_counter() - start
 
 

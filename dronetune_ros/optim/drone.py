@@ -56,10 +56,10 @@ class InProcessEvaluator:
         self.evaluation = evaluation
         kinds = (evaluation.objective,)
         if self.scenario.controller == 'px4':
-            if plant != 'model':
-                raise ValueError(f'controller px4 flies on the model only so far, not on plant {plant!r}')
             from ..controllers.px4.tuning import Episodes
-            self.episodes = Episodes(self.scenario_set, tuned, kinds)
+            from ..plants import plant_rollout
+            self.episodes = Episodes(self.scenario_set, tuned, kinds, None if plant == 'model' else
+                                     partial(plant_rollout, plant, options=plant_options))
         elif plant == 'model':
             self.episodes = SetEvaluation(self.scenario_set, kinds=kinds)
         else:

@@ -18,9 +18,14 @@ def fly(plant, controller: BatchController) -> RolloutResult:
 
 def plant_rollout(name: str, gains, scenarios: ScenarioArrays, *, ki=None, integral_limit=None, integral_gate=None,
                   kinds=('iae',), options: dict | None = None) -> RolloutResult:
-    """``model.rollout(gains, ..., scenarios=scenarios)`` on plant ``name``: C x S rows, candidate-major."""
+    """``model.rollout(gains, ..., scenarios=scenarios)`` on plant ``name``: C x S rows, candidate-major; with
+    the scenarios' ``controller`` px4, ``gains`` are px4 gain vectors flown by PX4's cascade."""
     gains = np.atleast_2d(np.asarray(gains, dtype=float))
-    controller = BatchController(scenarios.params, scenarios.scenario, gains, ki, integral_limit=integral_limit,
-                                 integral_gate=integral_gate, repeat=len(scenarios))
+    if scenarios.scenario.controller == 'px4':   # gains: whole px4 gain vectors
+        from ..controllers.px4.rollout import BatchController as Px4Controller
+        controller = Px4Controller(scenarios.params, scenarios.scenario, gains, repeat=len(scenarios))
+    else:
+        controller = BatchController(scenarios.params, scenarios.scenario, gains, ki, integral_limit=integral_limit,
+                                     integral_gate=integral_gate, repeat=len(scenarios))
     plant = make_plant(name, None, None, len(gains), scenarios=scenarios, kinds=kinds, options=options)
     return fly(plant, controller)

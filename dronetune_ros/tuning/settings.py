@@ -130,8 +130,6 @@ class TuningSettings:
             return
         from ..controllers.px4.tuning import TUNED, check_tuned
         object.__setattr__(self, 'tuned', check_tuned(self.tuned or TUNED))
-        if self.plant != 'model':
-            raise ValueError(f'controller px4 flies on the model only so far, not on plant {self.plant!r}')
         if self.tune_integral:
             raise ValueError('tune_integral is the luukkonen law\'s; a px4 tuning names its integral gains in tuned '
                              '(MC_ROLLRATE_I, ...)')

@@ -1,10 +1,13 @@
 """The episodes of the ``px4`` family: the model's plant, delays, noise and objectives (``model/kernel``)
-around PX4's cascade (``law``), fused for the in-process path and stepwise for the controller node."""
+around PX4's cascade (``law``), fused for the in-process path, and the cascade's step of a batch for the
+stepwise path (any plant's lockstep)."""
+import math
+
 import numpy as np
 from numba import njit, prange
 
 from ...model import objectives
-from ...model.kernel import _row4, _row8, _row12, _seen, ended, fly, hover_speeds, measure, rings
+from ...model.kernel import _row4, _row8, _row12, _seen, _setpoints, ended, fly, hover_speeds, measure, rings
 from . import law as px4
 
 _OPTS = dict(cache=True, error_model='numpy', nogil=True)
@@ -41,3 +44,19 @@ def rollout_kernel(per, x0, law, mem, Pc, plant, ref, wind, noise, delays, lim, 
         _rollout_drone(np.int64(i), per, x0, law, mem, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
                        substeps, acc, status, trace_s, trace_u, trace_w)
         objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
+
+
+@njit(**_OPTS)
+def batch_control(observed, per, law, mem, Pc, dt, commands):
+    """One step of the cascade for a batch: commands[N, 4] (thrust, body torques) from observations[N, 16]
+    (measured state, setpoints); drone i flies law[i // per] with its state in mem[i]. A drone whose
+    observation is not finite keeps its command and its state."""
+    for i in range(observed.shape[0]):
+        total = 0.0
+        for q in range(16):
+            total += observed[i, q]
+        if not math.isfinite(total):
+            continue
+        u = px4.control(_row12(observed, i), _setpoints(observed, i), law, i // per, mem, i, Pc, dt)
+        for q in range(4):
+            commands[i, q] = u[q]

@@ -1,4 +1,5 @@
-"""Batched episodes of the px4 family in process: candidates x scenarios, as :func:`dronetune_ros.model.rollout`."""
+"""Batched episodes of the px4 family in process: candidates x scenarios, as :func:`dronetune_ros.model.rollout`,
+and its stepwise controller of a batch, as :class:`dronetune_ros.model.BatchController`, for any plant."""
 from __future__ import annotations
 
 import numpy as np
@@ -41,3 +42,47 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
                           arr.objective, wanted(kinds), base.dt, base.steps, base.substeps, acc, status, metrics, trace_s,
                           trace_u, trace_w)
     return _result(metrics, status, base, traces_of(arr, trace_s, trace_u, trace_w) if traces else None)
+
+
+class BatchController:
+    """PX4's cascade for a batch, stepwise: commands [N, 4] from observations [N, 16], as the Luukkonen
+    law's ``model.BatchController`` gives them (the same calls), ``repeat`` drones (a set's scenarios) per
+    gain vector [C, len(NAMES)]; it knows the nominal vehicle only."""
+
+    def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, repeat: int = 1):
+        flyable(params)
+        if int(repeat) != repeat or repeat < 1:
+            raise ValueError(f'repeat must be an integer >= 1, got {repeat!r}')
+        self._P = ScenarioArrays.nominal(params, scenario).controller
+        self._ref = np.array(scenario.reference)
+        self.params, self.dt, self.repeat = params, scenario.dt, int(repeat)
+        self.set_gains(gains)
+
+    def set_gains(self, gains) -> None:
+        """Replace the gain vectors (checked); resets the cascade's state."""
+        self.gains = gain_matrix(gains)
+        self._law = law_vector(self.gains, self.params, self.dt)
+        self.reset()
+
+    @property
+    def n_drones(self) -> int:
+        return self.gains.shape[0] * self.repeat
+
+    def reset(self) -> None:
+        self.mem = np.zeros((self.n_drones, law.NM))
+        self.last = np.zeros((self.n_drones, 4))
+
+    def command(self, observed: np.ndarray, out: np.ndarray) -> None:
+        """Commands into ``out`` [N, 4] from observations [N, 16] (measured state, then setpoints)."""
+        n = self.n_drones
+        if observed.shape != (n, 16) or out.shape != (n, 4):
+            raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
+                             f'{observed.shape} and {out.shape}')
+        kernel.batch_control(observed, self.repeat, self._law, self.mem, self._P, self.dt, out)
+
+    def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
+        """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
+        n = self.n_drones
+        r = np.tile(self._ref, (n, 1)) if references is None else np.asarray(references, dtype=float)
+        self.command(np.hstack([np.asarray(measurements, dtype=float), r]), self.last)
+        return self.last.copy()

@@ -52,13 +52,14 @@ def seeds(names, params) -> np.ndarray:
 
 
 class Episodes:
-    """Candidates X[N, len(tuned)] flown over ``scenario_set``: each row's values (as the float32 PX4 stores)
-    in the places of ``tuned`` over the vehicle's defaults, so a ``.params`` file of a row flies its numbers."""
+    """Candidates X[N, len(tuned)] flown over ``scenario_set`` (on the model, or by ``rollout``): each row's
+    values (as the float32 PX4 stores) in the places of ``tuned`` over the vehicle's defaults, so a ``.params``
+    file of a row flies its numbers."""
 
-    def __init__(self, scenario_set, tuned, kinds=None):
+    def __init__(self, scenario_set, tuned, kinds=None, rollout=None):
         self.base = defaults(scenario_set.params)
         self.columns = [NAMES.index(n) for n in check_tuned(tuned)]
-        self.evaluation = evaluation(scenario_set, kinds)
+        self.evaluation = evaluation(scenario_set, kinds, rollout)
 
     def full(self, X) -> np.ndarray:
         """The whole gain vectors [N, len(NAMES)] of candidates X."""
@@ -71,9 +72,10 @@ class Episodes:
         return self.evaluation.run(self.full(X))
 
 
-def evaluation(scenario_set, kinds=None) -> SetEvaluation:
-    """What flies px4 gain vectors over ``scenario_set`` in process (``SetEvaluation.run`` of whole vectors)."""
-    return SetEvaluation(scenario_set, kinds, rollout=_rollout)
+def evaluation(scenario_set, kinds=None, rollout=None) -> SetEvaluation:
+    """What flies px4 gain vectors over ``scenario_set`` in process (``SetEvaluation.run`` of whole vectors):
+    the model's fused episodes, or ``rollout`` (``plants.plant_rollout`` of a plant)."""
+    return SetEvaluation(scenario_set, kinds, rollout=rollout or _rollout)
 
 
 def _rollout(gains, ki=None, integral_limit=None, integral_gate=None, *, scenarios, kinds):
