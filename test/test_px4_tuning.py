@@ -26,10 +26,13 @@ MODEL = {'vehicle': 'x500', 'controller': 'px4', 'rotor_model': True, 'torque_in
 OPTIMISER = {'algorithm': 'aggregate_bbo', 'population_size': 8, 'iterations': 3, 'seed': 3, 'selection': 'weighted'}
 
 
-def _experiment(tmp_path, model=None, optimiser=None, name='px4.yaml') -> Path:
+def _experiment(tmp_path, model=None, optimiser=None, name='px4.yaml', batch=None) -> Path:
     path = tmp_path / name
-    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': {**MODEL, **(model or {})}},
-                                    '/**/optimiser': {'ros__parameters': {**OPTIMISER, **(optimiser or {})}}}))
+    blocks = {'/**': {'ros__parameters': {**MODEL, **(model or {})}},
+              '/**/optimiser': {'ros__parameters': {**OPTIMISER, **(optimiser or {})}}}
+    if batch:
+        blocks.update({f'/**/{node}': {'ros__parameters': {'batch_size': batch}} for node in ('simulator', 'controller')})
+    path.write_text(yaml.safe_dump(blocks))
     return path
 
 
@@ -46,7 +49,6 @@ def test_a_tuning_writes_the_params_file_that_flies_its_chosen_numbers(tmp_path)
     summary = json.loads((run_dir / 'summary.json').read_text())
     assert summary['controller'] == 'px4' and summary['gains_file'] == 'best_gains.params'
     assert f'(PX4 defaults {summary["reference_cost"]:.6g}); gains in {run_dir}/best_gains.params' in run.stdout
-    assert not (run_dir / 'best_gains.yaml').exists()   # the controller node does not fly px4 yet
     chosen = summary['selection']
     assert list(chosen['gains']) == list(TUNED)
     params = qgc.read(run_dir / 'best_gains.params')
@@ -109,9 +111,48 @@ def test_the_search_box_and_seed_come_from_pxs_ranges_and_the_vehicles_defaults(
     assert s.initial_gains == (hover, qgc.float32(0.1)) and 0.7 < hover < 0.8   # the x500 hovers at 0.76
 
 
+def test_a_px4_tuning_through_the_nodes_equals_the_one_in_process(tmp_path):
+    exp = _experiment(tmp_path, optimiser={'tuned': ['MC_ROLLRATE_P', 'MC_PITCHRATE_P', 'MC_ROLL_P', 'MPC_Z_P']},
+                      batch=5)
+    runs = {}
+    for backend in ('ros', 'inprocess'):
+        run = _cli('tune', '--params-file', exp, '--out', tmp_path / backend, '--backend', backend, timeout=300)
+        assert run.returncode == 0, run.stderr
+        runs[backend] = tmp_path / backend / 'aggregate_bbo_seed3'
+    for name in ('evaluations.csv', 'front.csv', 'best_gains.params'):
+        assert (runs['ros'] / name).read_bytes() == (runs['inprocess'] / name).read_bytes(), name
+    assert json.loads((runs['ros'] / 'summary.json').read_text())['evaluator']['backend'] == 'ros'
+
+
+def test_the_px4_controller_node_takes_pxs_parameters_by_name_within_pxs_ranges(tmp_path, processes, probe):
+    from rcl_interfaces.srv import GetParameters, SetParameters
+    from rclpy.parameter import Parameter
+    from support import start
+    exp = _experiment(tmp_path, batch=3)
+    run = _cli('tune', '--params-file', exp, '--out', tmp_path / 'out', '--backend', 'inprocess')
+    assert run.returncode == 0, run.stderr
+    run_dir = tmp_path / 'out' / 'aggregate_bbo_seed3'
+    chosen = json.loads((run_dir / 'summary.json').read_text())['selection']['gains']
+    start(processes, tmp_path, 'controller', [QUADROTOR, exp, run_dir / 'best_gains.yaml'], '/px4_node')
+    p = probe('/px4_node')
+    set_ = p.node.create_client(SetParameters, 'controller/set_parameters')
+    get = p.node.create_client(GetParameters, 'controller/get_parameters')
+    got = p.call(get, GetParameters.Request(names=list(chosen)))   # the run's best_gains.yaml loads into the node
+    assert [v.double_array_value[0] for v in got.values] == [qgc.float32(v) for v in chosen.values()]
+    answer = p.call(set_, SetParameters.Request(parameters=[Parameter('MC_ROLLRATE_P', value=[0.12]).to_parameter_msg()]))
+    assert answer.results[0].successful, answer.results[0].reason
+    for values, words in (([0.9], 'MC_ROLLRATE_P[0] must be >= 0.01 and <= 0.5, got 0.9'),
+                          ([0.1, 0.2], 'MC_ROLLRATE_P has 2 values; expected 1 (all drones) or 3 (one per drone)')):
+        answer = p.call(set_, SetParameters.Request(parameters=[Parameter('MC_ROLLRATE_P', value=values).to_parameter_msg()]))
+        assert not answer.results[0].successful and words in answer.results[0].reason, answer.results[0].reason
+    got = p.call(get, GetParameters.Request(names=['MC_ROLLRATE_P', 'MPC_THR_HOVER', 'gains_id']))
+    assert list(got.values[0].double_array_value) == [0.12] and got.values[2].double_value == 0.0
+    assert 0.7 < got.values[1].double_array_value[0] < 0.8   # the x500's hover thrust, PX4's estimate stands for
+    answer = p.call(set_, SetParameters.Request(parameters=[Parameter('kp_phi', value=[1.0]).to_parameter_msg()]))
+    assert not answer.results[0].successful   # Luukkonen's gains are not this controller's
+
+
 @pytest.mark.parametrize('model, optimiser, backend, named', [
-    ({}, {}, 'ros', 'controller px4 is tuned in process only so far (backend inprocess; dronetune tune --backend '
-                    'inprocess)'),
     ({}, {'tuned': ['MC_ROLLRATE_P', 'MC_ROLLRATE_Q']}, 'inprocess', "tuned: 'MC_ROLLRATE_Q' is not a parameter of "
                                                                    'the px4 family'),
     ({}, {'tuned': ['MC_ROLLRATE_P', 'MC_ROLLRATE_P']}, 'inprocess', "tuned: 'MC_ROLLRATE_P' is given twice"),
@@ -131,16 +172,6 @@ def test_what_a_px4_tuning_cannot_be_is_refused_in_one_line_before_it_starts(tmp
     assert len(run.stderr.strip().splitlines()) == 1 and not out.exists() or not any(out.iterdir())
 
 
-def test_the_nodes_that_cannot_fly_px4_refuse_it_at_start(tmp_path):
-    exp = _experiment(tmp_path)
-    for node, extra in (('controller', []), ('optimiser', ['-p', f'output_dir:={tmp_path / "out"}'])):
-        run = subprocess.run([sys.executable, '-m', f'dronetune_ros.nodes.{node}', '--ros-args', '--params-file',
-                              str(QUADROTOR), '--params-file', str(exp), *extra, '-r', '__ns:=/px4_refused'],
-                             capture_output=True, text=True, timeout=patience(60))
-        assert run.returncode == 2 and 'controller px4 is tuned in process only so far' in run.stderr, (node, run.stderr)
-    assert not (tmp_path / 'out').exists()
-
-
 def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
     exp = _experiment(tmp_path)
     log = Path(__file__).resolve().parent / 'data' / 'px4_ulog' / 'sample_log_small.ulg'
@@ -154,8 +185,6 @@ def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
     run = _cli('validate', '--params-file', exp, '--gains', bad)
     assert run.returncode == 2 and 'MC_ROLLRATE_P must be >= 0.01 and <= 0.5, got 0.899999976158142' in run.stderr, \
         run.stderr
-    run = _cli('validate', '--params-file', exp, '--gains', 'default', '--backend', 'ros')
-    assert run.returncode == 2 and 'controller px4 is tuned in process only so far' in run.stderr, run.stderr
 
 
 def test_bench_stacks_tunes_holds_out_and_times_the_px4_family(tmp_path):

@@ -173,7 +173,10 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     if backend == 'ros':
         helpers = _node_blocks(files, pair or namespace)
         specs.check_block('simulator', helpers['simulator'], specs.SIMULATOR, specs.check_simulator)
-        specs.check_block('controller', helpers['controller'], specs.CONTROLLER, specs.check_controller)
+        block = helpers['controller']
+        family = split_config({k: v for k, v in block.items() if k in specs.MODEL}, source='controller parameters')
+        specs.check_block('controller', block, specs.controller_table(family[1].controller, family[0]),
+                          specs.check_controller)
     optimiser = blocks['optimiser']
     algorithm = optimiser.get('algorithm', specs.OPTIMISER['algorithm'].default)
     if not isinstance(algorithm, str):
@@ -186,7 +189,7 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     tuned = tuned if isinstance(tuned, list) and all(isinstance(n, str) for n in tuned) else None   # else refused below
     table = specs.optimiser_table(algorithm, controller=scenario.controller, tuned=tuned, params=params)
     specs.check_block('optimiser', optimiser, table, specs.check_optimiser)
-    specs.check_family(scenario.controller, backend, record or optimiser.get('record') is True)
+    specs.check_family(scenario.controller, record or optimiser.get('record') is True)
     scenarios = optimiser.get('scenarios', {})
     return TuningSettings.campaign({**optimiser, 'output_dir': str(out)}, params, scenario, scenarios=scenarios,
                                    namespace=namespace)

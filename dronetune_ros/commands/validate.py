@@ -97,9 +97,6 @@ def run(args) -> int:
         chosen = ScenarioSet(chosen.block, with_vehicle(chosen.params, args.vehicle, given), chosen.base,
                              source=chosen.source)
     sets = gain_sets(args.gains, chosen)
-    if chosen.base.controller == 'px4':
-        from ..nodes.specs import check_family
-        check_family('px4', args.backend)
     if args.plant is not None:
         from ..plants import compare as comparison
         from ..plants.registry import plant_options

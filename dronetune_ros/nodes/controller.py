@@ -28,7 +28,7 @@ from .messages import Inbox, Outbox
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import (SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn,
                       step_on)
-from .specs import CONTROLLER, WINDUP_NAMES, check_controller, gain_error, windup_error
+from .specs import WINDUP_NAMES, check_controller, controller_table, gain_error, px4_gain_error, windup_error
 
 #: Seconds without a state after which the node goes back to spinning its executor only.
 IDLE_AFTER = 0.5
@@ -36,20 +36,30 @@ GAIN_PARAMETERS = GAIN_NAMES + KI_NAMES
 
 
 class ControllerNode(Node):
-    """Thin ROS shell around :class:`dronetune_ros.model.BatchController`."""
+    """Thin ROS shell around :class:`dronetune_ros.model.BatchController`, or with ``controller: px4`` PX4's
+    cascade (:class:`dronetune_ros.controllers.px4.rollout.BatchController`), its gains PX4's parameters by
+    their PX4 names."""
 
     def __init__(self, argv=(), partner_keys=()):
         super().__init__('controller')
         prefer_command_line(self, argv)
         self.params, self.scenario, scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
-        values = declare_table(self, CONTROLLER)
+        self.px4 = self.scenario.controller == 'px4'
+        values = declare_table(self, controller_table(self.scenario.controller, self.params))
         reject_unknown(self, partner_keys)
         check_controller({**values, 'controller': self.scenario.controller})
         self.batch_size, self.repeat = values['batch_size'], len(scenario_set)
         self.n_drones = self.batch_size * self.repeat
-        self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
-                                   repeat=self.repeat, **self._windup())
+        if self.px4:
+            from ..controllers.px4.parameters import NAMES
+            from ..controllers.px4.rollout import BatchController as Px4Controller
+            self.gain_names, self.windup_names = NAMES, ()
+            self.law = Px4Controller(self.params, self.scenario, self._matrix(NAMES), repeat=self.repeat)
+        else:
+            self.gain_names, self.windup_names = GAIN_PARAMETERS, WINDUP_NAMES
+            self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
+                                       repeat=self.repeat, **self._windup())
         self.threads = self.law.threads = values['threads']
         self.law.command(np.zeros((self.n_drones, 16)), np.zeros((self.n_drones, 4)))  # compile or load the kernel now
         self.gains_id = self.get_parameter('gains_id').value
@@ -69,8 +79,10 @@ class ControllerNode(Node):
         self._last_step = self.scenario.steps - 1
         self.established = False           # has answered a whole episode
         self.foreign_states = 0
+        shown = self.gain_names[:8]
         self.get_logger().info(f'{self.batch_size} candidates x {self.repeat} scenarios; gains of candidate 0: '
-                               + ', '.join(f'{n} {v:g}' for n, v in zip(GAIN_NAMES, self.law.gains[0])))
+                               + ', '.join(f'{n} {v:g}' for n, v in zip(shown, self.law.gains[0]))
+                               + (f' (and {len(self.gain_names) - len(shown)} more)' if self.px4 else ''))
 
     def _windup(self) -> dict:
         return {name: self.get_parameter(name).value for name in WINDUP_NAMES}
@@ -79,18 +91,17 @@ class ControllerNode(Node):
         return np.column_stack([np.broadcast_to(np.asarray(self.get_parameter(n).value, dtype=float),
                                                 (self.batch_size,)) for n in names])
 
-    @staticmethod
-    def _name_gain_set(parameters):
+    def _name_gain_set(self, parameters):
         """Gains set without a ``gains_id`` are a gain set of nobody's: their id is 0."""
         names = {p.name for p in parameters}
-        if names & set(GAIN_PARAMETERS + WINDUP_NAMES) and 'gains_id' not in names:
+        if names & set(self.gain_names + self.windup_names) and 'gains_id' not in names:
             parameters = [*parameters, Parameter('gains_id', value=0.0)]
         return parameters
 
     def _check_gains(self, parameters) -> SetParametersResult:
         for p in parameters:
-            if p.name in GAIN_PARAMETERS:
-                reason = gain_error(p.name, p.value, self.batch_size)
+            if p.name in self.gain_names:
+                reason = (px4_gain_error if self.px4 else gain_error)(p.name, p.value, self.batch_size)
             elif p.name in WINDUP_NAMES:
                 reason = windup_error(p.name, p.value)
             elif p.name == 'gains_id':
@@ -104,13 +115,16 @@ class ControllerNode(Node):
         return SetParametersResult(successful=True)
 
     def _note_gains(self, parameters) -> None:
-        if any(p.name in (*GAIN_PARAMETERS, *WINDUP_NAMES, 'gains_id') for p in parameters):
+        if any(p.name in (*self.gain_names, *self.windup_names, 'gains_id') for p in parameters):
             self._pending = True
 
     def _start_episode(self) -> None:
         """Step 0: the gains set since the last episode take effect; integrators and commands start from zero."""
         if self._pending:
-            self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES), **self._windup())
+            if self.px4:
+                self.law.set_gains(self._matrix(self.gain_names))
+            else:
+                self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES), **self._windup())
             self.gains_id = self.get_parameter('gains_id').value
             self._pending = False
         else:

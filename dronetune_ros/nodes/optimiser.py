@@ -49,7 +49,7 @@ class OptimiserNode(Node):
         record = {**first, **declare_table(self, {k: v for k, v in table.items() if k not in first})}
         reject_unknown(self)
         check_optimiser(record)
-        check_family(controller, record['backend'], record['record'])
+        check_family(controller, record['record'])
         self.record = record
         self.settings = TuningSettings.campaign(record, self.params, self.scenario, scenarios=self.scenario_set.block,
                                                 namespace=self.get_namespace())
@@ -78,7 +78,7 @@ class OptimiserNode(Node):
             s = self.settings[0]
             evaluator = RosEvaluator(self, rec['episode_timeout'], rec['max_retries'], rec['startup_timeout'],
                                      rec['simulator_node'], rec['controller_node'], worker_namespaces(rec['workers']),
-                                     evaluation=s.evaluation)
+                                     evaluation=s.evaluation, tuned=s.tuned)
         settings = self.settings
         if evaluator is not None:
             try:

@@ -22,7 +22,7 @@ import sys
 from .controller import ControllerNode
 from .runtime import run_node, step_on
 from .simulator import SimulatorNode
-from .specs import CONTROLLER
+from .specs import CONTROLLER, controller_table
 
 
 class Pair:
@@ -30,7 +30,7 @@ class Pair:
 
     def __init__(self, argv=()):
         # a -p value reaches both nodes: each accepts what the other declares
-        self.simulator = SimulatorNode(argv, partner_keys=CONTROLLER)
+        self.simulator = SimulatorNode(argv, partner_keys={**CONTROLLER, **controller_table('px4')})   # any family's
         try:
             self.controller = ControllerNode(argv, partner_keys=self.simulator.get_parameters_by_prefix(''))
         except BaseException:

@@ -161,7 +161,7 @@ class Worker:
         self._results = node.create_subscription(Float64MultiArray, prefix + RESULT_TOPIC,
                                                  self._on_result, RESULT_QOS)
         self.batch_size = self.simulator_id = self.controller_id = self._model = self.plant = None
-        self.plant_options = {}
+        self.plant_options, self.px4 = {}, False
         self.episodes = self.failed_attempts = self.failures_in_a_row = 0
         self.lockstep_seconds = 0.0
 
@@ -175,6 +175,7 @@ class Worker:
                        *self._list.values()):
             self.waiting.service(client, deadline, 'connecting', check)
         self._model = model
+        self.px4 = model.get('controller') == 'px4'   # the gains are PX4's parameters by name
         sim, ctrl = self._checked('simulator', deadline, ('plant',)), self._checked('controller', deadline)
         self.plant = sim['plant']
         self.plant_options = self._plant_options(deadline)
@@ -244,7 +245,8 @@ class Worker:
     # -- episodes ---------------------------------------------------------------------------------
     def episode(self, gains: np.ndarray, windup) -> np.ndarray:
         """RESULT rows [batch_size x S, width] of one episode with ``gains`` [batch_size, 12] (PD, then
-        integral gains) and the anti-windup ``windup`` (limit, gate); EpisodeError if none."""
+        integral gains; px4: whole gain vectors) and the anti-windup ``windup`` (limit, gate; px4: None);
+        EpisodeError if none."""
         waiting = self.waiting
         deadline = time.monotonic() + self.startup_timeout
         gains_id = random_id()
@@ -308,9 +310,14 @@ class Worker:
         return 'no reason given (see the simulator log)'
 
     def send_gains(self, gains: np.ndarray, windup, gains_id: float, deadline: float) -> None:
-        """Every gain of the batch [batch_size, 12], the anti-windup and their id, in one atomic set."""
-        columns = {name: gains[:, j] for j, name in enumerate(GAIN_NAMES + KI_NAMES)}
-        columns.update(zip(('integral_limit', 'integral_gate'), windup))
+        """Every gain of the batch [batch_size, 12], the anti-windup and their id, in one atomic set; for the
+        px4 family every PX4 parameter of the batch [batch_size, len(NAMES)] (no anti-windup: None)."""
+        if self.px4:
+            from ..controllers.px4.parameters import NAMES
+            columns = {name: gains[:, j] for j, name in enumerate(NAMES)}
+        else:
+            columns = {name: gains[:, j] for j, name in enumerate(GAIN_NAMES + KI_NAMES)}
+            columns.update(zip(('integral_limit', 'integral_gate'), windup))
         request = SetParametersAtomically.Request(parameters=[
             *(Parameter(name, value=[float(v) for v in values]).to_parameter_msg() for name, values in columns.items()),
             Parameter('gains_id', value=gains_id).to_parameter_msg()])
@@ -369,14 +376,15 @@ class RosEvaluator:
     ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own).
     ``evaluation`` makes the objectives, as for :class:`~dronetune_ros.optim.drone.InProcessEvaluator`.
     ``objectives`` is what the simulator computes (default: the evaluation's kind; ``'all'`` for
-    :meth:`run` with success and every kind).
+    :meth:`run` with success and every kind). With the px4 family (the connected scenario's ``controller``)
+    a candidate is the values of the PX4 parameters ``tuned`` over the vehicle's defaults.
     """
 
     def __init__(self, node: Node, episode_timeout: float = OPTIMISER['episode_timeout'].default,
                  max_retries: int = OPTIMISER['max_retries'].default,
                  startup_timeout: float = OPTIMISER['startup_timeout'].default, simulator_node: str = 'simulator',
                  controller_node: str = 'controller',
-                 workers=(), *, evaluation: Evaluation = Evaluation(), objectives: str | None = None):
+                 workers=(), *, evaluation: Evaluation = Evaluation(), objectives: str | None = None, tuned=()):
         if not episode_timeout > 0 or not startup_timeout > 0:
             raise ValueError(f'episode_timeout and startup_timeout must be > 0, got {episode_timeout}, {startup_timeout}')
         names = list(workers) or ['']
@@ -393,7 +401,7 @@ class RosEvaluator:
                                warn=node.get_logger().warning)
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_status, DEFAULT_DEPTH)
         self.batch_size = self.steps = self.scenario_set = self.plant = None
-        self.plant_options = {}
+        self.plant_options, self.tuned, self.px4 = {}, tuple(tuned), False
 
     def connect(self, params: QuadrotorParams, scenario: Scenario, check=None,
                 scenario_set: ScenarioSet | None = None) -> None:
@@ -410,27 +418,38 @@ class RosEvaluator:
         if any(p != plants[self.workers[0].name] for p in plants.values()):
             raise ValueError(f'the workers fly different plants: {plants}')
         self.batch_size, self.steps, self.plant = self.workers[0].batch_size, scenario.steps, self.workers[0].plant
+        self.px4 = scenario.controller == 'px4'
         self.plant_options = self.workers[0].plant_options
 
     def __call__(self, X) -> np.ndarray:
         """Objectives [N, 4] of candidates X [N, 8 or 12] (PD gains, then the integral gains)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         e = self.evaluation
+        if self.px4:
+            return e.objectives(self.run(self._full(X)))
         return e.objectives(self.run(X[:, :8], X[:, 8:12] if X.shape[1] == 12 else None, e.integral_limit,
                                      e.integral_gate))
+
+    def _full(self, X) -> np.ndarray:
+        """The whole px4 gain vectors of candidates X of the tuned parameters."""
+        from ..controllers.px4.tuning import full
+        return full(X, self.tuned, self.scenario_set.params)
 
     def run(self, gains, ki=None, integral_limit=None, integral_gate=None) -> SetResult:
         """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario of the set, with the
         anti-windup (None: none), as ``scenarios.evaluate.SetEvaluation.run`` gives it in process."""
         if self.batch_size is None:
             raise RuntimeError('RosEvaluator: call connect() first')
-        gains = np.atleast_2d(np.asarray(gains, dtype=float)).reshape(-1, len(GAIN_NAMES))
-        ki = np.zeros((len(gains), 4)) if ki is None else np.atleast_2d(np.asarray(ki, dtype=float))
-        candidates, n, s = np.hstack([gains, ki]), self.batch_size, len(self.scenario_set)
+        if self.px4:   # whole px4 gain vectors, PX4's integrators among them
+            candidates, windup = np.atleast_2d(np.asarray(gains, dtype=float)), None
+        else:
+            gains = np.atleast_2d(np.asarray(gains, dtype=float)).reshape(-1, len(GAIN_NAMES))
+            ki = np.zeros((len(gains), 4)) if ki is None else np.atleast_2d(np.asarray(ki, dtype=float))
+            candidates, windup = np.hstack([gains, ki]), _windup(integral_limit, integral_gate)
+        n, s = self.batch_size, len(self.scenario_set)
         batches = [candidates[a:a + n] for a in range(0, len(candidates), n)]
         padded = [np.vstack([b, np.repeat(b[-1:], n - len(b), axis=0)]) for b in batches]
-        rows = np.vstack([r[:len(b) * s] for r, b in
-                          zip(self._run(padded, _windup(integral_limit, integral_gate)), batches)])
+        rows = np.vstack([r[:len(b) * s] for r, b in zip(self._run(padded, windup), batches)])
         metrics, saturation, diverged, divergence_time = result_fields(rows)
         c = len(candidates)
         return SetResult.of(self.scenario_set, metrics.reshape(c, s, *metrics.shape[1:]), saturation.reshape(c, s),
@@ -441,12 +460,16 @@ class RosEvaluator:
         return self.pool.run(batches, lambda worker, batch: worker.episode(batch, windup))
 
     def hand_over(self, gains) -> None:
-        """Leave every worker's controller holding one gain set (the run's chosen one, 8 or 12 gains)."""
+        """Leave every worker's controller holding one gain set (the run's chosen one, 8 or 12 gains; px4: the
+        tuned parameters')."""
         gains = np.asarray(gains, dtype=float).ravel()
-        full = np.concatenate([gains, np.zeros(12 - len(gains))])[None, :]
+        if self.px4:
+            full, windup = self._full(gains), None
+        else:
+            full = np.concatenate([gains, np.zeros(12 - len(gains))])[None, :]
+            windup = _windup(self.evaluation.integral_limit, self.evaluation.integral_gate)
         for worker in self.workers:
-            worker.send_gains(full, _windup(self.evaluation.integral_limit, self.evaluation.integral_gate),
-                              random_id(), time.monotonic() + worker.startup_timeout)
+            worker.send_gains(full, windup, random_id(), time.monotonic() + worker.startup_timeout)
 
     def _on_status(self, msg) -> None:
         for status in msg.status:

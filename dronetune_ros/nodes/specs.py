@@ -180,12 +180,40 @@ def optimiser_table(algorithm: str, tune_integral: bool = False, controller: str
     return table
 
 
-def check_family(controller: str, backend: str, record: bool = False) -> None:
-    """ValueError unless the nodes of ``backend`` fly ``controller``: the controller node runs Luukkonen's
-    law only so far, so a px4 tuning evaluates in process (and has no recording, whose bags replay that law)."""
-    if controller == 'px4' and backend == 'ros':
-        raise ValueError('controller px4 is tuned in process only so far (backend inprocess; dronetune tune '
-                         '--backend inprocess): the controller node flies the luukkonen law')
+def controller_table(controller: str = 'luukkonen', params=None) -> dict:
+    """The controller node's parameters when it flies ``controller``: Luukkonen's gains and anti-windup
+    (CONTROLLER), or PX4's parameters by their PX4 names, each 1 value (all drones) or one per candidate,
+    defaulting to the vehicle ``params``'s PX4 defaults."""
+    if controller != 'px4':
+        return CONTROLLER
+    from ..controllers.px4.parameters import NAMES, PARAMETERS, defaults
+    from ..model import QuadrotorParams
+    table = {k: v for k, v in CONTROLLER.items() if k not in (*GAIN_NAMES, *KI_NAMES, *WINDUP_NAMES)}
+    values = defaults(params or QuadrotorParams(rotor_model=True, torque_input='body'))
+    for name, value in zip(NAMES, values):
+        f = PARAMETERS[name]
+        table[name] = Spec([float(value)], f'PX4 {name}: {f.description}' + (f' ({f.unit})' if f.unit else ''),
+                           read_only=False, constraints=f'1 value (all drones) or batch_size values, each {f.range.words()}')
+    return table
+
+
+def px4_gain_error(name: str, values, n: int) -> str | None:
+    """Why ``values`` cannot be the PX4 parameter ``name`` of a batch of ``n`` drones, or None if they can."""
+    from ..controllers.px4.parameters import PARAMETERS
+    values = list(values)
+    if len(values) not in (1, n):
+        return f'{name} has {len(values)} values; expected 1 (all drones) or {n} (one per drone)'
+    for i, v in enumerate(values):
+        try:
+            PARAMETERS[name].check(f'{name}[{i}]', v)
+        except ValueError as err:
+            return str(err)
+    return None
+
+
+def check_family(controller: str, record: bool) -> None:
+    """ValueError unless a run of ``controller`` can be what is asked: a px4 run has no recording (its bags
+    replay Luukkonen's law's episodes)."""
     if controller == 'px4' and record:
         raise ValueError("record: a px4 run has no recording yet (the bags replay the luukkonen law's episodes)")
 
@@ -260,8 +288,14 @@ def check_simulator(values: dict) -> None:
 
 def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
-    check_family(values.get('controller', 'luukkonen'), 'ros')
     n = values.get('batch_size', 50)
+    if values.get('controller') == 'px4':
+        from ..controllers.px4.parameters import NAMES
+        for name in NAMES:
+            reason = px4_gain_error(name, values[name], n) if name in values else None
+            if reason:
+                raise ValueError(f'parameter {name!r}: {reason}')
+        return
     for name in (*GAIN_NAMES, *KI_NAMES):
         reason = gain_error(name, values.get(name, CONTROLLER[name].default), n)
         if reason:

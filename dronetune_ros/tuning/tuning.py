@@ -229,6 +229,11 @@ class Tuning:
                 head + f'Vehicle {s.params.vehicle}; the other parameters at its PX4 v1.15.4 defaults.\n'
                 + '\n'.join(px4_margins.describe(margins)) + '\n'
                 'Load in QGroundControl: Vehicle Setup > Parameters > Tools > Load from file.').splitlines()))
+            atomic_write(files.best_gains, parameter_file(   # the same values for the px4 controller node
+                {'/**/controller': {n: [qgc.float32(v)] for n, v in zip(names, gains)}},
+                head + '\n'.join(px4_margins.describe(margins)) + '\n'
+                'Load with: controller --ros-args --params-file <the run\'s /** block, controller: px4> '
+                '--params-file best_gains.yaml'))
         else:
             margins = gain_set_margins(gains[:8], gains[8:] if s.tune_integral else None, s.scenario_set)
             atomic_write(files.best_gains, parameter_file(
@@ -308,7 +313,8 @@ def _report(s: TuningSettings, summary: dict, conventional_gains) -> str:
         f'Front: {summary["front_size"]} points, hypervolume {summary["hypervolume"]:.6g} below the objectives of '
         f'the {s.reference_name}{" gains" if s.controller != "px4" else ""}. Chosen by {sel["rule"]}:', '',
         f'| | chosen | {s.reference_name} |', '|---|---|---|', *rows, '',
-        ('Files: `best_gains.params` (QGroundControl parameter file)' if s.controller == 'px4' else
+        ('Files: `best_gains.params` (QGroundControl parameter file), `best_gains.yaml` (the px4 controller '
+         'node\'s)' if s.controller == 'px4' else
          'Files: `best_gains.yaml` (controller parameter file)') + ', `front.csv`, `evaluations.csv`, `history.csv`, '
         '`parameters.yaml`, `summary.json`, `checkpoint.npz`, `history.png`, `front.png`.', '']
     return '\n'.join(lines)

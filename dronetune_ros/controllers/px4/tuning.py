@@ -63,13 +63,23 @@ class Episodes:
 
     def full(self, X) -> np.ndarray:
         """The whole gain vectors [N, len(NAMES)] of candidates X."""
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        out = np.repeat(self.base[None, :], len(X), axis=0)
-        out[:, self.columns] = X.astype(np.float32)
-        return out
+        return _full(X, self.columns, self.base)
 
     def run(self, X):
         return self.evaluation.run(self.full(X))
+
+
+def full(X, tuned, params) -> np.ndarray:
+    """The whole gain vectors [N, len(NAMES)] of candidates X [N, len(tuned)] on the vehicle ``params``: each
+    row's values (as the float32 PX4 stores) in the places of ``tuned``, the vehicle's defaults elsewhere."""
+    return _full(X, [NAMES.index(n) for n in check_tuned(tuned)], defaults(params))
+
+
+def _full(X, columns, base) -> np.ndarray:
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    out = np.repeat(base[None, :], len(X), axis=0)
+    out[:, columns] = X.astype(np.float32)
+    return out
 
 
 def evaluation(scenario_set, kinds=None, rollout=None) -> SetEvaluation:
