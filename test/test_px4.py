@@ -153,6 +153,18 @@ def test_a_malformed_params_line_is_named_with_its_line_number(tmp_path, line, n
         qgc.read(path)
 
 
+def test_a_px4_controller_parameter_file_is_a_gain_set_and_a_stranger_key_is_named(tmp_path):
+    path = tmp_path / 'best_gains.yaml'
+    path.write_text("/**/controller:\n  ros__parameters:\n    MC_ROLLRATE_P: [0.25]\n    gains_id: 0.0\n")
+    assert px4p.read(path, X500)[px4p.NAMES.index('MC_ROLLRATE_P')] == qgc.float32(0.25)
+    path.write_text("/**/controller:\n  ros__parameters:\n    MC_ROLLRATE_Q: [0.25]\n")
+    with pytest.raises(ValueError, match="'MC_ROLLRATE_Q' is not a parameter of the px4 family"):
+        px4p.read(path, X500)
+    path.write_text("/**/controller:\n  ros__parameters:\n    MC_ROLLRATE_P: fast\n")
+    with pytest.raises(ValueError, match="MC_ROLLRATE_P must be a number"):
+        px4p.read(path, X500)
+
+
 def test_a_px4_parameter_unknown_or_outside_pxs_range_is_refused_by_name():
     with pytest.raises(ValueError, match="'MC_ROLLRATE_Q' is not a parameter of the px4 family"):
         px4p.vector({'MC_ROLLRATE_Q': 0.1})

@@ -66,11 +66,12 @@ def test_a_tuning_writes_the_params_file_that_flies_its_chosen_numbers(tmp_path)
     recorded = yaml.safe_load((run_dir / 'parameters.yaml').read_text())
     assert recorded['/**']['ros__parameters']['controller'] == 'px4'
     assert recorded['/**/optimiser']['ros__parameters']['tuned'] == list(TUNED)
-    # validate compares "the gains on my vehicle now" with the tuned file on one set
+    # validate compares "the gains on my vehicle now" with the tuned file on one set (and the node's file alike)
     checked = _cli('validate', '--params-file', exp, '--gains', 'default', '--gains', run_dir / 'best_gains.params',
-                   '--json')
+                   '--gains', run_dir / 'best_gains.yaml', '--json')
     assert checked.returncode == 0, checked.stderr
-    default_row, tuned_row = json.loads(checked.stdout)['results']
+    default_row, tuned_row, node_row = json.loads(checked.stdout)['results']
+    assert node_row['cost'] == tuned_row['cost'] and node_row['objectives'] == tuned_row['objectives']
     assert tuned_row['cost']['mean'] == pytest.approx(chosen['cost'], rel=1e-12)
     assert default_row['cost']['mean'] == pytest.approx(summary['reference_cost'], rel=1e-12)
     # the margins of each loop, in the file's header, the run's summary and validate's figures alike
@@ -180,7 +181,7 @@ def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
     run = _cli('validate', '--params-file', exp, '--gains', 'default', '--plant', 'rotorpy', '--json')
     assert run.returncode == 0 and abs(json.loads(run.stdout)['difference']['cost']) < 0.05, run.stderr
     run = _cli('validate', '--params-file', exp, '--gains', 'conventional')
-    assert run.returncode == 2 and 'a px4 gain set is "default", a QGroundControl .params file or a PX4 log' in run.stderr
+    assert run.returncode == 2 and 'a px4 gain set is "default", a QGroundControl .params file, a PX4 log' in run.stderr
     bad = qgc.write(tmp_path / 'bad.params', {'MC_ROLLRATE_P': 0.9})
     run = _cli('validate', '--params-file', exp, '--gains', bad)
     assert run.returncode == 2 and 'MC_ROLLRATE_P must be >= 0.01 and <= 0.5, got 0.899999976158142' in run.stderr, \

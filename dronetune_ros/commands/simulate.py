@@ -63,7 +63,8 @@ def add_arguments(parser) -> None:
                         help='the control law (default: the parameter file\'s controller key, else luukkonen): '
                              'luukkonen (the paper\'s PD/PID) or px4 (PX4\'s cascade, whose --gains are default, a '
                              'QGroundControl .params file such as a run\'s best_gains.params, a PX4 flight log (.ulg) '
-                             'whose parameters it flies, or NAME=VALUE pairs over its defaults)')
+                             'whose parameters it flies, a px4 run\'s best_gains.yaml, or NAME=VALUE pairs over its '
+                             'defaults)')
     add_vehicle_argument(parser)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 

@@ -182,12 +182,33 @@ def defaults(params) -> np.ndarray:
 
 
 def read(path, params) -> np.ndarray:
-    """The gain vector of a QGroundControl ``.params`` file or of the parameters a PX4 flight log (``.ulg``)
-    began with: PX4's defaults on ``params`` with the file's values in their places; ValueError naming a
+    """The gain vector of a QGroundControl ``.params`` file, of the parameters a PX4 flight log (``.ulg``)
+    began with, or of a px4 controller node's parameter file (``.yaml``, a run's ``best_gains.yaml``): PX4's defaults on ``params`` with the file's values in their places; ValueError naming a
     parameter of a ``.params`` file the family does not know, or a value out of PX4's range."""
     if str(path).endswith('.ulg'):
         return vector(from_log(ulog.read(path)), defaults(params), str(path))
+    if str(path).endswith(('.yaml', '.yml')):
+        return vector(node_values(path), defaults(params), str(path))
     return vector(qgc.read(path), defaults(params), str(path))
+
+
+def node_values(path) -> dict:
+    """The PX4 parameters of a px4 controller node's parameter file (a run's ``best_gains.yaml``): its
+    ``controller`` block, each a number or a one-value list (``batch_size`` and ``gains_id`` aside)."""
+    from ...model.params import read_param_file
+    blocks = read_param_file(path)
+    names = [n for n in blocks if n.rsplit('/', 1)[-1] == 'controller']
+    if not names:
+        raise ValueError(f'{path}: no controller block (expected /**/controller: ros__parameters: MC_ROLLRATE_P: ...)')
+    out = {}
+    for name, value in blocks[names[-1]].items():
+        if name in ('batch_size', 'gains_id'):
+            continue
+        value = value[0] if isinstance(value, list) and len(value) == 1 else value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f'{path}: {name} must be a number (or a one-value list), got {value!r}')
+        out[name] = value
+    return out
 
 
 def from_log(values: dict) -> dict:

@@ -104,13 +104,13 @@ class GainSet:
 
     @classmethod
     def of(cls, spec: str, params) -> 'GainSet':
-        """``default`` (the vehicle ``params``'s PX4 defaults), or a QGroundControl ``.params`` file or the
-        parameters of a PX4 flight log (``.ulg``) over them."""
+        """``default`` (the vehicle ``params``'s PX4 defaults), or a QGroundControl ``.params`` file, the
+        parameters of a PX4 flight log (``.ulg``) or a px4 controller parameter file (``.yaml``) over them."""
         if spec == 'default':
             return cls('default', defaults(params))
-        if not str(spec).endswith(('.params', '.ulg')):
-            raise ValueError(f'--gains {spec}: a px4 gain set is "default", a QGroundControl .params file or a PX4 '
-                             'log (.ulg)')
+        if not str(spec).endswith(('.params', '.ulg', '.yaml', '.yml')):
+            raise ValueError(f'--gains {spec}: a px4 gain set is "default", a QGroundControl .params file, a PX4 '
+                             'log (.ulg) or a px4 controller parameter file (.yaml)')
         return cls(str(spec), read(spec, params))
 
     def fly(self, scenarios, traces: bool = False):
