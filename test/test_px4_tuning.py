@@ -163,7 +163,6 @@ def test_the_px4_controller_node_takes_pxs_parameters_by_name_within_pxs_ranges(
     ({'controller': 'luukkonen'}, {'tuned': ['MC_ROLLRATE_P']}, 'inprocess', "unknown parameter 'tuned' for node "
                                                                            'optimiser'),
     ({'controller': 'px5'}, {}, 'inprocess', "controller must be one of luukkonen, px4, got 'px5'"),
-    ({}, {'record': True}, 'inprocess', 'record: a px4 run has no recording yet'),
 ])
 def test_what_a_px4_tuning_cannot_be_is_refused_in_one_line_before_it_starts(tmp_path, model, optimiser, backend,
                                                                             named):
@@ -211,3 +210,30 @@ def test_bench_stacks_tunes_holds_out_and_times_the_px4_family(tmp_path):
                                                                    'scenarios': {'n_scenarios': 3}}}}))
     run = _cli('bench', 'stacks', '--params-file', tuning, '--holdout', holdout, '--out', tmp_path / 'out')
     assert run.returncode == 2 and 'the held-out set must fly the px4 family' in run.stderr, run.stderr
+
+
+def test_a_px4_run_records_each_generations_best_episode_flown_by_pxs_cascade(tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    from dronetune_ros.controllers.px4.rollout import rollout
+    from dronetune_ros.controllers.px4.tuning import full
+    from dronetune_ros.model import load_config
+    from dronetune_ros.tuning.files import read_csv
+    exp = _experiment(tmp_path, optimiser={'tuned': ['MC_ROLLRATE_P', 'MC_ROLL_P'], 'iterations': 2})
+    run = _cli('tune', '--params-file', exp, '--out', tmp_path / 'out', '--backend', 'inprocess', '--record')
+    assert run.returncode == 0, run.stderr
+    run_dir = tmp_path / 'out' / 'aggregate_bbo_seed3'
+    table = read_csv(run_dir / 'evaluations.csv')
+    X = np.column_stack([table[n] for n in ('MC_ROLLRATE_P', 'MC_ROLL_P')])
+    best = [X[table['generation'] == g][np.argmin(table['cost'][table['generation'] == g])] for g in range(2)]
+    params, scenario = load_config(exp)
+    want = rollout(full(np.array(best), ('MC_ROLLRATE_P', 'MC_ROLL_P'), params), params, scenario, traces=True).traces
+    with AnyReader([run_dir / 'episodes']) as reader:
+        state = [c for c in reader.connections if c.topic == '/simulator/state']
+        for number, (connection, _, raw) in enumerate(reader.messages(connections=state)):
+            if number == (scenario.steps + 1) + 10:   # generation 1, step 10
+                msg = reader.deserialize(raw, connection.msgtype)
+                assert list(msg.data[:2]) == [1.0, 10.0] and np.array_equal(msg.data[2:14], want.states[1, 10])
+                break
+        else:
+            raise AssertionError('the bag has fewer states than two episodes')

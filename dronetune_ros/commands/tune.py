@@ -161,7 +161,7 @@ def _node_blocks(files, namespace: str) -> dict:
 
 
 def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', pair: str | None = None,
-                 runs: int | None = None, record: bool = False) -> list:
+                 runs: int | None = None) -> list:
     """The settings of every run the optimiser will tune (``runs`` seeds from its ``seed``; default:
     its ``runs``), after checking every node's block in ``files`` as the node would at start
     (ValueError naming the first problem); the simulator and controller are checked as they would
@@ -189,7 +189,6 @@ def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', p
     tuned = tuned if isinstance(tuned, list) and all(isinstance(n, str) for n in tuned) else None   # else refused below
     table = specs.optimiser_table(algorithm, controller=scenario.controller, tuned=tuned, params=params)
     specs.check_block('optimiser', optimiser, table, specs.check_optimiser)
-    specs.check_family(scenario.controller, record or optimiser.get('record') is True)
     scenarios = optimiser.get('scenarios', {})
     return TuningSettings.campaign({**optimiser, 'output_dir': str(out)}, params, scenario, scenarios=scenarios,
                                    namespace=namespace)
@@ -267,7 +266,7 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
         files.append(atomic_write(logs / 'vehicle.yaml', parameter_file({'/**': {'vehicle': vehicle}},
                                                                        f'--vehicle {vehicle}')))
     pairs = [f'{namespace.rstrip("/")}/{w}' if w else namespace for w in worker_namespaces(workers)]
-    run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs, record)]
+    run_dirs = [s.run_dir for s in planned_runs(files, out, namespace, backend, pairs[0], runs)]
     check_output(out)
     for run_dir in run_dirs:
         check_run_dir(run_dir, resume, overwrite)

@@ -30,7 +30,7 @@ from .messages import pack
 from .parameters import declare, declare_model, declare_table, prefer_command_line, reject_unknown
 from .ros_evaluator import EpisodeError, RosEvaluator
 from .runtime import NamespaceGuard, Spinner, run_node, stopping
-from .specs import OPTIMISER, check_family, check_optimiser, hint, optimiser_table, worker_namespaces
+from .specs import OPTIMISER, check_optimiser, hint, optimiser_table, worker_namespaces
 
 class OptimiserNode(Node):
     """Thin ROS shell around a :class:`Tuning` with a ROS or in-process evaluator."""
@@ -49,7 +49,6 @@ class OptimiserNode(Node):
         record = {**first, **declare_table(self, {k: v for k, v in table.items() if k not in first})}
         reject_unknown(self)
         check_optimiser(record)
-        check_family(controller, record['record'])
         self.record = record
         self.settings = TuningSettings.campaign(record, self.params, self.scenario, scenarios=self.scenario_set.block,
                                                 namespace=self.get_namespace())
@@ -142,6 +141,9 @@ class OptimiserNode(Node):
         result, s = tuning.algorithm.result(), tuning.settings
         sizes = np.diff([0] + [h['evaluations'] for h in result.history])
         gains = best_of_generations(result.X_evaluated, result.F_evaluated, sizes, s.scenario.weights)
+        if s.controller == 'px4':   # the tuned parameters over the vehicle's defaults
+            from ..controllers.px4.tuning import full
+            gains = full(gains, s.tuned, s.params)
         windup = (s.integral_limit, s.integral_gate) if s.tune_integral else (None, None)
         exact, what = what_is_recorded(s.plant, s.scenario_set)
         path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace(), *windup,

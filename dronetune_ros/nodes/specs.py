@@ -211,13 +211,6 @@ def px4_gain_error(name: str, values, n: int) -> str | None:
     return None
 
 
-def check_family(controller: str, record: bool) -> None:
-    """ValueError unless a run of ``controller`` can be what is asked: a px4 run has no recording (its bags
-    replay Luukkonen's law's episodes)."""
-    if controller == 'px4' and record:
-        raise ValueError("record: a px4 run has no recording yet (the bags replay the luukkonen law's episodes)")
-
-
 def check_optimiser(values: dict) -> None:
     """The optimiser's own checks beyond types (the run's settings are checked by TuningSettings)."""
     if values.get('backend', 'ros') not in BACKENDS:
