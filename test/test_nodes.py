@@ -227,25 +227,6 @@ def test_controller_killed_mid_episode_is_retried_once_it_is_back(tmp_path, proc
     assert not list(got.glob('.*.tmp'))
 
 
-def test_an_episode_whose_reset_answer_was_lost_is_known_by_its_result(tmp_path, processes):
-    # The pair drops its answer to the first reset after starting that episode (test/lossy_pair.py), as
-    # rmw_fastrtps does under load; with no retry allowed the optimiser must still know the episode from its
-    # result, which carries the gain set's id, and the run equals the in-process one.
-    import subprocess
-    import sys
-    from pathlib import Path
-    exp = experiment(tmp_path, 'lossy', 3, optimiser={'output_dir': str(tmp_path / 'out'), 'max_retries': 0})
-    files = [QUADROTOR, exp]
-    command = [sys.executable, str(Path(__file__).parent / 'lossy_pair.py'), *node_command('pair', files, '/lossy')[3:]]
-    with open(tmp_path / 'pair.log', 'ab') as stream:
-        processes.start(command, stdout=stream, stderr=subprocess.STDOUT)
-    optimiser, log = start(processes, tmp_path, 'optimiser', files, '/lossy')
-    assert optimiser.wait(patience(120)) == 0, log.read_text()
-    assert 'dropped the answer to simulator/reset' in (tmp_path / 'pair.log').read_text()
-    got, want = tmp_path / 'out' / 'lossy_nsbbo_seed3', expected_run(exp, tmp_path / 'expected')
-    assert np.array_equal(objectives(got), objectives(want.run_dir))
-
-
 def test_controller_that_stays_away_stops_the_run_with_a_message_and_no_partial_results(tmp_path, processes, probe):
     _, _, optimiser, log = _killed_mid_episode(tmp_path, processes, probe, 'gone',
                                                {'episode_timeout': 1.5, 'max_retries': 1, 'startup_timeout': 3.0})

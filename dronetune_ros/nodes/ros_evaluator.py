@@ -114,10 +114,9 @@ class _Waiting:
                 self.node.get_logger().info(f'{what}: waiting for {where} ({deadline - said:.0f} s left)')
             time.sleep(0.05)
 
-    def call(self, client, request, deadline: float, what: str, resend: bool = True, instead=None):
+    def call(self, client, request, deadline: float, what: str, resend: bool = True):
         """The answer to ``request`` before ``deadline``; an idempotent request (``resend``) is sent
-        again every RESEND_PERIOD s, as a server that restarted never saw the first one. ``instead()``, if
-        given, is asked while no answer came: what it returns other than None is taken for the answer."""
+        again every RESEND_PERIOD s, as a server that restarted never saw the first one."""
         while True:
             self.service(client, deadline, what)
             future = client.call_async(request)
@@ -127,9 +126,6 @@ class _Waiting:
             end = time.monotonic() + (min(wait, RESEND_PERIOD) if resend else wait)
             while not done.wait(0.1) and time.monotonic() < end:
                 self.alive()
-                if instead is not None and not future.done() and (answer := instead()) is not None:
-                    client.remove_pending_request(future)
-                    return answer
             if future.done():
                 return future.result()
             client.remove_pending_request(future)
@@ -253,7 +249,7 @@ class Worker:
         self.send_gains(gains, windup, gains_id, deadline)
         with waiting.lock:
             self.results.clear()
-        episode = self._start(deadline, gains_id)
+        episode = self._start(deadline)
         started = time.monotonic()
         with waiting.lock:
             self.status = (started, *self.status[1:])
@@ -325,27 +321,17 @@ class Worker:
         if not result.successful:
             raise ValueError(f'the controller of {self.name} refused the gains: {result.reason}')
 
-    def _start(self, deadline: float, gains_id: float) -> float:
+    def _start(self, deadline: float) -> float:
         """Reset the simulator; while it refuses (starting, an episode running, no controller), ask again;
         a refusal because the lockstep cannot be trusted fails the attempt at once."""
         while True:
-            # Not sent again unanswered: a reset that did arrive has started an episode. Its answer can be
-            # lost (rmw_fastrtps drops a reply whose reader it has not matched within 100 ms): then the
-            # episode's result, which carries the gain set's id, says which episode it started.
-            response = self.waiting.call(self._reset, Trigger.Request(), deadline, 'starting an episode', resend=False,
-                                         instead=lambda: self._ran(gains_id))
-            if isinstance(response, float):
-                return response
+            # Not sent again unanswered: a reset that did arrive has started an episode.
+            response = self.waiting.call(self._reset, Trigger.Request(), deadline, 'starting an episode', resend=False)
             if response.success:
                 return float(response.message)
             if time.monotonic() > deadline or response.message.startswith(UNTRUSTED):
                 raise EpisodeError(f'the simulator of {self.name} refused to start an episode: {response.message}')
             self.waiting.pause(0.05)
-
-    def _ran(self, gains_id: float) -> float | None:
-        """The episode whose result carries the gain set ``gains_id``, if one arrived, else None."""
-        with self.waiting.lock:
-            return next((episode for episode, (header, _) in self.results.items() if header[3] == gains_id), None)
 
     # -- callbacks (executor thread) --------------------------------------------------------------
     def _on_result(self, msg) -> None:
