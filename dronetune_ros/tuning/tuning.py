@@ -223,8 +223,9 @@ class Tuning:
                 + f'{s.objective.upper() if s.objective in ("iae", "itae", "ise") else s.objective}{over}: '
                 + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n')
         if s.controller == 'px4':
-            from ..controllers.px4 import margins as px4_margins, parameters as px4
-            margins = px4_margins.loop_margins(px4.vector(dict(zip(names, gains)), px4.defaults(s.params)), s.scenario_set)
+            from ..controllers.px4 import margins as px4_margins
+            from ..controllers.px4.tuning import full
+            margins = px4_margins.loop_margins(full(gains, names, s.params)[0], s.scenario_set)
             atomic_write(files.best_params, qgc.text(dict(zip(names, gains)), (
                 head + f'Vehicle {s.params.vehicle}; the other parameters at its PX4 v1.15.4 defaults.\n'
                 + '\n'.join(px4_margins.describe(margins)) + '\n'

@@ -181,6 +181,10 @@ def defaults(params) -> np.ndarray:
     return vector({'MPC_THR_HOVER': min(max(hover_thrust(params), rng.low), rng.high)})
 
 
+#: The files ``read`` takes a gain set from, by suffix.
+GAIN_FILES = ('.params', '.ulg', '.yaml', '.yml')
+
+
 def read(path, params) -> np.ndarray:
     """The gain vector of a QGroundControl ``.params`` file, of the parameters a PX4 flight log (``.ulg``)
     began with, or of a px4 controller node's parameter file (``.yaml``, a run's ``best_gains.yaml``): PX4's defaults on ``params`` with the file's values in their places; ValueError naming a

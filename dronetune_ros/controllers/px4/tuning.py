@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...scenarios.evaluate import SetEvaluation
-from .parameters import NAMES, PARAMETERS, defaults, read
+from .parameters import GAIN_FILES, NAMES, PARAMETERS, defaults, read
 from .rollout import rollout
 
 #: Tuned by default: each axis's rate-loop P, I, D (yaw: P, I; PX4's default yaw D is 0), the attitude P of
@@ -42,7 +42,7 @@ def bounds(names) -> tuple:
     """(lower, upper) of the tuned parameters ``names``: PX4's ranges, SEARCH_MAX where PX4 has no maximum."""
     ranges = [PARAMETERS[n].range for n in check_tuned(names)]
     lower = np.array([r.low if r.low is not None else 0.0 for r in ranges])
-    upper = np.array([SEARCH_MAX.get(n, r.high) if r.high is None else r.high for n, r in zip(names, ranges)])
+    upper = np.array([SEARCH_MAX[n] if r.high is None else r.high for n, r in zip(names, ranges)])
     return lower, upper
 
 
@@ -108,7 +108,7 @@ class GainSet:
         parameters of a PX4 flight log (``.ulg``) or a px4 controller parameter file (``.yaml``) over them."""
         if spec == 'default':
             return cls('default', defaults(params))
-        if not str(spec).endswith(('.params', '.ulg', '.yaml', '.yml')):
+        if not str(spec).endswith(GAIN_FILES):
             raise ValueError(f'--gains {spec}: a px4 gain set is "default", a QGroundControl .params file, a PX4 '
                              'log (.ulg) or a px4 controller parameter file (.yaml)')
         return cls(str(spec), read(spec, params))
