@@ -64,3 +64,10 @@
         envelope: [1.2, 1.2, 3.2, 2.5]  # rad, rad, rad, m
         band: [0.1, 0.1, 0.1, 0.5]      # rad, rad, rad, m
         final_window: 2.0               # s
+/**/optimiser:
+  ros__parameters:
+    # Every loop's margins at the set's worst delay and slowest motor at least these (docs/flight_stacks.md):
+    # a candidate below them is penalised by its shortfall. Without them the tuning minimises the IAE alone
+    # and its gains lose their margins (and scenarios) on the held-out set.
+    min_phase_margin: 45.0           # deg
+    min_gain_margin: 6.0             # dB

@@ -11,6 +11,7 @@ from dronetune_ros.controllers.px4.rollout import rollout
 from dronetune_ros.model import QuadrotorParams, Scenario
 from dronetune_ros.model.params import with_vehicle
 from dronetune_ros.scenarios import ScenarioSet
+from dronetune_ros.stability.margins import response_margins
 
 X500 = replace(with_vehicle(QuadrotorParams(), 'x500'), rotor_model=True, torque_input='body')
 DT = 0.004
@@ -25,7 +26,7 @@ def test_a_pure_p_rate_loop_with_a_delay_has_the_margins_solved_by_hand():
                          'IMU_DGYRO_CUTOFF': 0.0})
     g = margins.torque_gains(X500)[0]
     omega, loops = margins.axis_loops(gains, X500, DT, delay_steps=d)
-    got = margins.response_margins(omega, loops['roll']['rate'])
+    got = response_margins(omega, loops['roll']['rate'])
     k = float(gains[px4p.NAMES.index('MC_ROLLRATE_P')]) * g * DT
     theta = 2.0 * math.asin(k / 2.0)
     assert got['phase_margin_deg'] == pytest.approx(math.degrees(math.pi / 2 - theta / 2 - d * theta), abs=1e-3)

@@ -162,7 +162,7 @@ def test_the_px4_controller_node_takes_pxs_parameters_by_name_within_pxs_ranges(
     ({}, {'lower_bounds': [0.0] * 3}, 'inprocess', 'lower_bounds must be 14 finite numbers (MC_ROLLRATE_P, '),
     ({'controller': 'luukkonen'}, {'tuned': ['MC_ROLLRATE_P']}, 'inprocess', "unknown parameter 'tuned' for node "
                                                                            'optimiser'),
-    ({'controller': 'px5'}, {}, 'inprocess', "controller must be one of luukkonen, px4, got 'px5'"),
+    ({'controller': 'px5'}, {}, 'inprocess', "controller must be one of luukkonen, px4, ardupilot, got 'px5'"),
 ])
 def test_what_a_px4_tuning_cannot_be_is_refused_in_one_line_before_it_starts(tmp_path, model, optimiser, backend,
                                                                             named):
@@ -180,7 +180,8 @@ def test_validate_names_a_gain_set_px4_cannot_fly(tmp_path):
     run = _cli('validate', '--params-file', exp, '--gains', 'default', '--plant', 'rotorpy', '--json')
     assert run.returncode == 0 and abs(json.loads(run.stdout)['difference']['cost']) < 0.05, run.stderr
     run = _cli('validate', '--params-file', exp, '--gains', 'conventional')
-    assert run.returncode == 2 and 'a px4 gain set is "default", a QGroundControl .params file, a PX4 log' in run.stderr
+    assert run.returncode == 2 and "a gain set of the px4 family is 'default', NAME=VALUE pairs, or a QGroundControl .params file, " \
+        'a PX4 log' in run.stderr, run.stderr
     bad = qgc.write(tmp_path / 'bad.params', {'MC_ROLLRATE_P': 0.9})
     run = _cli('validate', '--params-file', exp, '--gains', bad)
     assert run.returncode == 2 and 'MC_ROLLRATE_P must be >= 0.01 and <= 0.5, got 0.899999976158142' in run.stderr, \
@@ -193,12 +194,13 @@ def test_bench_stacks_tunes_holds_out_and_times_the_px4_family(tmp_path):
     holdout = tmp_path / 'holdout.yaml'
     holdout.write_text(yaml.safe_dump({'/**': {'ros__parameters': {**MODEL, 'scenarios': {
         'seed': 2, 'n_scenarios': 3, 'wind_speed': [0.0, 3.0], 'measurement_delay': [1, 3]}}}}))
-    run = _cli('bench', 'stacks', '--json', '--params-file', tuning, '--holdout', holdout, '--out', tmp_path / 'out',
-               '--repeats', '1', timeout=300)
+    run = _cli('bench', 'stacks', '--json', '--families', 'px4', '--px4-params-file', tuning, '--px4-holdout', holdout,
+               '--out', tmp_path / 'out', '--repeats', '1', timeout=300)
     assert run.returncode == 0, run.stderr
     r = json.loads(run.stdout)
     p = r['px4']
     assert r['ardupilot'] is None and r['episodes_per_s_ratio_px4'] == p['speed']['ratio'] > 0
+    assert Path(p['params_file']).parent.parent == tmp_path / 'out' / 'px4'
     assert p['episodes'] == 3 and 0 <= p['success_rate'] <= 1 and 0 <= p['default_success_rate'] <= 1
     assert p['cost_ratio_default'] == p['cost_mean'] / p['default_cost_mean']
     assert p['margin_conditions']['delay_steps'] == 3 and p['min_phase_margin_deg'] is not None
@@ -208,7 +210,8 @@ def test_bench_stacks_tunes_holds_out_and_times_the_px4_family(tmp_path):
     # a held-out set of another family is refused in one line
     holdout.write_text(yaml.safe_dump({'/**': {'ros__parameters': {**MODEL, 'controller': 'luukkonen',
                                                                    'scenarios': {'n_scenarios': 3}}}}))
-    run = _cli('bench', 'stacks', '--params-file', tuning, '--holdout', holdout, '--out', tmp_path / 'out')
+    run = _cli('bench', 'stacks', '--families', 'px4', '--px4-params-file', tuning, '--px4-holdout', holdout, '--out',
+               tmp_path / 'out')
     assert run.returncode == 2 and 'the held-out set must fly the px4 family' in run.stderr, run.stderr
 
 

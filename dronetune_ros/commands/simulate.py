@@ -2,7 +2,9 @@
 
 For Luukkonen's law the gains are eight comma-separated numbers or a gains file (a run's
 ``best_gains.yaml``, PD or PID with its integral gains and anti-windup limit); for ``--controller px4``
-PX4's defaults, a QGroundControl ``.params`` file, a PX4 log's parameters or NAME=VALUE pairs over the defaults.
+PX4's defaults, a QGroundControl ``.params`` file, a PX4 log's parameters or NAME=VALUE pairs over the defaults;
+for ``--controller ardupilot`` ArduPilot's defaults, the X500 V2 frame tune (``frame``), a Mission Planner
+``.parm`` file or NAME=VALUE pairs.
 """
 from __future__ import annotations
 
@@ -12,8 +14,7 @@ import threading
 import numpy as np
 
 from . import add_vehicle_argument
-from ..controllers.px4 import parameters as px4
-from ..controllers.px4.rollout import rollout as px4_rollout
+from ..controllers import family
 from ..model import GAIN_NAMES, OBJECTIVE_NAMES, load_config, rollout
 from ..model.params import CONTROLLERS, read_param_file, with_vehicle
 from ..tuning.files import GainSet, read_gains
@@ -61,10 +62,12 @@ def add_arguments(parser) -> None:
                         'best_gains.yaml, or "default", the vehicle\'s default gains (default: conventional)')
     parser.add_argument('--controller', choices=CONTROLLERS, default=None,
                         help='the control law (default: the parameter file\'s controller key, else luukkonen): '
-                             'luukkonen (the paper\'s PD/PID) or px4 (PX4\'s cascade, whose --gains are default, a '
+                             'luukkonen (the paper\'s PD/PID), px4 (PX4\'s cascade, whose --gains are default, a '
                              'QGroundControl .params file such as a run\'s best_gains.params, a PX4 flight log (.ulg) '
                              'whose parameters it flies, a px4 run\'s best_gains.yaml, or NAME=VALUE pairs over its '
-                             'defaults)')
+                             'defaults) or ardupilot (ArduCopter\'s, whose --gains are default, frame (the X500 V2 '
+                             'frame tune), a Mission Planner .parm file such as a run\'s best_gains.parm, a run\'s '
+                             'best_gains.yaml, or NAME=VALUE pairs)')
     add_vehicle_argument(parser)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
 
@@ -82,22 +85,14 @@ def _luukkonen(text) -> GainSet:
     return gains
 
 
-def _px4_gains(text, params) -> np.ndarray:
-    """The px4 gain vector of --gains: PX4's defaults, a .params file or a PX4 log's parameters, or NAME=VALUE
-    pairs over the defaults."""
-    if text is None or text == 'default':
-        return px4.defaults(params)
-    if '=' in text:
-        return px4.parse(text, params)
-    return px4.read(text, params)
-
-
 def run(args) -> int:
     params, scenario = load_config(args.params_file)
     given = read_param_file(args.params_file).get('/**', {}) if args.params_file and args.vehicle else {}
     params = with_vehicle(params, args.vehicle, given)
-    if (args.controller or scenario.controller) == 'px4':
-        result = run_interruptibly(px4_rollout, _px4_gains(args.gains, params), params, scenario)
+    stack = family(args.controller or scenario.controller)
+    if stack is not None:
+        result = run_interruptibly(stack.rollout.rollout, stack.tuning.TUNING.gains(args.gains, params), params,
+                                   scenario)
     else:
         gains = _luukkonen(args.gains)
         result = run_interruptibly(rollout, gains.gains, params, scenario, ki=gains.ki,

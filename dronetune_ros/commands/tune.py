@@ -21,6 +21,7 @@ from pathlib import Path
 
 from . import add_vehicle_argument
 from ..backend import BACKENDS
+from ..controllers import family
 from ..model.params import default_params_file, read_param_file
 
 
@@ -345,8 +346,8 @@ def run(args) -> int:
         chosen = summary.get('selection', {})
         print(f'results: {where}')
         if chosen:
-            reference = 'PX4 defaults' if summary.get('controller') == 'px4' else 'conventional'
-            reference = 'PX4 defaults' if summary.get('controller') == 'px4' else 'conventional'
+            stack = family(summary.get('controller', 'luukkonen'))
+            reference = stack.REFERENCE if stack is not None else 'conventional'
             print(f'chosen by {chosen["rule"]}: cost {chosen["cost"]:.6g} ({reference} {summary["reference_cost"]:.6g}); '
                   f'gains in {where}/{summary.get("gains_file", "best_gains.yaml")}')
     return 0

@@ -26,8 +26,10 @@ def add_arguments(parser) -> None:
     parser.add_argument('--gains', action='append', required=True, metavar='FILE|conventional|default',
                         help='a controller gains file (a run\'s best_gains.yaml, PD or PID), a run\'s front.csv (every '
                              'row), "conventional" (the paper drone\'s) or "default" (the vehicle\'s default gains); for '
-                             'controller px4 "default", a QGroundControl .params file (a run\'s best_gains.params) or a PX4 log (.ulg); '
-                             'repeat for several gain sets')
+                             'controller px4 "default", NAME=VALUE pairs, a QGroundControl .params file (a run\'s '
+                             'best_gains.params) or a PX4 log (.ulg); for controller ardupilot "default", "frame" (the '
+                             'X500 V2 frame tune), NAME=VALUE pairs or a Mission Planner .parm file (a run\'s '
+                             'best_gains.parm); repeat for several gain sets')
     parser.add_argument('--scenarios', default=None, metavar='FILE|nominal',
                         help='parameter file with a /** scenarios block (e.g. config/holdout.yaml), or "nominal" '
                              '(the base scenario alone); default: the --params-file\'s set, else nominal')
@@ -47,11 +49,13 @@ def add_arguments(parser) -> None:
 
 def gain_sets(specs, scenario_set=None) -> list:
     """``conventional``, gains files or a run's CSV of gain sets, as GainSets (a bad file raises ValueError naming it);
-    for a px4 ``scenario_set``, ``default`` or QGroundControl ``.params`` files over the vehicle's PX4 defaults."""
+    for a flight stack's ``scenario_set``, its baselines (``default``; ardupilot: ``frame``), NAME=VALUE pairs or its
+    parameter files over the vehicle's defaults."""
+    from ..controllers import family
     from ..tuning.files import GainSet, read_gain_rows, read_gains
-    if scenario_set is not None and scenario_set.base.controller == 'px4':
-        from ..controllers.px4.tuning import GainSet as Px4GainSet
-        return [Px4GainSet.of(spec, scenario_set.params) for spec in specs]
+    stack = family(scenario_set.base.controller) if scenario_set is not None else None
+    if stack is not None:
+        return [stack.tuning.TUNING.gain_set(spec, scenario_set.params) for spec in specs]
     out = []
     for spec in specs:
         if spec == 'conventional':

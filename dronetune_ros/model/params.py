@@ -31,8 +31,8 @@ GAIN_UPPER = np.array([20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0])
 
 #: How the controller's torques act on the body (``QuadrotorParams.torque_input``).
 TORQUE_INPUTS = ('euler', 'body')
-#: The control laws that fly an episode (``Scenario.controller``): the paper's, and PX4's cascade.
-CONTROLLERS = ('luukkonen', 'px4')
+#: The control laws that fly an episode (``Scenario.controller``): the paper's, PX4's cascade, ArduCopter's.
+CONTROLLERS = ('luukkonen', 'px4', 'ardupilot')
 #: ROS parameters every node takes without declaring them itself (rclpy's), so they may stand in a
 #: ``/**`` block; with them, any ``qos_overrides.`` key (rclpy's QoS overrides).
 ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -169,8 +169,9 @@ class Scenario:
                            Range(0.0, math.pi / 2, True, True))
     max_yaw_error: float = _key(2.0 * math.pi, 'divergence: yaw error beyond this', 'rad', POSITIVE)
     max_distance: float = _key(50.0, 'divergence: distance from the reference beyond this', 'm', POSITIVE)
-    controller: str = _key('luukkonen', "the control law: luukkonen (the paper's PD/PID) or px4 (PX4's attitude, rate "
-                                        'and altitude cascade, docs/flight_stacks.md)', choices=CONTROLLERS)
+    controller: str = _key('luukkonen', "the control law: luukkonen (the paper's PD/PID), px4 (PX4's attitude, rate "
+                                        "and altitude cascade) or ardupilot (ArduCopter's), docs/flight_stacks.md",
+                           choices=CONTROLLERS)
 
     def __post_init__(self):
         set_ = object.__setattr__

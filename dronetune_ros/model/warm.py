@@ -17,7 +17,7 @@ import numpy as np
 def warm() -> float:
     """Fly one short episode of the paper's drone through the stepwise pair (as the simulator and the
     controller nodes do) and the fused rollout (as the in-process path does), and one of the x500 with
-    the px4 family; the seconds it took."""
+    each flight-stack family; the seconds it took."""
     from ..plants import make_plant
     from ..scenarios import ScenarioSet
     from . import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, rollout
@@ -37,13 +37,15 @@ def warm() -> float:
     for kinds in (('iae',), 'all'):
         rollout(CONVENTIONAL_GAINS, params, scenario, kinds=kinds)
     rollout(CONVENTIONAL_GAINS, params, scenario, traces=True)
-    from ..controllers.px4 import parameters as px4
-    from ..controllers.px4.rollout import BatchController as Px4Controller, rollout as px4_rollout
+    from ..controllers import FAMILIES, family
     from .params import with_vehicle
     x500 = replace(with_vehicle(params, 'x500'), rotor_model=True, torque_input='body')
-    for kinds, traces in ((('iae',), False), ('all', False), (('iae',), True)):
-        px4_rollout(px4.defaults(x500), x500, replace(scenario, controller='px4'), traces=traces, kinds=kinds)
-    Px4Controller(x500, scenario, px4.defaults(x500)).compute(np.zeros((1, 12)))   # the stepwise cascade
+    for name in FAMILIES:
+        stack = family(name)
+        defaults = stack.parameters.defaults(x500)
+        for kinds, traces in ((('iae',), False), ('all', False), (('iae',), True)):
+            stack.rollout.rollout(defaults, x500, replace(scenario, controller=name), traces=traces, kinds=kinds)
+        stack.rollout.BatchController(x500, scenario, defaults).compute(np.zeros((1, 12)))   # the stepwise controller
     return time.perf_counter() - start
 
 

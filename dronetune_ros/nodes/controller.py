@@ -22,13 +22,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
+from ..controllers import family
 from ..model import GAIN_NAMES, KI_NAMES, BatchController
 from .interface import COMMAND, COMMAND_TOPIC, LOCKSTEP_QOS, STATE, STATE_TOPIC
 from .messages import Inbox, Outbox
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
 from .runtime import (SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn,
                       step_on)
-from .specs import WINDUP_NAMES, check_controller, controller_table, gain_error, px4_gain_error, windup_error
+from .specs import WINDUP_NAMES, check_controller, controller_table, gain_error, stack_gain_error, windup_error
 
 #: Seconds without a state after which the node goes back to spinning its executor only.
 IDLE_AFTER = 0.5
@@ -36,26 +37,26 @@ GAIN_PARAMETERS = GAIN_NAMES + KI_NAMES
 
 
 class ControllerNode(Node):
-    """Thin ROS shell around :class:`dronetune_ros.model.BatchController`, or with ``controller: px4`` PX4's
-    cascade (:class:`dronetune_ros.controllers.px4.rollout.BatchController`), its gains PX4's parameters by
-    their PX4 names."""
+    """Thin ROS shell around :class:`dronetune_ros.model.BatchController`, or with ``controller: px4`` or
+    ``ardupilot`` the stack's controller (:class:`dronetune_ros.controllers.rollout.BatchController`), its gains
+    the stack's parameters by their own names."""
 
     def __init__(self, argv=(), partner_keys=()):
         super().__init__('controller')
         prefer_command_line(self, argv)
         self.params, self.scenario, scenario_set = declare_model(self)
         self.instance_id = declare_identity(self)
-        self.px4 = self.scenario.controller == 'px4'
+        self.stack = family(self.scenario.controller)   # a flight stack's family, or None (Luukkonen's law)
         values = declare_table(self, controller_table(self.scenario.controller, self.params))
         reject_unknown(self, partner_keys)
         check_controller({**values, 'controller': self.scenario.controller})
         self.batch_size, self.repeat = values['batch_size'], len(scenario_set)
         self.n_drones = self.batch_size * self.repeat
-        if self.px4:
-            from ..controllers.px4.parameters import NAMES
-            from ..controllers.px4.rollout import BatchController as Px4Controller
-            self.gain_names, self.windup_names = NAMES, ()
-            self.law = Px4Controller(self.params, self.scenario, self._matrix(NAMES), repeat=self.repeat)
+        if self.stack is not None:
+            names = self.stack.parameters.NAMES
+            self.gain_names, self.windup_names = names, ()
+            self.law = self.stack.rollout.BatchController(self.params, self.scenario, self._matrix(names),
+                                                          repeat=self.repeat)
         else:
             self.gain_names, self.windup_names = GAIN_PARAMETERS, WINDUP_NAMES
             self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
@@ -82,7 +83,7 @@ class ControllerNode(Node):
         shown = self.gain_names[:8]
         self.get_logger().info(f'{self.batch_size} candidates x {self.repeat} scenarios; gains of candidate 0: '
                                + ', '.join(f'{n} {v:g}' for n, v in zip(shown, self.law.gains[0]))
-                               + (f' (and {len(self.gain_names) - len(shown)} more)' if self.px4 else ''))
+                               + (f' (and {len(self.gain_names) - len(shown)} more)' if self.stack else ''))
 
     def _windup(self) -> dict:
         return {name: self.get_parameter(name).value for name in WINDUP_NAMES}
@@ -101,7 +102,8 @@ class ControllerNode(Node):
     def _check_gains(self, parameters) -> SetParametersResult:
         for p in parameters:
             if p.name in self.gain_names:
-                reason = (px4_gain_error if self.px4 else gain_error)(p.name, p.value, self.batch_size)
+                reason = (stack_gain_error(self.scenario.controller, p.name, p.value, self.batch_size) if self.stack
+                          else gain_error(p.name, p.value, self.batch_size))
             elif p.name in WINDUP_NAMES:
                 reason = windup_error(p.name, p.value)
             elif p.name == 'gains_id':
@@ -121,7 +123,7 @@ class ControllerNode(Node):
     def _start_episode(self) -> None:
         """Step 0: the gains set since the last episode take effect; integrators and commands start from zero."""
         if self._pending:
-            if self.px4:
+            if self.stack is not None:
                 self.law.set_gains(self._matrix(self.gain_names))
             else:
                 self.law.set_gains(self._matrix(GAIN_NAMES), self._matrix(KI_NAMES), **self._windup())

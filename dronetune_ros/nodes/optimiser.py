@@ -22,6 +22,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
+from ..controllers import family
 from ..tuning.campaign import Campaign
 from ..tuning.settings import TuningSettings
 from ..tuning.tuning import RunDirectoryError, Tuning, eta_seconds, load_finish_modules
@@ -43,8 +44,9 @@ class OptimiserNode(Node):
         tune_integral = declare(self, 'tune_integral', OPTIMISER['tune_integral'].default,
                                 OPTIMISER['tune_integral'].description)
         controller, first = self.scenario.controller, {'algorithm': algorithm, 'tune_integral': tune_integral}
-        if controller == 'px4':   # the PX4 parameters tuned, before the search box that follows them
-            first['tuned'] = declare_table(self, {'tuned': optimiser_table(algorithm, controller='px4')['tuned']})['tuned']
+        if family(controller) is not None:   # the stack's parameters tuned, before the search box that follows them
+            first['tuned'] = declare_table(self, {'tuned': optimiser_table(algorithm, controller=controller)['tuned']}
+                                           )['tuned']
         table = optimiser_table(algorithm, tune_integral is True, controller, first.get('tuned'), self.params)
         record = {**first, **declare_table(self, {k: v for k, v in table.items() if k not in first})}
         reject_unknown(self)
@@ -141,9 +143,8 @@ class OptimiserNode(Node):
         result, s = tuning.algorithm.result(), tuning.settings
         sizes = np.diff([0] + [h['evaluations'] for h in result.history])
         gains = best_of_generations(result.X_evaluated, result.F_evaluated, sizes, s.scenario.weights)
-        if s.controller == 'px4':   # the tuned parameters over the vehicle's defaults
-            from ..controllers.px4.tuning import full
-            gains = full(gains, s.tuned, s.params)
+        if s.family is not None:   # the tuned parameters over the vehicle's defaults
+            gains = s.family.tuning.full(gains, s.tuned, s.params)
         windup = (s.integral_limit, s.integral_gate) if s.tune_integral else (None, None)
         exact, what = what_is_recorded(s.plant, s.scenario_set)
         path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace(), *windup,

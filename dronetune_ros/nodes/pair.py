@@ -30,7 +30,8 @@ class Pair:
 
     def __init__(self, argv=()):
         # a -p value reaches both nodes: each accepts what the other declares
-        self.simulator = SimulatorNode(argv, partner_keys={**CONTROLLER, **controller_table('px4')})   # any family's
+        self.simulator = SimulatorNode(argv, partner_keys={**CONTROLLER, **controller_table('px4'),
+                                                           **controller_table('ardupilot')})   # any family's
         try:
             self.controller = ControllerNode(argv, partner_keys=self.simulator.get_parameters_by_prefix(''))
         except BaseException:

@@ -59,8 +59,8 @@ def best_of_generations(X: np.ndarray, F: np.ndarray, sizes, weights) -> np.ndar
 def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = '/', integral_limit=None,
               integral_gate=None, what: str = '') -> Path:
     """Write the episodes of ``gains`` [G, 8 or 12] (one per generation; PD, then the integral gains with
-    their anti-windup; with the scenario's ``controller`` px4, whole px4 gain vectors flown by PX4's
-    cascade) as a bag directory at ``path``, with ``what`` they are in its metadata.
+    their anti-windup; with a flight stack's ``controller`` (px4, ardupilot), whole gain vectors of the
+    stack flown by its controller) as a bag directory at ``path``, with ``what`` they are in its metadata.
 
     The bag is written beside ``path`` and renamed into place when complete; an older bag there is replaced.
     """
@@ -69,9 +69,10 @@ def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = 
 
     path = Path(path)
     gains = np.atleast_2d(gains)
-    if scenario.controller == 'px4':
-        from ..controllers.px4.rollout import rollout as px4_rollout
-        traces = px4_rollout(gains, params, scenario, traces=True).traces
+    from ..controllers import family
+    stack = family(scenario.controller)
+    if stack is not None:
+        traces = stack.rollout.rollout(gains, params, scenario, traces=True).traces
     else:
         ki = gains[:, 8:12] if gains.shape[1] == 12 else None
         traces = rollout(gains[:, :8], params, scenario, ki, traces=True, integral_limit=integral_limit,

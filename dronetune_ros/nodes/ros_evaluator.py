@@ -46,6 +46,7 @@ from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from ..controllers import family
 from ..model import GAIN_NAMES, KI_NAMES, QuadrotorParams, Scenario
 from ..tuning.files import atomic_write, model_block, parameter_file, ros_value
 from ..pool import Dispatcher, EpisodeError
@@ -157,7 +158,7 @@ class Worker:
         self._results = node.create_subscription(Float64MultiArray, prefix + RESULT_TOPIC,
                                                  self._on_result, RESULT_QOS)
         self.batch_size = self.simulator_id = self.controller_id = self._model = self.plant = None
-        self.plant_options, self.px4 = {}, False
+        self.plant_options, self.stack = {}, None
         self.episodes = self.failed_attempts = self.failures_in_a_row = 0
         self.lockstep_seconds = 0.0
 
@@ -171,7 +172,7 @@ class Worker:
                        *self._list.values()):
             self.waiting.service(client, deadline, 'connecting', check)
         self._model = model
-        self.px4 = model.get('controller') == 'px4'   # the gains are PX4's parameters by name
+        self.stack = family(model.get('controller', 'luukkonen'))   # a flight stack: the gains are its parameters
         sim, ctrl = self._checked('simulator', deadline, ('plant',)), self._checked('controller', deadline)
         self.plant = sim['plant']
         self.plant_options = self._plant_options(deadline)
@@ -241,7 +242,7 @@ class Worker:
     # -- episodes ---------------------------------------------------------------------------------
     def episode(self, gains: np.ndarray, windup) -> np.ndarray:
         """RESULT rows [batch_size x S, width] of one episode with ``gains`` [batch_size, 12] (PD, then
-        integral gains; px4: whole gain vectors) and the anti-windup ``windup`` (limit, gate; px4: None);
+        integral gains; a flight stack: whole gain vectors) and the anti-windup ``windup`` (limit, gate; a stack: None);
         EpisodeError if none."""
         waiting = self.waiting
         deadline = time.monotonic() + self.startup_timeout
@@ -307,10 +308,9 @@ class Worker:
 
     def send_gains(self, gains: np.ndarray, windup, gains_id: float, deadline: float) -> None:
         """Every gain of the batch [batch_size, 12], the anti-windup and their id, in one atomic set; for the
-        px4 family every PX4 parameter of the batch [batch_size, len(NAMES)] (no anti-windup: None)."""
-        if self.px4:
-            from ..controllers.px4.parameters import NAMES
-            columns = {name: gains[:, j] for j, name in enumerate(NAMES)}
+        flight-stack family every parameter of the stack's batch [batch_size, len(NAMES)] (no anti-windup: None)."""
+        if self.stack is not None:
+            columns = {name: gains[:, j] for j, name in enumerate(self.stack.parameters.NAMES)}
         else:
             columns = {name: gains[:, j] for j, name in enumerate(GAIN_NAMES + KI_NAMES)}
             columns.update(zip(('integral_limit', 'integral_gate'), windup))
@@ -362,8 +362,9 @@ class RosEvaluator:
     ``workers`` are the pairs' namespaces relative to the node's (none: the pair in its own).
     ``evaluation`` makes the objectives, as for :class:`~dronetune_ros.optim.drone.InProcessEvaluator`.
     ``objectives`` is what the simulator computes (default: the evaluation's kind; ``'all'`` for
-    :meth:`run` with success and every kind). With the px4 family (the connected scenario's ``controller``)
-    a candidate is the values of the PX4 parameters ``tuned`` over the vehicle's defaults.
+    :meth:`run` with success and every kind). With a flight-stack family (the connected scenario's
+    ``controller``: px4, ardupilot) a candidate is the values of the stack's parameters ``tuned`` over the
+    vehicle's defaults.
     """
 
     def __init__(self, node: Node, episode_timeout: float = OPTIMISER['episode_timeout'].default,
@@ -387,7 +388,7 @@ class RosEvaluator:
                                warn=node.get_logger().warning)
         node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_status, DEFAULT_DEPTH)
         self.batch_size = self.steps = self.scenario_set = self.plant = None
-        self.plant_options, self.tuned, self.px4 = {}, tuple(tuned), False
+        self.plant_options, self.tuned, self.stack = {}, tuple(tuned), None
 
     def connect(self, params: QuadrotorParams, scenario: Scenario, check=None,
                 scenario_set: ScenarioSet | None = None) -> None:
@@ -404,29 +405,28 @@ class RosEvaluator:
         if any(p != plants[self.workers[0].name] for p in plants.values()):
             raise ValueError(f'the workers fly different plants: {plants}')
         self.batch_size, self.steps, self.plant = self.workers[0].batch_size, scenario.steps, self.workers[0].plant
-        self.px4 = scenario.controller == 'px4'
+        self.stack = family(scenario.controller)
         self.plant_options = self.workers[0].plant_options
 
     def __call__(self, X) -> np.ndarray:
         """Objectives [N, 4] of candidates X [N, 8 or 12] (PD gains, then the integral gains)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         e = self.evaluation
-        if self.px4:
+        if self.stack is not None:
             return e.objectives(self.run(self._full(X)))
         return e.objectives(self.run(X[:, :8], X[:, 8:12] if X.shape[1] == 12 else None, e.integral_limit,
                                      e.integral_gate))
 
     def _full(self, X) -> np.ndarray:
-        """The whole px4 gain vectors of candidates X of the tuned parameters."""
-        from ..controllers.px4.tuning import full
-        return full(X, self.tuned, self.scenario_set.params)
+        """The whole flight-stack gain vectors of candidates X of the tuned parameters."""
+        return self.stack.tuning.full(X, self.tuned, self.scenario_set.params)
 
     def run(self, gains, ki=None, integral_limit=None, integral_gate=None) -> SetResult:
         """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario of the set, with the
         anti-windup (None: none), as ``scenarios.evaluate.SetEvaluation.run`` gives it in process."""
         if self.batch_size is None:
             raise RuntimeError('RosEvaluator: call connect() first')
-        if self.px4:   # whole px4 gain vectors, PX4's integrators among them
+        if self.stack is not None:   # whole gain vectors of a flight stack, its integrators among them
             candidates, windup = np.atleast_2d(np.asarray(gains, dtype=float)), None
         else:
             gains = np.atleast_2d(np.asarray(gains, dtype=float)).reshape(-1, len(GAIN_NAMES))
@@ -446,10 +446,10 @@ class RosEvaluator:
         return self.pool.run(batches, lambda worker, batch: worker.episode(batch, windup))
 
     def hand_over(self, gains) -> None:
-        """Leave every worker's controller holding one gain set (the run's chosen one, 8 or 12 gains; px4: the
-        tuned parameters')."""
+        """Leave every worker's controller holding one gain set (the run's chosen one, 8 or 12 gains; a flight
+        stack: its tuned parameters over the vehicle's defaults)."""
         gains = np.asarray(gains, dtype=float).ravel()
-        if self.px4:
+        if self.stack is not None:
             full, windup = self._full(gains), None
         else:
             full = np.concatenate([gains, np.zeros(12 - len(gains))])[None, :]

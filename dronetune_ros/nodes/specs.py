@@ -15,7 +15,7 @@ from ..model.params import MODEL_FIELDS, PHYSICAL_KEYS, SCENARIO_KEYS, is_ros_st
 from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Field, Range
 from ..tuning.files import ros_value
 from ..scenarios import ScenarioSet
-from ..tuning.settings import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT
+from ..tuning.settings import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT, MARGIN_FLOORS
 
 
 #: A node parameter is a field of the one schema.
@@ -94,6 +94,9 @@ OPTIMISER = {
     'lower_bounds': Spec(list(GAIN_LOWER), f'search box, lower ({_ORDER})'),
     'upper_bounds': Spec(list(GAIN_UPPER), f'search box, upper ({_ORDER})'),
     'initial_gains': Spec(list(CONVENTIONAL_GAINS), f'gain sets seeding the first population, 8 values each ({_ORDER})'),
+    'initial_gains_file': Spec('', "a flight stack's tuning: a parameter file (.params, .parm, a PX4 log .ulg, a "
+                                   "controller's .yaml) whose values of the tuned parameters seed the first population "
+                                   'too (the gains on a vehicle now); empty: none'),
     'selection': Spec('knee', 'how the chosen gain set is picked from the front: knee, weighted'),
     'objective': Spec('iae', "each axis's objective over an episode: iae (the paper's), itae, ise, overshoot, "
                              'settling_time, control_effort, rotor_saturation'),
@@ -105,6 +108,7 @@ OPTIMISER = {
     'integral_gate': Spec(list(DEFAULT_INTEGRAL_GATE), 'conditional integration of a PID tuning: an axis integrates '
                                                        'only while its rate is below this (rad/s, m/s for z)',
                           constraints='4 numbers > 0'),
+    **MARGIN_FLOORS,
     'output_dir': Spec('results', 'results go to <output_dir>/<run_id>/'),
     'run_id': Spec('', 'run directory name (empty: <algorithm>_seed<seed>)'),
     'resume': Spec(False, "continue from the run directory's checkpoint (an error if there is none)"),
@@ -146,9 +150,10 @@ def optimiser_table(algorithm: str, tune_integral: bool = False, controller: str
                     params=None) -> dict:
     """The optimiser's parameters when it runs ``algorithm``: the algorithm's own (its aggregation
     weights are the model's ``weights``), then the node's, whose search box and initial gains default
-    to the 12 of a PID tuning with ``tune_integral``; with ``controller`` px4 a ``tuned`` list of PX4
-    parameters (default TUNED) in PX4's ranges, seeded by the vehicle ``params``'s defaults. ValueError
-    for an unknown algorithm."""
+    to the 12 of a PID tuning with ``tune_integral``; with a flight stack's ``controller`` (px4, ardupilot)
+    a ``tuned`` list of its parameters (default the family's TUNED) in its ranges, seeded by the vehicle
+    ``params``'s defaults. ValueError for an unknown algorithm."""
+    from ..controllers import family
     from ..optim import ALGORITHMS
     from ..optim.drone import conventional, default_bounds
     if algorithm not in ALGORITHMS:
@@ -162,19 +167,21 @@ def optimiser_table(algorithm: str, tune_integral: bool = False, controller: str
                         initial_gains=conventional(True))
         table.update({name: replace(table[name], default=list(value), description=table[name].description.replace(
             _ORDER, _PID_ORDER).replace('8 values', '12 values')) for name, value in defaults.items()})
-    if controller == 'px4':
-        from ..controllers.px4.tuning import TUNED, bounds, seeds
+    stack = family(controller)
+    if stack is not None:
         from ..model import QuadrotorParams
-        tuned = tuple(tuned or TUNED)
-        table['tuned'] = Spec(list(TUNED), 'the PX4 parameters a px4 tuning varies (docs/flight_stacks.md); the '
-                                           'others stay at the vehicle\'s PX4 defaults', constraints='px4 parameter names')
+        tuning, name = stack.tuning.TUNING, stack.STACK
+        tuned = tuple(tuned or tuning.default_tuned)
+        table['tuned'] = Spec(list(tuning.default_tuned), f'the {name} parameters a {controller} tuning varies '
+                              f'(docs/flight_stacks.md); the others stay at the vehicle\'s {name} defaults',
+                              constraints=f'{controller} parameter names')
         order = 'tuned order'
-        defaults = dict(zip(('lower_bounds', 'upper_bounds'), bounds(tuned)),
-                        initial_gains=seeds(tuned, params or QuadrotorParams()))
-        words = {'lower_bounds': f'search box, lower ({order}; default PX4\'s minima)',
-                 'upper_bounds': f'search box, upper ({order}; default PX4\'s maxima)',
+        defaults = dict(zip(('lower_bounds', 'upper_bounds'), tuning.bounds(tuned)),
+                        initial_gains=tuning.seeds(tuned, params or QuadrotorParams()))
+        words = {'lower_bounds': f'search box, lower ({order}; default {name}\'s minima)',
+                 'upper_bounds': f'search box, upper ({order}; default {name}\'s maxima)',
                  'initial_gains': f'gain sets seeding the first population, one value per tuned parameter each '
-                                  f'({order}; default the vehicle\'s PX4 defaults)'}
+                                  f'({order}; default the vehicle\'s {name} defaults)'}
         table.update({name: replace(table[name], default=list(value), description=words[name])
                       for name, value in defaults.items()})
     return table
@@ -182,30 +189,32 @@ def optimiser_table(algorithm: str, tune_integral: bool = False, controller: str
 
 def controller_table(controller: str = 'luukkonen', params=None) -> dict:
     """The controller node's parameters when it flies ``controller``: Luukkonen's gains and anti-windup
-    (CONTROLLER), or PX4's parameters by their PX4 names, each 1 value (all drones) or one per candidate,
-    defaulting to the vehicle ``params``'s PX4 defaults."""
-    if controller != 'px4':
+    (CONTROLLER), or a flight stack's parameters by their names (PX4's, ArduPilot's), each 1 value (all
+    drones) or one per candidate, defaulting to the vehicle ``params``'s defaults."""
+    from ..controllers import family
+    stack = family(controller)
+    if stack is None:
         return CONTROLLER
-    from ..controllers.px4.parameters import NAMES, PARAMETERS, defaults
     from ..model import QuadrotorParams
     table = {k: v for k, v in CONTROLLER.items() if k not in (*GAIN_NAMES, *KI_NAMES, *WINDUP_NAMES)}
-    values = defaults(params or QuadrotorParams(rotor_model=True, torque_input='body'))
-    for name, value in zip(NAMES, values):
-        f = PARAMETERS[name]
-        table[name] = Spec([float(value)], f'PX4 {name}: {f.description}' + (f' ({f.unit})' if f.unit else ''),
+    values = stack.parameters.defaults(params or QuadrotorParams(rotor_model=True, torque_input='body'))
+    for name, value in zip(stack.parameters.NAMES, values):
+        f = stack.parameters.PARAMETERS[name]
+        table[name] = Spec([float(value)], f'{stack.STACK} {name}: {f.description}' + (f' ({f.unit})' if f.unit else ''),
                            read_only=False, constraints=f'1 value (all drones) or batch_size values, each {f.range.words()}')
     return table
 
 
-def px4_gain_error(name: str, values, n: int) -> str | None:
-    """Why ``values`` cannot be the PX4 parameter ``name`` of a batch of ``n`` drones, or None if they can."""
-    from ..controllers.px4.parameters import PARAMETERS
+def stack_gain_error(controller: str, name: str, values, n: int) -> str | None:
+    """Why ``values`` cannot be the flight-stack parameter ``name`` (of the family ``controller``) of a batch of
+    ``n`` drones, or None if they can."""
+    from ..controllers import family
     values = list(values)
     if len(values) not in (1, n):
         return f'{name} has {len(values)} values; expected 1 (all drones) or {n} (one per drone)'
     for i, v in enumerate(values):
         try:
-            PARAMETERS[name].check(f'{name}[{i}]', v)
+            family(controller).parameters.PARAMETERS[name].check(f'{name}[{i}]', v)
         except ValueError as err:
             return str(err)
     return None
@@ -282,10 +291,11 @@ def check_simulator(values: dict) -> None:
 def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
     n = values.get('batch_size', 50)
-    if values.get('controller') == 'px4':
-        from ..controllers.px4.parameters import NAMES
-        for name in NAMES:
-            reason = px4_gain_error(name, values[name], n) if name in values else None
+    from ..controllers import family
+    stack = family(values.get('controller', 'luukkonen'))
+    if stack is not None:
+        for name in stack.parameters.NAMES:
+            reason = stack_gain_error(stack.__name__.rsplit('.', 1)[-1], name, values[name], n) if name in values else None
             if reason:
                 raise ValueError(f'parameter {name!r}: {reason}')
         return

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..controllers import family
 from ..model import BatchController, RolloutResult, ScenarioArrays
 from .registry import make_plant
 
@@ -19,11 +20,11 @@ def fly(plant, controller: BatchController) -> RolloutResult:
 def plant_rollout(name: str, gains, scenarios: ScenarioArrays, *, ki=None, integral_limit=None, integral_gate=None,
                   kinds=('iae',), options: dict | None = None) -> RolloutResult:
     """``model.rollout(gains, ..., scenarios=scenarios)`` on plant ``name``: C x S rows, candidate-major; with
-    the scenarios' ``controller`` px4, ``gains`` are px4 gain vectors flown by PX4's cascade."""
+    the scenarios' ``controller`` a flight stack's, ``gains`` are its whole gain vectors flown by its controller."""
     gains = np.atleast_2d(np.asarray(gains, dtype=float))
-    if scenarios.scenario.controller == 'px4':   # gains: whole px4 gain vectors
-        from ..controllers.px4.rollout import BatchController as Px4Controller
-        controller = Px4Controller(scenarios.params, scenarios.scenario, gains, repeat=len(scenarios))
+    stack = family(scenarios.scenario.controller)
+    if stack is not None:
+        controller = stack.rollout.BatchController(scenarios.params, scenarios.scenario, gains, repeat=len(scenarios))
     else:
         controller = BatchController(scenarios.params, scenarios.scenario, gains, ki, integral_limit=integral_limit,
                                      integral_gate=integral_gate, repeat=len(scenarios))

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..controllers import family
 from ..model import OBJECTIVE_NAMES
 from ..stability import gain_set_margins, loop_conditions
 from .evaluate import SetEvaluation
@@ -27,11 +28,9 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
     # the limit a diverged drone crossed is found by flying it again on the model: right only if the
     # episodes flew the model (in process, or a ROS evaluator over a model simulator)
     retrace = evaluation is None or getattr(evaluation, 'plant', None) == 'model'
-    px4 = scenario_set.base.controller == 'px4'   # px4 gain sets (controllers.px4.tuning.GainSet)
-    if px4:
-        from ..controllers.px4.margins import loop_margins
-        from ..controllers.px4.tuning import evaluation as px4_evaluation
-        evaluation = px4_evaluation(scenario_set) if evaluation is None else evaluation
+    stack = family(scenario_set.base.controller)   # a flight stack's gain sets (controllers.stack.GainSet)
+    if stack is not None:
+        evaluation = stack.tuning.TUNING.evaluation(scenario_set) if evaluation is None else evaluation
     else:
         evaluation = SetEvaluation(scenario_set) if evaluation is None else evaluation
     conditions = loop_conditions(scenario_set)
@@ -39,7 +38,7 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
     for g in gain_sets:
         result = evaluation.run(g.gains, g.ki, g.integral_limit, g.integral_gate)
         summary = {'gains': g.label, **result.summary(0, objective),
-                   'margins': (loop_margins(g.gains, scenario_set, conditions) if px4 else
+                   'margins': (stack.margins.loop_margins(g.gains, scenario_set, conditions) if stack is not None else
                                gain_set_margins(g.gains, g.ki, scenario_set, conditions)),
                    'failures': failures(result, 0, g, retrace)}
         summaries.append(plain(summary))
@@ -74,11 +73,12 @@ def table(summaries: list, scenario_set: ScenarioSet) -> str:
 
 def _margin_columns(scenario_set: ScenarioSet) -> list:
     """(label, where in a summary's margins) of the table's phase margins: each axis of Luukkonen's law, or each
-    rate and attitude loop of the px4 family."""
-    if scenario_set.base.controller == 'px4':
-        from ..controllers.px4.margins import AXES, LOOPS
-        return [(f'{"PM " + loop + " " if axis == AXES[0] else ""}{axis}', lambda m, a=axis, lp=loop: m[a][lp])
-                for loop in LOOPS for axis in AXES]
+    rate and attitude loop of a flight-stack family."""
+    stack = family(scenario_set.base.controller)
+    if stack is not None:
+        axes = stack.margins.AXES
+        return [(f'{"PM " + loop + " " if axis == axes[0] else ""}{axis}', lambda m, a=axis, lp=loop: m[a][lp])
+                for loop in stack.margins.LOOPS for axis in axes]
     return [(f'{"PM " if a == 0 else ""}{axis}', lambda m, axis=axis: m[axis]) for a, axis in enumerate(OBJECTIVE_NAMES)]
 
 

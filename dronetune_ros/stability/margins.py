@@ -89,6 +89,48 @@ def response_margins(omega, response) -> dict:
     return out
 
 
+def grid_margins(omega, response) -> tuple:
+    """(phase margin in deg, gain margin in dB) of an open loop's ``response`` at ``omega``, read off the grid
+    (linear between its points): the quick reading a tuning's margin floors use of what
+    :func:`response_margins` computes; None where infinite (no gain crossover; no phase crossover above the
+    highest gain crossover)."""
+    mag, phase = np.abs(response), np.degrees(np.unwrap(np.angle(response)))
+    log = np.log(np.maximum(mag, 1e-300))
+    at = np.flatnonzero(np.sign(log[:-1]) * np.sign(log[1:]) < 0)
+    pm, top = None, 0.0
+    if at.size:
+        t = -log[at] / (log[at + 1] - log[at])
+        pm = float(np.min((phase[at] + t * (phase[at + 1] - phase[at]) + 360.0) % 360.0 - 180.0))
+        top = float(omega[at + 1].max())
+    turns = np.floor((phase + 180.0) / 360.0)
+    at = np.flatnonzero((turns[:-1] != turns[1:]) & (omega[1:] > top))
+    if not at.size:
+        return pm, None
+    edge = np.maximum(turns[at], turns[at + 1]) * 360.0 - 180.0
+    t = (edge - phase[at]) / (phase[at + 1] - phase[at])
+    return pm, float(np.min(-20.0 / math.log(10.0) * (log[at] + t * (log[at + 1] - log[at]))))
+
+
+def zoh_response(omega, dt, gain, tau, integrators):
+    """The zero-order-hold response of ``gain / (s^integrators (tau s + 1))`` at ``z = e^(j omega dt)``: the
+    discretised state space (the matrix exponential of the augmented system, as scipy's cont2discrete) solved
+    at every z at once."""
+    from scipy.linalg import expm
+    n = integrators + (1 if tau > 0.0 else 0)
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = np.eye(n, k=1)
+    if tau > 0.0:
+        M[n - 1, n - 1] = -1.0 / tau
+        M[n - 1, n] = gain / tau
+    else:
+        M[n - 1, n] = gain
+    E = expm(M * dt)
+    Ad, Bd = E[:n, :n], E[:n, n]
+    z = np.exp(1j * np.asarray(omega) * dt)
+    x = np.linalg.solve(z[:, None, None] * np.eye(n) - Ad, np.broadcast_to(Bd, (len(z), n))[..., None])
+    return x[:, 0, 0]
+
+
 def axis_loops(gains, ki, params: QuadrotorParams, dt: float, delay_steps: int = 0,
                motor_time_constant: float = 0.0) -> dict:
     """The four loops (phi, theta, psi, z) of PD gains (GAIN_NAMES order) and integral gains (KI_NAMES)."""
@@ -113,6 +155,45 @@ def gain_set_margins(gains, ki, scenario_set, conditions: dict | None = None) ->
     conditions = conditions or loop_conditions(scenario_set)
     loops = axis_loops(gains, ki, scenario_set.params, scenario_set.base.dt, **conditions)
     return {'conditions': dict(conditions), **{axis: loop.margins() for axis, loop in loops.items()}}
+
+
+def stack_margins(axis_loops, axes, loops, family: str) -> tuple:
+    """The margin functions of a flight stack's loops ``loops`` on ``axes``, whose responses ``axis_loops(gains,
+    params, dt, **conditions)`` gives (the family's ``margins.axis_loops``): ``loop_margins(gains,
+    scenario_set, conditions=None)``, on a set's nominal vehicle at its worst delay and motor lag
+    (:func:`loop_conditions`), ``{'conditions', axis: {loop: margins}}``; ``describe(margins)``, one line
+    per axis and loop; and ``shortfall(gains, scenario_set, conditions, phase, gain)``, how far below margin
+    floors the loops fall."""
+    def loop_margins(gains, scenario_set, conditions: dict | None = None) -> dict:
+        conditions = conditions or loop_conditions(scenario_set)
+        omega, responses = axis_loops(gains, scenario_set.params, scenario_set.base.dt, **conditions)
+        return {'conditions': dict(conditions),
+                **{axis: {loop: response_margins(omega, values) for loop, values in pair.items()}
+                   for axis, pair in responses.items()}}
+
+    def shortfall(gains, scenario_set, conditions: dict, phase: float, gain: float) -> float:
+        """How far the loops fall below the floors ``phase`` (deg) and ``gain`` (dB), on the grid
+        (:func:`grid_margins`): the sum over loops of each shortfall over its floor (0: every loop clears)."""
+        omega, responses = axis_loops(gains, scenario_set.params, scenario_set.base.dt, **conditions)
+        return sum(_short(grid_margins(omega, values), phase, gain) for pair in responses.values()
+                   for values in pair.values())
+
+    def describe_loops(margins: dict) -> list:
+        return describe(margins, [(f'{axis} {loop}', margins[axis][loop]) for axis in axes for loop in loops],
+                        f'Stability margins of the {family} loops')
+
+    return loop_margins, describe_loops, shortfall
+
+
+def _short(margins: tuple, phase: float, gain: float) -> float:
+    """The shortfall of one loop's (phase margin, gain margin) below the floors, each over its floor."""
+    pm, gm = margins
+    out = 0.0
+    if phase > 0.0 and pm is not None and pm < phase:
+        out += (phase - pm) / phase
+    if gain > 0.0 and gm is not None and gm < gain:
+        out += (gain - gm) / gain
+    return out
 
 
 def describe(margins: dict, loops=None, what: str = 'Stability margins') -> list:

@@ -306,6 +306,7 @@ class RunFiles:
         self.front = self.dir / 'front.csv'
         self.best_gains = self.dir / 'best_gains.yaml'
         self.best_params = self.dir / 'best_gains.params'   # a px4 run's, for QGroundControl
+        self.best_parm = self.dir / 'best_gains.parm'       # an ardupilot run's, for Mission Planner
         self.checkpoint = self.dir / 'checkpoint.npz'
         self.summary = self.dir / 'summary.json'
         self.report = self.dir / 'report.md'
@@ -315,8 +316,8 @@ class RunFiles:
     @property
     def results(self) -> tuple:
         """Every file a run writes (parameters.yaml aside)."""
-        return (self.checkpoint, self.history, self.evaluations, self.front, self.best_gains, self.best_params, self.summary,
-                self.report, self.history_plot, self.front_plot, self.dir / 'checkpoint.pkl')
+        return (self.checkpoint, self.history, self.evaluations, self.front, self.best_gains, self.best_params,
+                self.best_parm, self.summary, self.report, self.history_plot, self.front_plot, self.dir / 'checkpoint.pkl')
 
     def holds_run(self) -> bool:
         """True if the directory holds a checkpoint or results of a run."""

@@ -8,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..controllers import family
 from ..model import QuadrotorParams, Scenario, read_param_file, split_config
+from ..schema import Field, Range
 from ..model.params import default_params_file
 from ..optim import algorithm_parameters, make_algorithm
 from ..optim.drone import family_bounds, family_conventional, variable_names
@@ -18,8 +20,17 @@ from ..scenarios.evaluate import Evaluation
 from .files import model_block, ros_value
 
 #: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
+#: A flight stack's tuning's floors on its loops' margins (the optimiser's parameters of the same names).
+MARGIN_FLOORS = {
+    'min_phase_margin': Field(0.0, "a flight stack's tuning: the floor of every loop's phase margin at the tuning "
+                                   "set's worst delay and motor lag; a candidate below it is penalised (0: no floor)",
+                              'deg', Range(0.0, 90.0)),
+    'min_gain_margin': Field(0.0, "a flight stack's tuning: the floor of every loop's gain margin, as "
+                                  'min_phase_margin (0: no floor)', 'dB', Range(0.0, 40.0)),
+}
 RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id',
-            'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned')
+            'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned',
+            'min_phase_margin', 'min_gain_margin', 'initial_gains_file')
 #: Anti-windup of a PID tuning. The limit of each integral term (phi, theta, psi in rad/s^2, z in
 #: m/s^2): 4 m/s^2 covers the hover thrust of a drone 40 % heavier than the controller believes.
 DEFAULT_INTEGRAL_LIMIT = (1.0, 1.0, 1.0, 4.0)
@@ -43,11 +54,11 @@ class TuningSettings:
     ``options`` are the algorithm's parameters (``population_size`` and ``iterations`` among them);
     aggregation algorithms take their ``weights`` from the scenario. The variables are the 8 PD
     gains, or with ``tune_integral`` also the 4 integral gains (clamped by ``integral_limit``, the
-    anti-windup); with the scenario's ``controller`` px4, the PX4 parameters ``tuned`` (default
-    ``controllers.px4.tuning.TUNED``). ``initial_gains`` holds one or more gain sets (one value per
+    anti-windup); with the scenario's ``controller`` px4 or ardupilot, the stack's parameters ``tuned``
+    (default the family's ``tuning.TUNED``). ``initial_gains`` holds one or more gain sets (one value per
     variable each) seeding the first population; bounds and seeds default to the paper's box and the
-    conventional gains (and KI bounds, zero integral gains), for px4 to PX4's ranges and the vehicle's
-    PX4 defaults. ``scenarios`` is the ``scenarios`` block of the
+    conventional gains (and KI bounds, zero integral gains), for a flight stack to its ranges and the
+    vehicle's defaults. ``scenarios`` is the ``scenarios`` block of the
     model (empty: the one scenario of ``scenario``); each axis's ``objective`` is aggregated over
     it by ``aggregate`` (``cvar`` with ``cvar_alpha``). ``run_id`` defaults to
     ``<algorithm>_seed<seed>``, so that a stopped run resumes under the same name, behind the ROS
@@ -78,7 +89,11 @@ class TuningSettings:
     plant: str = 'model'
     plant_options: dict = field(default_factory=dict)
     tuned: tuple = ()
+    min_phase_margin: float = 0.0
+    min_gain_margin: float = 0.0
+    initial_gains_file: str = ''
     scenario_set: ScenarioSet = field(init=False, repr=False, compare=False)
+    file_seed: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -90,6 +105,7 @@ class TuningSettings:
         if not isinstance(self.tune_integral, (bool, np.bool_)):
             raise ValueError(f'tune_integral must be true or false, got {self.tune_integral!r}')
         self._check_tuned()
+        self._check_floors()
         names = self.variables
         lower, upper = family_bounds(self.controller, self.tune_integral, self.tuned)
         lower = _gain_vector('lower_bounds', self.lower_bounds if len(self.lower_bounds) else lower, names)
@@ -106,6 +122,7 @@ class TuningSettings:
             raise ValueError(f'initial_gains must be finite gain sets of {len(names)} values each, '
                              f'got {len(initial)} values')
         set_(self, 'initial_gains', tuple(float(v) for v in initial))
+        set_(self, 'file_seed', self._file_seed(names, lower, upper))
         evaluation = Evaluation(self.objective, self.aggregate, self.cvar_alpha, self.integral_limit,
                                 self.integral_gate)   # validates them
         for key in ('cvar_alpha', 'integral_limit', 'integral_gate'):
@@ -122,27 +139,76 @@ class TuningSettings:
         set_(self, 'run_id', run_id)
 
     def _check_tuned(self) -> None:
-        """``tuned`` names PX4 parameters of a px4 tuning (default: TUNED); Luukkonen's variables are fixed."""
-        if self.controller != 'px4':
+        """``tuned`` names a flight stack's parameters (default: the family's TUNED); Luukkonen's variables are
+        fixed."""
+        if self.family is None:
             if self.tuned:
-                raise ValueError(f'tuned names px4 parameters; controller {self.controller} tunes '
-                                 f'{", ".join(self.variables)} (tune_integral adds the integral gains)')
+                raise ValueError(f'tuned names a flight stack\'s parameters (controller px4 or ardupilot); controller '
+                                 f'{self.controller} tunes {", ".join(self.variables)} (tune_integral adds the '
+                                 'integral gains)')
             return
-        from ..controllers.px4.tuning import TUNED, check_tuned
-        object.__setattr__(self, 'tuned', check_tuned(self.tuned or TUNED))
+        tuning = self.family.tuning.TUNING
+        object.__setattr__(self, 'tuned', tuning.check_tuned(self.tuned or tuning.default_tuned))
         if self.tune_integral:
-            raise ValueError('tune_integral is the luukkonen law\'s; a px4 tuning names its integral gains in tuned '
-                             '(MC_ROLLRATE_I, ...)')
+            first = next(n for n in tuning.default_tuned if '_I' in n)
+            raise ValueError(f'tune_integral is the luukkonen law\'s; a tuning of the {self.controller} family names '
+                             f'its integral gains in tuned ({first}, ...)')
 
     @property
     def controller(self) -> str:
         """The control law tuned (the scenario's ``controller``)."""
         return self.scenario.controller
 
+    def _check_floors(self) -> None:
+        """The margin floors: numbers within their ranges, and a flight stack's (its loops' margins)."""
+        for key, spec in MARGIN_FLOORS.items():
+            value = spec.check(key, getattr(self, key))
+            object.__setattr__(self, key, float(value))
+            if value and self.family is None:
+                raise ValueError(f'{key} floors the loops of a flight stack\'s tuning (controller px4 or ardupilot); '
+                                 f'controller {self.controller} has none')
+
+    def _file_seed(self, names, lower, upper) -> tuple:
+        """The tuned parameters' values in ``initial_gains_file`` (a flight stack's parameter file, or a PX4 log):
+        one more gain set seeding the first population, within the search box."""
+        path = self.initial_gains_file
+        if not isinstance(path, str):
+            raise ValueError(f'initial_gains_file must be a path, got {path!r}')
+        if not path:
+            return ()
+        if self.family is None:
+            raise ValueError(f'initial_gains_file is a flight stack\'s parameter file; controller {self.controller} '
+                             'takes its seeds in initial_gains')
+        if not Path(path).is_file():
+            raise ValueError(f'initial_gains_file: no such file: {path}')
+        tuning = self.family.tuning.TUNING
+        seed = tuning.gains(path, self.params)[tuning.columns(names)]
+        for name, value, lo, hi in zip(names, seed, lower, upper):
+            if not lo <= value <= hi:
+                raise ValueError(f'initial_gains_file {path}: {name} = {value:g} is outside the search box '
+                                 f'[{lo:g}, {hi:g}]')
+        return tuple(float(v) for v in seed)
+
+    @property
+    def seeds(self) -> tuple:
+        """Every gain set seeding the first population: ``initial_gains``, then ``initial_gains_file``'s."""
+        return self.initial_gains + self.file_seed
+
+    @property
+    def margin_floors(self) -> tuple:
+        """(phase margin deg, gain margin dB) every loop of a candidate must clear, 0 for none."""
+        return self.min_phase_margin, self.min_gain_margin
+
+    @property
+    def family(self):
+        """The flight-stack family tuned (``controllers.px4``, ...), None for Luukkonen's law."""
+        return family(self.controller)
+
     @property
     def reference_name(self) -> str:
-        """What the hand-tuned reference of the run is called: the paper's conventional gains, or PX4's defaults."""
-        return 'PX4 defaults' if self.controller == 'px4' else 'conventional'
+        """What the hand-tuned reference of the run is called: the paper's conventional gains, or the stack's
+        defaults."""
+        return self.family.REFERENCE if self.family is not None else 'conventional'
 
     @classmethod
     def from_parameters(cls, values: dict, params: QuadrotorParams, scenario: Scenario,
@@ -193,8 +259,8 @@ class TuningSettings:
 
     @property
     def variables(self) -> tuple:
-        """Names of the tuned gains: GAIN_NAMES, then KI_NAMES with ``tune_integral``; px4: ``tuned``."""
-        return self.tuned if self.controller == 'px4' else variable_names(self.tune_integral)
+        """Names of the tuned gains: GAIN_NAMES, then KI_NAMES with ``tune_integral``; a flight stack: ``tuned``."""
+        return self.tuned if self.family is not None else variable_names(self.tune_integral)
 
     def algorithm_options(self) -> dict:
         options = dict(self.options)
@@ -217,7 +283,7 @@ class TuningSettings:
         options = make_algorithm(self.algorithm, **self.algorithm_options()).params
         out = {'algorithm': self.algorithm, **{k: ros_value(v) for k, v in options.items() if k != 'weights'}}
         for key in RUN_KEYS[1:]:
-            if key != 'tuned' or self.controller == 'px4':
+            if key != 'tuned' or self.family is not None:
                 out[key] = ros_value(getattr(self, key))
         return out
 
@@ -226,6 +292,10 @@ class TuningSettings:
         keep = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'objective', 'aggregate',
                 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned')
         out = {k: v for k, v in self.parameters().items() if k not in RUN_KEYS or k in keep}
+        if any(self.margin_floors):   # so that a run without floors keeps the fingerprint it always had
+            out.update(min_phase_margin=self.min_phase_margin, min_gain_margin=self.min_gain_margin)
+        if self.file_seed:
+            out['initial_gains_file_seed'] = list(self.file_seed)
         out.update(model_block(self.params, self.scenario))
         out.update(self.scenario_set.describe())
         if self.plant != 'model':   # so that a run on the model keeps the fingerprint it always had
@@ -234,4 +304,4 @@ class TuningSettings:
         return out
 
 
-__all__ = ['DEFAULT_INTEGRAL_GATE', 'DEFAULT_INTEGRAL_LIMIT', 'RUN_KEYS', 'TuningSettings']
+__all__ = ['DEFAULT_INTEGRAL_GATE', 'DEFAULT_INTEGRAL_LIMIT', 'MARGIN_FLOORS', 'RUN_KEYS', 'TuningSettings']

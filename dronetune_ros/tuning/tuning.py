@@ -66,7 +66,7 @@ class Tuning:
         self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds,
                                           tune_integral=s.tune_integral, scenarios=s.scenario_set,
                                           evaluation=s.evaluation, plant=s.plant, plant_options=s.plant_options,
-                                          tuned=s.tuned)
+                                          tuned=s.tuned, margin_floors=s.margin_floors)
         self.evaluator = self.problem.evaluator
         self.weights = np.array(s.scenario.weights)
         self.seconds = {'run': 0.0, 'evaluation': 0.0}
@@ -102,7 +102,7 @@ class Tuning:
     def _new_algorithm(self):
         s = self.settings
         algorithm = make_algorithm(s.algorithm, **s.algorithm_options())
-        initial = np.reshape(s.initial_gains, (-1, len(s.variables))) if s.initial_gains else None
+        initial = np.reshape(s.seeds, (-1, len(s.variables))) if s.seeds else None
         return algorithm.setup(self.problem, seed=s.seed, initial=initial)
 
     def _replay(self, X, F, sizes, meta) -> None:
@@ -137,7 +137,7 @@ class Tuning:
         rng = np.random.default_rng([self.settings.seed, len(F)])
         rows |= {int(r) for r in rng.choice(len(F), min(VERIFIED_SAMPLE, len(F)), replace=False)}
         rows = sorted(rows)
-        again = np.asarray(self.problem.evaluator(X[rows]), dtype=float)
+        again = np.asarray(self.problem.evaluate(X[rows]), dtype=float)
         for row, flown in zip(rows, again):
             if not np.array_equal(flown, F[row]):
                 generation = int(np.searchsorted(bounds, row, side='right') - 1)
@@ -222,19 +222,17 @@ class Tuning:
         head = (f'Gains of run {s.run_id} ({s.algorithm}, seed {s.seed}), chosen by {chosen.describe()}.\n'
                 + f'{s.objective.upper() if s.objective in ("iae", "itae", "ise") else s.objective}{over}: '
                 + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n')
-        if s.controller == 'px4':
-            from ..controllers.px4 import margins as px4_margins
-            from ..controllers.px4.tuning import full
-            margins = px4_margins.loop_margins(full(gains, names, s.params)[0], s.scenario_set)
-            atomic_write(files.best_params, qgc.text(dict(zip(names, gains)), (
-                head + f'Vehicle {s.params.vehicle}; the other parameters at its PX4 v1.15.4 defaults.\n'
-                + '\n'.join(px4_margins.describe(margins)) + '\n'
-                'Load in QGroundControl: Vehicle Setup > Parameters > Tools > Load from file.').splitlines()))
-            atomic_write(files.best_gains, parameter_file(   # the same values for the px4 controller node
+        stack = s.family
+        if stack is not None:
+            margins = stack.margins.loop_margins(stack.tuning.full(gains, names, s.params)[0], s.scenario_set)
+            lines = '\n'.join(stack.margins.describe(margins)) + '\n'
+            atomic_write(files.dir / stack.GAINS_FILE, stack.gains_text(dict(zip(names, gains)), (
+                head + f'Vehicle {s.params.vehicle}; the other parameters at its {stack.VERSION} defaults.\n'
+                + lines + stack.LOAD).splitlines()))
+            atomic_write(files.best_gains, parameter_file(   # the same values for the controller node
                 {'/**/controller': {n: [qgc.float32(v)] for n, v in zip(names, gains)}},
-                head + '\n'.join(px4_margins.describe(margins)) + '\n'
-                'Load with: controller --ros-args --params-file <the run\'s /** block, controller: px4> '
-                '--params-file best_gains.yaml'))
+                head + lines + f'Load with: controller --ros-args --params-file <the run\'s /** block, controller: '
+                f'{s.controller}> --params-file best_gains.yaml'))
         else:
             margins = gain_set_margins(gains[:8], gains[8:] if s.tune_integral else None, s.scenario_set)
             atomic_write(files.best_gains, parameter_file(
@@ -244,7 +242,7 @@ class Tuning:
         stats = getattr(self.evaluator, 'stats', None)
         summary = {
             'complete': True, 'run_id': s.run_id, 'algorithm': s.algorithm, 'seed': s.seed, 'controller': s.controller,
-            'gains_file': (files.best_params if s.controller == 'px4' else files.best_gains).name,
+            'gains_file': stack.GAINS_FILE if stack is not None else files.best_gains.name,
             'generations': result.n_gen, 'evaluations': result.n_evals,
             'seconds': dict(self.seconds),
             'evaluator': stats() if callable(stats) else {'backend': 'inprocess'},
@@ -312,11 +310,10 @@ def _report(s: TuningSettings, summary: dict, conventional_gains) -> str:
         f'in {seconds["run"]:.1f} s ({seconds["evaluation"]:.1f} s evaluating, backend '
         f'{summary["evaluator"].get("backend", "inprocess")}).', '',
         f'Front: {summary["front_size"]} points, hypervolume {summary["hypervolume"]:.6g} below the objectives of '
-        f'the {s.reference_name}{" gains" if s.controller != "px4" else ""}. Chosen by {sel["rule"]}:', '',
+        f'the {s.reference_name}{" gains" if s.family is None else ""}. Chosen by {sel["rule"]}:', '',
         f'| | chosen | {s.reference_name} |', '|---|---|---|', *rows, '',
-        ('Files: `best_gains.params` (QGroundControl parameter file), `best_gains.yaml` (the px4 controller '
-         'node\'s)' if s.controller == 'px4' else
-         'Files: `best_gains.yaml` (controller parameter file)') + ', `front.csv`, `evaluations.csv`, `history.csv`, '
+        (f'Files: `{s.family.GAINS_FILE}` ({s.family.GAINS_KIND}), `best_gains.yaml` (the {s.controller} controller '
+         'node\'s)' if s.family is not None else 'Files: `best_gains.yaml` (controller parameter file)') + ', `front.csv`, `evaluations.csv`, `history.csv`, '
         '`parameters.yaml`, `summary.json`, `checkpoint.npz`, `history.png`, `front.png`.', '']
     return '\n'.join(lines)
 

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ...stability.margins import GRID, describe as describe_loops, response_margins
+from ...stability.margins import GRID, stack_margins, zoh_response
 from ...vehicles import allocation
 from .parameters import NAMES, _rotors, alpha, biquad, normalised_allocation
 
@@ -38,22 +38,6 @@ def torque_gains(params) -> np.ndarray:
     return np.abs(np.diag(torque)) / np.asarray(params.inertia)
 
 
-def _hold(omega, dt, gain, tau, integrators):
-    """The zero-order-hold response of ``gain / (s^integrators (tau s + 1))`` at ``z = e^(j omega dt)``."""
-    import control as ct
-    n = integrators + (1 if tau > 0.0 else 0)
-    A = np.eye(n, k=1)
-    B = np.zeros((n, 1))
-    if tau > 0.0:
-        A[-1, -1] = -1.0 / tau
-        B[-1, 0] = gain / tau
-    else:
-        B[-1, 0] = gain
-    C = np.zeros((1, n))
-    C[0, 0] = 1.0
-    return ct.c2d(ct.ss(A, B, C, [[0.0]]), dt, 'zoh')(np.exp(1j * omega * dt))
-
-
 def axis_loops(gains, params, dt: float, delay_steps: int = 0, motor_time_constant: float = 0.0) -> dict:
     """Frequency grid and responses ``{axis: {'rate': L_rate, 'attitude': L_att}}`` of a px4 gain vector."""
     v = dict(zip(NAMES, np.asarray(gains, dtype=float)))
@@ -70,25 +54,13 @@ def axis_loops(gains, params, dt: float, delay_steps: int = 0, motor_time_consta
         k = v[f'MC_{name}RATE_K']
         p, i, d, ff = k * v[f'MC_{name}RATE_P'], k * v[f'MC_{name}RATE_I'], k * v[f'MC_{name}RATE_D'], v[f'MC_{name}RATE_FF']
         pi = p + i * dt / (z - 1.0)
-        rate = (pi + d * d_filter * (1.0 - 1.0 / z) / dt) * gyro * _hold(omega, dt, g, tau, 1) * delay
+        rate = (pi + d * d_filter * (1.0 - 1.0 / z) / dt) * gyro * zoh_response(omega, dt, g, tau, 1) * delay
         outer = v[f'MC_{name}_P']   # the yaw P over the yaw weight, times the weight of a pure yaw error
-        attitude = outer * (pi + ff) * _hold(omega, dt, g, tau, 2) * delay / (1.0 + rate)
+        attitude = outer * (pi + ff) * zoh_response(omega, dt, g, tau, 2) * delay / (1.0 + rate)
         out[axis] = {'rate': rate, 'attitude': attitude}
     return omega, out
 
 
-def loop_margins(gains, scenario_set, conditions: dict | None = None) -> dict:
-    """Margins of every loop of a px4 gain vector on a set's nominal vehicle, at the set's worst delay and
-    motor lag (``stability.loop_conditions``): ``{'conditions', axis: {loop: margins}}``."""
-    from ...stability import loop_conditions
-    conditions = conditions or loop_conditions(scenario_set)
-    omega, loops = axis_loops(gains, scenario_set.params, scenario_set.base.dt, **conditions)
-    return {'conditions': dict(conditions),
-            **{axis: {loop: response_margins(omega, values) for loop, values in pair.items()}
-               for axis, pair in loops.items()}}
-
-
-def describe(margins: dict) -> list:
-    """One line per axis and loop, as ``stability.describe`` says Luukkonen's."""
-    return describe_loops(margins, [(f'{axis} {loop}', margins[axis][loop]) for axis in AXES for loop in LOOPS],
-                          'Stability margins of the px4 loops')
+#: ``loop_margins(gains, scenario_set, conditions=None)``, ``describe(margins)`` and ``shortfall(gains,
+#: scenario_set, conditions, phase, gain)`` of the px4 loops (``stability.margins.stack_margins``).
+loop_margins, describe, shortfall = stack_margins(axis_loops, AXES, LOOPS, 'px4')

@@ -16,6 +16,7 @@ import numpy as np
 
 from ...paramfiles import qgc, ulog
 from ...schema import Field, Range
+from ..stack import ParameterTable
 from ...vehicles import allocation
 from . import law as px4
 
@@ -67,29 +68,22 @@ PARAMETERS = {
     'MPC_Z_VEL_MAX_DN': _p(1.5, 'largest descent rate', 0.5, 4.0, 'm/s'),
     'MPC_VELD_LP': _p(5.0, 'vertical acceleration (velocity derivative) low-pass cutoff', 0.0, 10.0, 'Hz'),
 }
-NAMES = tuple(PARAMETERS)
+TABLE = ParameterTable('px4', PARAMETERS)
+NAMES = TABLE.names
 #: PX4 holds every parameter as a float32: a gain vector holds those values.
-DEFAULTS = np.array([qgc.float32(PARAMETERS[n].default) for n in NAMES])
+DEFAULTS = TABLE.defaults
 
 
 def check(values: dict, where: str = 'px4') -> dict:
     """``values`` (name -> number) as floats, each a PX4 parameter within PX4's range; ValueError naming
     the first that is unknown or out of range."""
-    out = {}
-    for name, value in values.items():
-        if name not in PARAMETERS:
-            raise ValueError(f'{where}: {name!r} is not a parameter of the px4 family (known: {", ".join(NAMES)})')
-        out[name] = PARAMETERS[name].check(f'{where}: {name}', value)
-    return out
+    return TABLE.check(values, where)
 
 
 def vector(values: dict | None = None, base: np.ndarray = DEFAULTS, where: str = 'px4') -> np.ndarray:
     """The gain vector (NAMES order) ``base`` (PX4's defaults) with ``values`` (checked, as the float32 PX4
     holds) in their places."""
-    out = base.copy()
-    for name, value in check(values or {}, where).items():
-        out[NAMES.index(name)] = qgc.float32(value)
-    return out
+    return TABLE.vector(values, base, where)
 
 
 def biquad(cutoff: float, rate: float) -> tuple:
@@ -197,22 +191,8 @@ def read(path, params) -> np.ndarray:
 
 
 def node_values(path) -> dict:
-    """The PX4 parameters of a px4 controller node's parameter file (a run's ``best_gains.yaml``): its
-    ``controller`` block, each a number or a one-value list (``batch_size`` and ``gains_id`` aside)."""
-    from ...model.params import read_param_file
-    blocks = read_param_file(path)
-    names = [n for n in blocks if n.rsplit('/', 1)[-1] == 'controller']
-    if not names:
-        raise ValueError(f'{path}: no controller block (expected /**/controller: ros__parameters: MC_ROLLRATE_P: ...)')
-    out = {}
-    for name, value in blocks[names[-1]].items():
-        if name in ('batch_size', 'gains_id'):
-            continue
-        value = value[0] if isinstance(value, list) and len(value) == 1 else value
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f'{path}: {name} must be a number (or a one-value list), got {value!r}')
-        out[name] = value
-    return out
+    """The PX4 parameters of a px4 controller node's parameter file (a run's ``best_gains.yaml``)."""
+    return TABLE.node_values(path)
 
 
 def from_log(values: dict) -> dict:
@@ -227,13 +207,4 @@ def from_log(values: dict) -> dict:
 
 def parse(text: str, params) -> np.ndarray:
     """``NAME=VALUE,NAME=VALUE``: PX4's defaults on ``params`` with those values."""
-    values = {}
-    for part in text.split(','):
-        name, sep, value = part.partition('=')
-        if not sep:
-            raise ValueError(f'--gains: px4 gains are NAME=VALUE pairs (or default, or a .params file), got {part!r}')
-        try:
-            values[name.strip()] = float(value)
-        except ValueError:
-            raise ValueError(f'--gains: {name.strip()} is not a number: {value!r}') from None
-    return vector(values, defaults(params), '--gains')
+    return TABLE.parse(text, defaults(params))

@@ -1,88 +1,14 @@
-"""Batched episodes of the px4 family in process: candidates x scenarios, as :func:`dronetune_ros.model.rollout`,
-and its stepwise controller of a batch, as :class:`dronetune_ros.model.BatchController`, for any plant."""
-from __future__ import annotations
-
-import numpy as np
-
-from ...model.arrays import ScenarioArrays
-from ...model.params import QuadrotorParams, Scenario
-from ...model.rollout import RolloutResult, _result, buffers, episode_arrays, traces_of, wanted
+"""Batched episodes of the px4 family in process and its stepwise controller of a batch
+(:mod:`dronetune_ros.controllers.rollout` with PX4's law and kernels)."""
+from .. import rollout as stack
 from . import kernel, law
 from .parameters import NAMES, law_vector
 
-
-def flyable(params: QuadrotorParams) -> None:
-    """ValueError unless the vehicle has what PX4's cascade drives: rotors with limits and body torques."""
-    if not params.rotor_model:
-        raise ValueError('controller px4 needs rotor_model: true (PX4 allocates to the rotors within their limits)')
-    if params.torque_input != 'body':
-        raise ValueError(f"controller px4 needs torque_input: body (its torques act on the body axes), got "
-                         f"{params.torque_input!r}")
+FAMILY = stack.Family('px4', NAMES, law_vector, law.NM, kernel)
+flyable, gain_matrix, rollout = FAMILY.flyable, FAMILY.gain_matrix, FAMILY.rollout
 
 
-def gain_matrix(gains) -> np.ndarray:
-    """Gain vectors [C, len(NAMES)] (PX4's parameters in NAMES order), finite."""
-    g = np.atleast_2d(np.asarray(gains, dtype=float))
-    if g.ndim != 2 or g.shape[1] != len(NAMES) or not np.all(np.isfinite(g)):
-        raise ValueError(f'px4 gains must be finite, of shape (C, {len(NAMES)}), got shape {np.shape(gains)}')
-    return g
+class BatchController(stack.BatchController):
+    """PX4's cascade for a batch, stepwise (see :class:`dronetune_ros.controllers.rollout.BatchController`)."""
 
-
-def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | None = None, traces: bool = False, *,
-            scenarios: ScenarioArrays | None = None, kinds=('iae',)) -> RolloutResult:
-    """One episode for each gain vector [C, len(NAMES)] in each scenario; rows candidate-major."""
-    arr = episode_arrays(params, scenario, scenarios)
-    base = arr.scenario
-    flyable(arr.params)
-    g = gain_matrix(gains)
-    n = len(g) * len(arr)
-    acc, status, metrics, trace_s, trace_u, trace_w = buffers(n, base.steps, traces)
-    kernel.rollout_kernel(len(arr), arr.initial_states, law_vector(g, arr.params, base.dt), np.zeros((n, law.NM)),
-                          arr.controller, arr.plant, arr.references, arr.wind, arr.noise, arr.delays, arr.limits,
-                          arr.objective, wanted(kinds), base.dt, base.steps, base.substeps, acc, status, metrics, trace_s,
-                          trace_u, trace_w)
-    return _result(metrics, status, base, traces_of(arr, trace_s, trace_u, trace_w) if traces else None)
-
-
-class BatchController:
-    """PX4's cascade for a batch, stepwise: commands [N, 4] from observations [N, 16], as the Luukkonen
-    law's ``model.BatchController`` gives them (the same calls), ``repeat`` drones (a set's scenarios) per
-    gain vector [C, len(NAMES)]; it knows the nominal vehicle only."""
-
-    def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, repeat: int = 1):
-        flyable(params)
-        if int(repeat) != repeat or repeat < 1:
-            raise ValueError(f'repeat must be an integer >= 1, got {repeat!r}')
-        self._P = ScenarioArrays.nominal(params, scenario).controller
-        self._ref = np.array(scenario.reference)
-        self.params, self.dt, self.repeat = params, scenario.dt, int(repeat)
-        self.set_gains(gains)
-
-    def set_gains(self, gains) -> None:
-        """Replace the gain vectors (checked); resets the cascade's state."""
-        self.gains = gain_matrix(gains)
-        self._law = law_vector(self.gains, self.params, self.dt)
-        self.reset()
-
-    @property
-    def n_drones(self) -> int:
-        return self.gains.shape[0] * self.repeat
-
-    def reset(self) -> None:
-        self.mem = np.zeros((self.n_drones, law.NM))
-        self.last = np.zeros((self.n_drones, 4))
-
-    def command(self, observed: np.ndarray, out: np.ndarray) -> None:
-        """Commands into ``out`` [N, 4] from observations [N, 16] (measured state, then setpoints)."""
-        n = self.n_drones
-        if observed.shape != (n, 16) or out.shape != (n, 4):
-            raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
-                             f'{observed.shape} and {out.shape}')
-        kernel.batch_control(observed, self.repeat, self._law, self.mem, self._P, self.dt, out)
-
-    def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
-        """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
-        n = self.n_drones
-        r = np.tile(self._ref, (n, 1)) if references is None else np.asarray(references, dtype=float)
-        self.command(np.hstack([np.asarray(measurements, dtype=float), r]), self.last)
-        return self.last.copy()
+    family = FAMILY
