@@ -77,3 +77,6 @@
     # and its gains lose their margins (and scenarios) on the held-out set.
     min_phase_margin: 45.0           # deg
     min_gain_margin: 6.0             # dB
+    # ... at 4 steps of latency, one beyond the 3 this set draws (at 5, the held-out set's worst, the
+    # tuning found no candidate clearing the floors within its budget; docs/flight_stacks.md).
+    margin_delay_steps: 4

@@ -253,7 +253,8 @@ def test_a_tuning_writes_the_parm_file_that_simulate_and_validate_fly_as_the_tun
 
 
 def test_an_ardupilot_tuning_through_the_nodes_equals_the_one_in_process(tmp_path):
-    exp = _experiment(tmp_path, {'tuned': ['ATC_RAT_RLL_P', 'ATC_RAT_PIT_D', 'ATC_ANG_YAW_P', 'PSC_ACCZ_I']}, batch=4)
+    exp = _experiment(tmp_path, {'tuned': ['ATC_RAT_RLL_P', 'ATC_RAT_PIT_D', 'ATC_ANG_YAW_P', 'PSC_ACCZ_I'],
+                                 'min_phase_margin': 45.0, 'min_gain_margin': 6.0}, batch=4)   # floors too
     runs = {}
     for backend in ('ros', 'inprocess'):
         run = _cli('tune', '--params-file', exp, '--out', tmp_path / backend, '--backend', backend)

@@ -68,3 +68,19 @@ def test_margin_floors_are_a_flight_stacks_and_within_their_ranges():
         TuningSettings(params=X500, scenario=Scenario(controller='px4'), min_gain_margin=60.0)
     s = TuningSettings(params=X500, scenario=Scenario(controller='px4'), min_phase_margin=45, min_gain_margin=6.0)
     assert s.margin_floors == (45.0, 6.0) and s.fingerprint()['min_phase_margin'] == 45.0
+
+
+def test_the_floors_apply_at_the_latency_asked_for_and_a_longer_one_costs_more_of_a_short_loop():
+    scenario = Scenario(controller='px4', dt=0.004, duration=2.0)
+    nominal = ScenarioSet.nominal(X500, scenario)
+    s = TuningSettings(params=X500, scenario=scenario, min_phase_margin=45.0, margin_delay_steps=4,
+                       tuned=('MC_ROLLRATE_P',))
+    assert s.margin_conditions['delay_steps'] == 4 and s.fingerprint()['margin_delay_steps'] == 4
+    assert TuningSettings(params=X500, scenario=scenario).margin_conditions is None   # the set's own
+    X = np.array([[0.15]])
+    near = DroneTuningProblem(scenarios=nominal, tuned=('MC_ROLLRATE_P',), margin_floors=(45.0, 6.0)).floors
+    far = DroneTuningProblem(scenarios=nominal, tuned=('MC_ROLLRATE_P',), margin_floors=(45.0, 6.0),
+                             margin_conditions=s.margin_conditions).floors
+    assert far.conditions['delay_steps'] == 4 and far.shortfall(X)[0] > near.shortfall(X)[0]
+    with pytest.raises(ValueError, match='margin_delay_steps must be an integer'):
+        TuningSettings(params=X500, scenario=scenario, margin_delay_steps=2.5)

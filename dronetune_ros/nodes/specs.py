@@ -292,10 +292,11 @@ def check_controller(values: dict) -> None:
     """The controller's own checks of its parameters (ValueError naming the first bad one)."""
     n = values.get('batch_size', 50)
     from ..controllers import family
-    stack = family(values.get('controller', 'luukkonen'))
+    controller = values.get('controller', 'luukkonen')
+    stack = family(controller)
     if stack is not None:
         for name in stack.parameters.NAMES:
-            reason = stack_gain_error(stack.__name__.rsplit('.', 1)[-1], name, values[name], n) if name in values else None
+            reason = stack_gain_error(controller, name, values[name], n) if name in values else None
             if reason:
                 raise ValueError(f'parameter {name!r}: {reason}')
         return

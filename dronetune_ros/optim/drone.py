@@ -90,12 +90,13 @@ class DroneTuningProblem(Problem):
     hand-tuned" a front covers; it is computed in process on the plant the run flies (``plant``,
     ``plant_options``: a remote evaluator over that plant gives the same numbers and need not spend an
     episode on it). ``margin_floors`` (phase margin deg, gain margin dB; 0 none) penalise a flight stack's
-    candidate whose loops fall below them (:class:`MarginFloors`).
+    candidate whose loops fall below them (:class:`MarginFloors`) at ``margin_conditions`` (delay steps,
+    motor time constant; default the set's worst).
     """
 
     def __init__(self, params: QuadrotorParams | None = None, scenario: Scenario | None = None,
                  evaluator=None, lower_bounds=None, upper_bounds=None, *, tune_integral: bool = False,
-                 margin_floors: tuple = (0.0, 0.0), **options):
+                 margin_floors: tuple = (0.0, 0.0), margin_conditions: dict | None = None, **options):
         in_process = InProcessEvaluator(params, scenario, **options)
         lower, upper = family_bounds(in_process.scenario.controller, tune_integral, options.get('tuned', ()))
         super().__init__(len(lower), 4, lower if lower_bounds is None else lower_bounds,
@@ -105,7 +106,8 @@ class DroneTuningProblem(Problem):
         self.conventional_gains = family_conventional(in_process.scenario.controller, tune_integral,
                                                       options.get('tuned', ()), in_process.params)
         self.reference_point = in_process(self.conventional_gains[None, :])[0]
-        self.floors = MarginFloors.of(margin_floors, in_process, options.get('tuned', ()), self.reference_point)
+        self.floors = MarginFloors.of(margin_floors, in_process, options.get('tuned', ()), self.reference_point,
+                                      margin_conditions)
 
     def _evaluate(self, X):
         F = self.evaluator(X)
@@ -114,26 +116,27 @@ class DroneTuningProblem(Problem):
 
 class MarginFloors:
     """A flight stack's tuning's floors on its loops' margins: each candidate's shortfall below them (on the
-    frequency grid, at the tuning set's worst delay and motor lag; ``margins.shortfall``) adds PENALTY x
-    shortfall x the reference's objectives to its objectives, so a candidate whose loops fall short is worse
-    by as much as it falls short, the same in process and through the nodes."""
+    frequency grid, at ``conditions``, default the tuning set's worst delay and motor lag; ``margins.shortfall``)
+    adds PENALTY x shortfall x the reference's objectives to its objectives, so a candidate whose loops fall
+    short is worse by as much as it falls short, the same in process and through the nodes."""
 
     PENALTY = 10.0
 
-    def __init__(self, floors: tuple, stack, scenario_set, tuned, reference):
+    def __init__(self, floors: tuple, stack, scenario_set, tuned, reference, conditions: dict | None = None):
         from ..stability import loop_conditions
         self.floors, self.stack, self.scenario_set, self.tuned = tuple(floors), stack, scenario_set, tuple(tuned)
-        self.conditions = loop_conditions(scenario_set)
+        self.conditions = conditions or loop_conditions(scenario_set)
         self.scale = self.PENALTY * np.abs(np.asarray(reference, dtype=float))
 
     @classmethod
-    def of(cls, floors, evaluator: InProcessEvaluator, tuned, reference) -> 'MarginFloors | None':
-        """The floors of a tuning (None without any)."""
+    def of(cls, floors, evaluator: InProcessEvaluator, tuned, reference,
+           conditions: dict | None = None) -> 'MarginFloors | None':
+        """The floors of a tuning (None without any), at ``conditions`` (default the set's worst)."""
         if not any(floors):
             return None
         if evaluator.family is None:
             raise ValueError("margin floors are a flight stack's tuning's (controller px4 or ardupilot)")
-        return cls(floors, evaluator.family, evaluator.scenario_set, tuned, reference)
+        return cls(floors, evaluator.family, evaluator.scenario_set, tuned, reference, conditions)
 
     def shortfall(self, X) -> np.ndarray:
         """Each candidate's shortfall below the floors (0: every loop clears them)."""

@@ -10,16 +10,15 @@ import numpy as np
 
 from ..controllers import family
 from ..model import QuadrotorParams, Scenario, read_param_file, split_config
-from ..schema import Field, Range
 from ..model.params import default_params_file
 from ..optim import algorithm_parameters, make_algorithm
 from ..optim.drone import family_bounds, family_conventional, variable_names
 from ..optim.selection import METHODS
 from ..scenarios import ScenarioSet
 from ..scenarios.evaluate import Evaluation
+from ..schema import Field, Range
 from .files import model_block, ros_value
 
-#: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
 #: A flight stack's tuning's floors on its loops' margins (the optimiser's parameters of the same names).
 MARGIN_FLOORS = {
     'min_phase_margin': Field(0.0, "a flight stack's tuning: the floor of every loop's phase margin at the tuning "
@@ -27,10 +26,14 @@ MARGIN_FLOORS = {
                               'deg', Range(0.0, 90.0)),
     'min_gain_margin': Field(0.0, "a flight stack's tuning: the floor of every loop's gain margin, as "
                                   'min_phase_margin (0: no floor)', 'dB', Range(0.0, 40.0)),
+    'margin_delay_steps': Field(-1, 'the delay at which the margin floors apply, in control steps (-1: the tuning '
+                                    "set's worst; more: robust to a latency the set does not draw)", 'steps',
+                                Range(-1, 1000)),
 }
+#: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
 RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id',
             'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned',
-            'min_phase_margin', 'min_gain_margin', 'initial_gains_file')
+            'min_phase_margin', 'min_gain_margin', 'margin_delay_steps', 'initial_gains_file')
 #: Anti-windup of a PID tuning. The limit of each integral term (phi, theta, psi in rad/s^2, z in
 #: m/s^2): 4 m/s^2 covers the hover thrust of a drone 40 % heavier than the controller believes.
 DEFAULT_INTEGRAL_LIMIT = (1.0, 1.0, 1.0, 4.0)
@@ -91,6 +94,7 @@ class TuningSettings:
     tuned: tuple = ()
     min_phase_margin: float = 0.0
     min_gain_margin: float = 0.0
+    margin_delay_steps: int = -1
     initial_gains_file: str = ''
     scenario_set: ScenarioSet = field(init=False, repr=False, compare=False)
     file_seed: tuple = field(init=False, repr=False, compare=False)
@@ -163,8 +167,8 @@ class TuningSettings:
         """The margin floors: numbers within their ranges, and a flight stack's (its loops' margins)."""
         for key, spec in MARGIN_FLOORS.items():
             value = spec.check(key, getattr(self, key))
-            object.__setattr__(self, key, float(value))
-            if value and self.family is None:
+            object.__setattr__(self, key, value)
+            if key != 'margin_delay_steps' and value and self.family is None:
                 raise ValueError(f'{key} floors the loops of a flight stack\'s tuning (controller px4 or ardupilot); '
                                  f'controller {self.controller} has none')
 
@@ -198,6 +202,15 @@ class TuningSettings:
     def margin_floors(self) -> tuple:
         """(phase margin deg, gain margin dB) every loop of a candidate must clear, 0 for none."""
         return self.min_phase_margin, self.min_gain_margin
+
+    @property
+    def margin_conditions(self) -> dict | None:
+        """Where the floors apply: the tuning set's worst delay and motor lag, the delay ``margin_delay_steps``
+        where it is given (None: the set's own, ``stability.loop_conditions``)."""
+        if self.margin_delay_steps < 0:
+            return None
+        from ..stability import loop_conditions
+        return {**loop_conditions(self.scenario_set), 'delay_steps': self.margin_delay_steps}
 
     @property
     def family(self):
@@ -293,7 +306,8 @@ class TuningSettings:
                 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned')
         out = {k: v for k, v in self.parameters().items() if k not in RUN_KEYS or k in keep}
         if any(self.margin_floors):   # so that a run without floors keeps the fingerprint it always had
-            out.update(min_phase_margin=self.min_phase_margin, min_gain_margin=self.min_gain_margin)
+            out.update(min_phase_margin=self.min_phase_margin, min_gain_margin=self.min_gain_margin,
+                       margin_delay_steps=self.margin_delay_steps)
         if self.file_seed:
             out['initial_gains_file_seed'] = list(self.file_seed)
         out.update(model_block(self.params, self.scenario))

@@ -66,7 +66,8 @@ class Tuning:
         self.problem = DroneTuningProblem(s.params, s.scenario, evaluator, s.lower_bounds, s.upper_bounds,
                                           tune_integral=s.tune_integral, scenarios=s.scenario_set,
                                           evaluation=s.evaluation, plant=s.plant, plant_options=s.plant_options,
-                                          tuned=s.tuned, margin_floors=s.margin_floors)
+                                          tuned=s.tuned, margin_floors=s.margin_floors,
+                                          margin_conditions=s.margin_conditions)
         self.evaluator = self.problem.evaluator
         self.weights = np.array(s.scenario.weights)
         self.seconds = {'run': 0.0, 'evaluation': 0.0}
@@ -224,7 +225,8 @@ class Tuning:
                 + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n')
         stack = s.family
         if stack is not None:
-            margins = stack.margins.loop_margins(stack.tuning.full(gains, names, s.params)[0], s.scenario_set)
+            margins = stack.margins.loop_margins(stack.tuning.full(gains, names, s.params)[0], s.scenario_set,
+                                                 s.margin_conditions)   # where the floors applied, if given
             lines = '\n'.join(stack.margins.describe(margins)) + '\n'
             atomic_write(files.dir / stack.GAINS_FILE, stack.gains_text(dict(zip(names, gains)), (
                 head + f'Vehicle {s.params.vehicle}; the other parameters at its {stack.VERSION} defaults.\n'
