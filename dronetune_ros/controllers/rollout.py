@@ -11,7 +11,7 @@ from ..model.params import QuadrotorParams, Scenario
 from ..model.rollout import RolloutResult, _result, buffers, episode_arrays, traces_of, wanted
 
 
-class Family:
+class StackRollout:
     """A family's kernels (``kernel.rollout_kernel``, ``kernel.batch_control``), its gain vectors' names
     ``names``, ``law_vector(gains, params, dt)`` and the size ``nm`` of a drone's controller state."""
 
@@ -56,7 +56,7 @@ class BatchController:
     Luukkonen law's ``model.BatchController`` gives them (the same calls), ``repeat`` drones (a set's
     scenarios) per gain vector [C, len(names)]; it knows the nominal vehicle only."""
 
-    family: Family   # set by each family's subclass
+    family: StackRollout   # set by each family's subclass
 
     def __init__(self, params: QuadrotorParams, scenario: Scenario, gains, repeat: int = 1):
         self.family.flyable(params)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ...stability.margins import GRID, stack_margins, zoh_response
 from ...vehicles import allocation
-from ..px4.parameters import biquad
+from ..filters import biquad
 from .parameters import NAMES, _rotors, factors, lowpass_alpha
 
 AXES = ('roll', 'pitch', 'yaw')

@@ -19,6 +19,7 @@ import numpy as np
 from ...paramfiles import parm
 from ...schema import Field, Range
 from ...vehicles import allocation
+from ..filters import biquad
 from ..stack import ParameterTable
 from . import law as ap
 
@@ -156,7 +157,6 @@ def factors(params) -> np.ndarray:
 def law_vector(gains: np.ndarray, params, dt: float) -> np.ndarray:
     """The kernel's law [C, NL] of gain vectors ``gains`` [C, len(NAMES)] on the nominal vehicle ``params``
     at control step ``dt``."""
-    from ..px4.parameters import biquad   # ArduPilot's LowPassFilter2p has PX4's Butterworth design
     g = np.atleast_2d(np.asarray(gains, dtype=float))
     if len(_rotors(params)) != 4:
         raise ValueError(f'controller ardupilot flies quadrotors (4 rotors), got {len(_rotors(params))}')

@@ -4,12 +4,12 @@ from .. import rollout as stack
 from . import kernel, law
 from .parameters import NAMES, law_vector
 
-FAMILY = stack.Family('ardupilot', NAMES, law_vector, law.NM, kernel)
-flyable, gain_matrix, rollout = FAMILY.flyable, FAMILY.gain_matrix, FAMILY.rollout
+ROLLOUT = stack.StackRollout('ardupilot', NAMES, law_vector, law.NM, kernel)
+flyable, gain_matrix, rollout = ROLLOUT.flyable, ROLLOUT.gain_matrix, ROLLOUT.rollout
 
 
 class BatchController(stack.BatchController):
     """ArduCopter's controllers for a batch, stepwise (see
     :class:`dronetune_ros.controllers.rollout.BatchController`)."""
 
-    family = FAMILY
+    family = ROLLOUT

@@ -20,7 +20,8 @@ import numpy as np
 
 from ...stability.margins import GRID, stack_margins, zoh_response
 from ...vehicles import allocation
-from .parameters import NAMES, _rotors, alpha, biquad, normalised_allocation
+from ..filters import biquad
+from .parameters import NAMES, _rotors, alpha, normalised_allocation
 
 AXES = ('roll', 'pitch', 'yaw')
 LOOPS = ('rate', 'attitude')

@@ -16,6 +16,7 @@ import numpy as np
 
 from ...paramfiles import qgc, ulog
 from ...schema import Field, Range
+from ..filters import biquad
 from ..stack import ParameterTable
 from ...vehicles import allocation
 from . import law as px4
@@ -84,17 +85,6 @@ def vector(values: dict | None = None, base: np.ndarray = DEFAULTS, where: str =
     """The gain vector (NAMES order) ``base`` (PX4's defaults) with ``values`` (checked, as the float32 PX4
     holds) in their places."""
     return TABLE.vector(values, base, where)
-
-
-def biquad(cutoff: float, rate: float) -> tuple:
-    """PX4's LowPassFilter2p coefficients (b0, b1, b2, a1, a2) of ``cutoff`` Hz at ``rate`` Hz; a pass-through
-    where the cutoff is 0 or not below half the rate."""
-    if not (rate > 0.0 and 0.0 < cutoff < rate / 2.0):
-        return (1.0, 0.0, 0.0, 0.0, 0.0)
-    ohm = math.tan(math.pi * max(cutoff, 0.001 * rate) / rate)
-    c = 1.0 + 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm
-    b0 = ohm * ohm / c
-    return (b0, 2.0 * b0, b0, 2.0 * (ohm * ohm - 1.0) / c, (1.0 - 2.0 * math.cos(math.pi / 4.0) * ohm + ohm * ohm) / c)
 
 
 def alpha(cutoff: float, dt: float) -> float:

@@ -4,11 +4,11 @@ from .. import rollout as stack
 from . import kernel, law
 from .parameters import NAMES, law_vector
 
-FAMILY = stack.Family('px4', NAMES, law_vector, law.NM, kernel)
-flyable, gain_matrix, rollout = FAMILY.flyable, FAMILY.gain_matrix, FAMILY.rollout
+ROLLOUT = stack.StackRollout('px4', NAMES, law_vector, law.NM, kernel)
+flyable, gain_matrix, rollout = ROLLOUT.flyable, ROLLOUT.gain_matrix, ROLLOUT.rollout
 
 
 class BatchController(stack.BatchController):
     """PX4's cascade for a batch, stepwise (see :class:`dronetune_ros.controllers.rollout.BatchController`)."""
 
-    family = FAMILY
+    family = ROLLOUT
