@@ -161,6 +161,10 @@ def _node_blocks(files, namespace: str) -> dict:
     return out
 
 
+#: Most simulator/controller pairs of one tuning: a pair holds some 250 MB, and each wants a CPU of its own.
+MAX_WORKERS = 32
+
+
 def planned_runs(files, out: Path, namespace: str = '/', backend: str = 'ros', pair: str | None = None,
                  runs: int | None = None) -> list:
     """The settings of every run the optimiser will tune (``runs`` seeds from its ``seed``; default:
@@ -252,8 +256,8 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     from ..nodes.processes import staggered, start_node, stop_all, worker_cpus
     from ..nodes.specs import worker_namespaces
 
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f'--workers must be an integer >= 1, got {workers!r}')
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise ValueError(f'--workers must be an integer >= 1 and <= {MAX_WORKERS}, got {workers!r}')
 
     experiment, out = Path(experiment), Path(out)
     namespace = check_namespace(namespace)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..schema import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Field, Range
+from ..schema import NON_NEGATIVE, POSITIVE, Field, Range
 from ..vehicles import load_vehicle
 
 GAIN_NAMES = ('kp_phi', 'kd_phi', 'kp_theta', 'kd_theta', 'kp_psi', 'kd_psi', 'kp_z', 'kd_z')
@@ -39,6 +39,8 @@ ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'}
 #: Longest episode a scenario may ask for, and most control steps (a sane bound on a run's work).
 MAX_DURATION = 3600.0
 MAX_STEPS = 100_000_000
+#: Most RK4 steps per control step (10 us steps at the paper's 10 ms).
+MAX_SUBSTEPS = 1000
 
 
 def _key(default, description: str, unit: str = '', range: Range | None = None, choices: tuple = ()):
@@ -159,7 +161,7 @@ class Scenario:
     dt: float = _key(0.01, 'control period (the command is held over each step)', 's', POSITIVE)
     duration: float = _key(10.0, 'episode length (a whole number of steps)', 's',
                            Range(0.0, MAX_DURATION, low_open=True))
-    substeps: int = _key(1, 'RK4 steps per control step', range=AT_LEAST_ONE)
+    substeps: int = _key(1, 'RK4 steps per control step', range=Range(1, MAX_SUBSTEPS))
     initial_position: tuple = _key((0.0, 0.0, -1.0), 'start position x y z', 'm')
     initial_attitude: tuple = _key((-0.7, -0.7, -0.7), 'start attitude phi theta psi', 'rad')
     reference: tuple = _key((0.0, 0.0, 0.0, 0.0), 'reference phi_d theta_d psi_d z_d')
@@ -274,6 +276,27 @@ def split_config(mapping: dict, source: str = 'parameters',
         raise ValueError(f'{source}: {err}') from None
 
 
+#: The largest parameter file read (a thousand-scenario set with every key explicit is some 2 MB) and the
+#: deepest nesting of its flow collections and blocks (a set's file nests 6 deep): beyond them a file is
+#: refused before it is parsed, so a hostile one costs neither memory nor a RecursionError.
+MAX_FILE_BYTES = 16 * 2 ** 20
+MAX_DEPTH = 64
+
+
+def _nesting(text: str) -> int:
+    """An upper bound of a YAML text's nesting: its deepest run of open brackets, or of indentation levels
+    (each at least one space), whichever is deeper."""
+    deepest = depth = 0
+    for char in text:
+        if char in '[{':
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in ']}':
+            depth = max(depth - 1, 0)
+    indent = max((len(line) - len(line.lstrip(' ')) for line in text.splitlines() if line.strip()), default=0)
+    return max(deepest, indent // 2 if indent else 0)
+
+
 def read_param_file(path: str | Path, strict: bool = False) -> dict:
     """Parse a ROS 2 parameter file into ``{node_name: {param: value}}``, typed as rcl types it.
 
@@ -282,7 +305,14 @@ def read_param_file(path: str | Path, strict: bool = False) -> dict:
     """
     path = Path(path)
     try:
-        data = yaml.load(path.read_text(), Loader=RclLoader)
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ValueError(f'{path}: {size:,} bytes; a parameter file is at most {MAX_FILE_BYTES:,}')
+        text = path.read_text()
+        depth = _nesting(text)
+        if depth > MAX_DEPTH:
+            raise ValueError(f'{path}: nested {depth} deep; a parameter file nests at most {MAX_DEPTH} deep')
+        data = yaml.load(text, Loader=RclLoader)
     except OSError as err:
         raise ValueError(f'cannot read parameter file {str(path)!r}: {err.strerror}') from None
     except yaml.YAMLError as err:

@@ -30,6 +30,11 @@ from ..model.arrays import DEFAULT_BAND, DEFAULT_FINAL_WINDOW, pack_params
 from ..schema import NON_NEGATIVE, POSITIVE, Field, Range
 from . import signals
 
+#: A set's largest size: scenarios, and scenarios x control steps (its arrays hold the references, noise and
+#: wind of every step, 15 doubles: 5e7 steps are 6 GB of this machine's 23), and the most gusts a scenario
+#: draws.
+MAX_SCENARIOS, MAX_SCENARIO_STEPS, MAX_GUSTS = 100_000, 50_000_000, 100
+
 #: Profiles of the reference, by name.
 PROFILES = ('hover', 'altitude_step', 'yaw_step', 'roll_doublet', 'pitch_doublet')
 #: Longest delay a scenario may have, in control steps.
@@ -63,7 +68,7 @@ SCENARIO_KEYS = {
     'wind_vertical': Field(0.0, 'mean vertical wind, up', unit='m/s'),
     'turbulence': Field(0.0, 'W20 of the Dryden turbulence model', unit='m/s', range=NON_NEGATIVE),
     'turbulence_altitude': Field(10.0, 'altitude that sets the Dryden scale lengths', unit='m', range=POSITIVE),
-    'gusts': Field(0, 'number of 1-cos gusts', range=NON_NEGATIVE),
+    'gusts': Field(0, 'number of 1-cos gusts', range=Range(0, MAX_GUSTS)),
     'gust_amplitude': Field(1.0, "a gust's peak speed", unit='m/s'),
     'gust_duration': Field(1.0, "a gust's length", unit='s', range=POSITIVE),
     'gust_start': Field(None, 'when a gust starts (default: anywhere in the episode)', unit='s', range=NON_NEGATIVE),
@@ -275,6 +280,10 @@ class ScenarioSet:
             if isinstance(profiles, str) or not isinstance(profiles, (list, tuple)) or not profiles:
                 raise _fail(f'{src}.profiles', f'must be a list of profile names ({", ".join(PROFILES)})', profiles)
             self._profiles = tuple(self._profile(f'{src}.profiles[{i}]', p) for i, p in enumerate(profiles))
+        if self.n > MAX_SCENARIOS or self.n * self.base.steps > MAX_SCENARIO_STEPS:
+            raise ValueError(f'{src}: {self.n:,} scenarios of {self.base.steps:,} steps; a set holds at most '
+                             f'{MAX_SCENARIOS:,} scenarios and {MAX_SCENARIO_STEPS:,} scenario steps (its arrays hold '
+                             '120 bytes a step)')
         self.success = self._success(block.get('success', {}))
         self.mixer = block.get('mixer', 'clip')
         if self.mixer not in MIXERS:

@@ -213,6 +213,10 @@ def read_gains(path: str | Path) -> GainSet:
                    *windup)
 
 
+#: Most gain sets read from one front.csv or evaluations.csv.
+MAX_GAIN_ROWS = 1000
+
+
 def read_gain_rows(path: str | Path) -> list:
     """Every row of a run's ``front.csv`` (or ``evaluations.csv``) as a GainSet labelled ``path#row``.
 
@@ -232,6 +236,9 @@ def read_gain_rows(path: str | Path) -> list:
         values = columns[name]
         if values.dtype.kind != 'f' or not np.all(np.isfinite(values)) or np.any(values < 0):
             raise ValueError(f'{path}: column {name} must hold numbers >= 0')
+    if len(columns[GAIN_NAMES[0]]) > MAX_GAIN_ROWS:
+        raise ValueError(f'{path}: {len(columns[GAIN_NAMES[0]]):,} gain sets; validate takes at most {MAX_GAIN_ROWS:,} '
+                         'from one file (each costs its margins, about a second, and a pass over the set)')
     beside = path.with_name('best_gains.yaml')
     windup = read_gains(beside) if len(names) > len(GAIN_NAMES) and beside.exists() else None
     rows = []

@@ -30,6 +30,9 @@ MARGIN_FLOORS = {
                                     "set's worst; more: robust to a latency the set does not draw)", 'steps',
                                 Range(-1, 1000)),
 }
+#: Most episodes of one generation (population x scenarios): its results are held at once, and at this
+#: machine's ~1,000 episodes a second a million is a quarter of an hour a generation.
+MAX_GENERATION_EPISODES = 1_000_000
 #: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
 RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id',
             'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned',
@@ -132,6 +135,11 @@ class TuningSettings:
         for key in ('cvar_alpha', 'integral_limit', 'integral_gate'):
             set_(self, key, getattr(evaluation, key))
         set_(self, 'scenario_set', ScenarioSet(self.scenarios, self.params, self.scenario))
+        population = make_algorithm(self.algorithm, **self.algorithm_options()).params['population_size']
+        if population * len(self.scenario_set) > MAX_GENERATION_EPISODES:
+            raise ValueError(f'population_size {population:,} x {len(self.scenario_set):,} scenarios is '
+                             f'{population * len(self.scenario_set):,} episodes a generation; at most '
+                             f'{MAX_GENERATION_EPISODES:,} (a generation\'s results are held at once)')
         if self.selection not in METHODS:
             raise ValueError(f'selection must be one of {", ".join(METHODS)}, got {self.selection!r}')
         if not isinstance(self.output_dir, str) or not self.output_dir:
