@@ -70,3 +70,18 @@ def test_a_front_of_too_many_gain_sets_is_refused(tmp_path):
     front.write_text(','.join(GAIN_NAMES) + '\n' + (','.join(map(str, CONVENTIONAL_GAINS)) + '\n') * 1001)
     _refused(_cli('validate', '--gains', front, '--scenarios', 'nominal'),
              '1,001 gain sets; validate takes at most 1,000 from one file')
+
+
+def test_a_binary_gains_file_or_gains_whose_loops_overflow_are_named_in_one_line(tmp_path):
+    from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES
+    binary = tmp_path / 'gains.yaml'
+    binary.write_bytes(b'\x00\x01\xff\xfe binary')
+    _refused(_cli('simulate', '--gains', binary), f'{binary}: not a text file (byte 2 is not UTF-8)')
+    _refused(_cli('validate', '--scenarios', 'nominal', '--gains', binary), 'not a text file')
+    for key, value, words in (('kp_phi', 1e308, 'kp_phi 1e+308'), ('ki_phi', 1e300, 'ki_phi 1e+300')):
+        gains = dict(zip(GAIN_NAMES, map(float, CONVENTIONAL_GAINS)), **{key: value})
+        path = tmp_path / f'{key}.yaml'
+        path.write_text(yaml.safe_dump({'/**/controller': {'ros__parameters': {k: [v] for k, v in gains.items()}}}))
+        run = _cli('validate', '--scenarios', 'nominal', '--gains', path)
+        _refused(run, f'{path}: the phi loop (')
+        assert words in run.stderr and 'its frequency response overflows' in run.stderr and not run.stdout

@@ -315,6 +315,8 @@ def read_param_file(path: str | Path, strict: bool = False) -> dict:
         data = yaml.load(text, Loader=RclLoader)
     except OSError as err:
         raise ValueError(f'cannot read parameter file {str(path)!r}: {err.strerror}') from None
+    except UnicodeDecodeError as err:
+        raise ValueError(f'{path}: not a text file (byte {err.start} is not UTF-8)') from None
     except yaml.YAMLError as err:
         mark = getattr(err, 'problem_mark', None)
         where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''

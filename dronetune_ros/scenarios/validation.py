@@ -37,9 +37,12 @@ def validate(gain_sets, scenario_set: ScenarioSet, objective: str = 'iae', evalu
     summaries, results = [], []
     for g in gain_sets:
         result = evaluation.run(g.gains, g.ki, g.integral_limit, g.integral_gate)
-        summary = {'gains': g.label, **result.summary(0, objective),
-                   'margins': (stack.margins.loop_margins(g.gains, scenario_set, conditions) if stack is not None else
-                               gain_set_margins(g.gains, g.ki, scenario_set, conditions)),
+        try:
+            margins = (stack.margins.loop_margins(g.gains, scenario_set, conditions) if stack is not None else
+                       gain_set_margins(g.gains, g.ki, scenario_set, conditions))
+        except ValueError as err:
+            raise ValueError(f'{g.label}: {err}') from None
+        summary = {'gains': g.label, **result.summary(0, objective), 'margins': margins,
                    'failures': failures(result, 0, g, retrace)}
         summaries.append(plain(summary))
         results.append(result)

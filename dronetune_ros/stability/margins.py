@@ -73,6 +73,9 @@ def response_margins(omega, response) -> dict:
     ``omega`` rad/s), as :meth:`AxisLoop.margins` says them."""
     import control as ct
     frd = response if isinstance(response, ct.FRD) else ct.FRD(np.asarray(response, dtype=complex), omega, smooth=False)
+    values = np.asarray(frd.frdata)
+    if not np.all(np.isfinite(values)) or np.max(np.abs(values)) > 1e150:   # squared, it would overflow python-control
+        raise ValueError('its frequency response overflows')
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')
         gm, pm, _, wpc, wgc, _ = ct.stability_margins(frd, returnall=True)
@@ -154,7 +157,19 @@ def gain_set_margins(gains, ki, scenario_set, conditions: dict | None = None) ->
     """Margins per axis of a gain set on a set's nominal drone, at the set's worst delay and motor lag."""
     conditions = conditions or loop_conditions(scenario_set)
     loops = axis_loops(gains, ki, scenario_set.params, scenario_set.base.dt, **conditions)
-    return {'conditions': dict(conditions), **{axis: loop.margins() for axis, loop in loops.items()}}
+    return {'conditions': dict(conditions), **{axis: _margins_of(axis, loop) for axis, loop in loops.items()}}
+
+
+def _margins_of(axis: str, loop: 'AxisLoop') -> dict:
+    """``loop.margins()``, or ValueError in one line naming the axis and its gains where python-control cannot
+    compute them (gains so large that the loop's response overflows)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        try:
+            return loop.margins()
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+            raise ValueError(f'the {axis} loop (kp_{axis} {loop.kp:g}, kd_{axis} {loop.kd:g}, ki_{axis} {loop.ki:g}) has '
+                             f'no margins python-control can compute: {" ".join(str(err).split())}') from None
 
 
 def stack_margins(axis_loops, axes, loops, family: str) -> tuple:
