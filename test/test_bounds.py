@@ -85,3 +85,14 @@ def test_a_binary_gains_file_or_gains_whose_loops_overflow_are_named_in_one_line
         run = _cli('validate', '--scenarios', 'nominal', '--gains', path)
         _refused(run, f'{path}: the phi loop (')
         assert words in run.stderr and 'its frequency response overflows' in run.stderr and not run.stdout
+
+
+def test_a_plant_option_or_scenario_a_plant_cannot_fly_is_named_before_it_flies(tmp_path):
+    rotorpy = tmp_path / 'rotorpy.yaml'
+    rotorpy.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'duration': 1.0}}, '/**/simulator': {
+        'ros__parameters': {'plant': 'rotorpy', 'rotorpy': {'motor_time_constant': 0.0}}}}))
+    _refused(_cli('validate', '--scenarios', 'nominal', '--gains', 'conventional', '--params-file', rotorpy,
+                  '--plant', 'rotorpy'), 'rotorpy.motor_time_constant must be')
+    tiny = _file(tmp_path, {'scenarios': {'n_scenarios': 1, 'inertia': 1.0e-12}})
+    _refused(_cli('validate', '--scenarios', tiny, '--gains', 'conventional', '--plant', 'mujoco'),
+             'has a moment below 1e-11 kg m^2, which MuJoCo cannot integrate')

@@ -22,6 +22,12 @@ from .protocol import Option
 INTEGRATORS = ('RK4', 'Euler', 'implicit', 'implicitfast')
 
 
+#: The least moment of inertia the plant takes, about a millionth of the Crazyflie's 1.4e-5 kg m^2: the paper's
+#: drone with inertia factors of 1e-8 (4.9e-11 kg m^2) flies in MuJoCo, with 1e-10 (4.9e-13) its accelerations
+#: stop being finite.
+MIN_INERTIA = 1e-11
+
+
 class MujocoPlant(ExternalPlant):
     """Free rigid bodies in MuJoCo; a scenario's true mass, inertia and drag are its bodies'."""
 
@@ -40,6 +46,10 @@ class MujocoPlant(ExternalPlant):
                 raise ValueError("plant 'mujoco' applies thrust and torques directly: rotor_model must be false "
                                  '(rotor limits and motor lag: the model or the rotorpy plant)')
             a, b, c = sorted(p['inertia'])
+            if a < MIN_INERTIA:
+                raise ValueError(f'scenario {self.arrays.labels[j]}: inertia {p["inertia"]} has a moment below '
+                                 f'{MIN_INERTIA:g} kg m^2, which MuJoCo cannot integrate (its accelerations stop being '
+                                 "finite): narrow the scenarios' inertia factors")
             if a + b < c:
                 raise ValueError(f'scenario {self.arrays.labels[j]}: inertia {p["inertia"]} is no rigid body\'s (the two '
                                  'smaller moments must add up to the largest); MuJoCo refuses it: narrow the '

@@ -27,7 +27,7 @@ from rotorpy.vehicles.multirotor import Multirotor
 
 from . import frames
 from .external import ExternalPlant
-from ..schema import NON_NEGATIVE
+from ..schema import NON_NEGATIVE, POSITIVE
 from ..vehicles import allocation
 from .protocol import Option
 
@@ -64,7 +64,8 @@ class RotorPyPlant(ExternalPlant):
                              'translational lift, flapping'),
         'motor_lag': Option(True, 'rotor speeds follow their commands as a first-order lag (off: at once)'),
         'motor_time_constant': Option(HUMMINGBIRD_AERO['tau_m'], "the lag's time constant where the scenario gives "
-                                      "none (the Hummingbird's)", unit='s', range=NON_NEGATIVE),
+                                      "none (the Hummingbird's; > 0: motor_lag false for none)", unit='s',
+                                      range=POSITIVE),
         'wind': Option(True, "the scenario's air velocity enters RotorPy's wind state (acts through aero only)"),
         'parasitic_drag': Option([HUMMINGBIRD_AERO['c_Dx'], HUMMINGBIRD_AERO['c_Dy'], HUMMINGBIRD_AERO['c_Dz']],
                                  "c_Dx c_Dy c_Dz: quadratic frame drag on the body axes (the Hummingbird's)",
