@@ -96,3 +96,18 @@ def test_a_plant_option_or_scenario_a_plant_cannot_fly_is_named_before_it_flies(
     tiny = _file(tmp_path, {'scenarios': {'n_scenarios': 1, 'inertia': 1.0e-12}})
     _refused(_cli('validate', '--scenarios', tiny, '--gains', 'conventional', '--plant', 'mujoco'),
              'has a moment below 1e-11 kg m^2, which MuJoCo cannot integrate')
+
+
+def test_settings_the_nodes_would_refuse_are_refused_before_they_start(tmp_path):
+    seeds = [6.0, 1.75, 6.0, 1.75, 6.0, 1.75, 1.5, 2.5] * 5
+    exp = _file(tmp_path, optimiser={'population_size': 4, 'iterations': 1, 'initial_gains': seeds})
+    _refused(_cli('tune', '--params-file', exp, '--out', tmp_path / 'out'),
+             "initial_gains: 5 gain sets (with initial_gains_file's) exceed population_size 4")
+    _refused(_cli('tune', '--params-file', _file(tmp_path), '--out', tmp_path / 'out', '--resume', '--overwrite'),
+             'resume and overwrite together')
+    assert not (tmp_path / 'out').exists()
+    mujoco = tmp_path / 'mujoco.yaml'
+    mujoco.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'duration': 1.0}}, '/**/simulator': {
+        'ros__parameters': {'plant': 'mujoco', 'mujoco': {'substeps': 2.5}}}}))
+    _refused(_cli('validate', '--scenarios', 'nominal', '--gains', 'conventional', '--params-file', mujoco,
+                  '--plant', 'mujoco'), 'mujoco.substeps must be like its default 0')

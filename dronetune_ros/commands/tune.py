@@ -256,6 +256,8 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     from ..nodes.processes import staggered, start_node, stop_all, worker_cpus
     from ..nodes.specs import worker_namespaces
 
+    from ..tuning.tuning import check_resume_overwrite
+    check_resume_overwrite(resume, overwrite)
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
         raise ValueError(f'--workers must be an integer >= 1 and <= {MAX_WORKERS}, got {workers!r}')
 

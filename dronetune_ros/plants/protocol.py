@@ -43,8 +43,8 @@ def check_options(plant: str, table: dict, given: dict | None) -> dict:
         elif isinstance(default, bool):
             ok = isinstance(value, (bool, np.bool_))
         elif isinstance(default, (int, float)):
-            ok = _number(value, field)
-            value = float(value) if ok and isinstance(default, float) else value
+            ok = _number(value, field) and (isinstance(default, float) or float(value).is_integer())
+            value = float(value) if ok and isinstance(default, float) else (int(value) if ok else value)
         elif isinstance(default, list):
             ok = isinstance(value, (list, tuple)) and len(value) == len(default) and all(_number(v, field) for v in value)
             value = [float(v) for v in value] if ok else value

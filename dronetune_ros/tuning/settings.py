@@ -136,6 +136,10 @@ class TuningSettings:
             set_(self, key, getattr(evaluation, key))
         set_(self, 'scenario_set', ScenarioSet(self.scenarios, self.params, self.scenario))
         population = make_algorithm(self.algorithm, **self.algorithm_options()).params['population_size']
+        sets = len(self.seeds) // len(names)
+        if sets > population:
+            raise ValueError(f'initial_gains: {sets} gain sets (with initial_gains_file\'s) exceed population_size '
+                             f'{population}')
         if population * len(self.scenario_set) > MAX_GENERATION_EPISODES:
             raise ValueError(f'population_size {population:,} x {len(self.scenario_set):,} scenarios is '
                              f'{population * len(self.scenario_set):,} episodes a generation; at most '

@@ -60,6 +60,7 @@ class Tuning:
 
     def __init__(self, settings: TuningSettings, evaluator=None, resume: bool = False, overwrite: bool = False,
                  record: dict | None = None):
+        check_resume_overwrite(resume, overwrite)
         self.settings = s = settings
         self.files = RunFiles(s.run_dir)
         self.lock = RunLock(self.files.dir)   # two runs never write one directory (issue 27)
@@ -318,6 +319,13 @@ def _report(s: TuningSettings, summary: dict, conventional_gains) -> str:
          'node\'s)' if s.family is not None else 'Files: `best_gains.yaml` (controller parameter file)') + ', `front.csv`, `evaluations.csv`, `history.csv`, '
         '`parameters.yaml`, `summary.json`, `checkpoint.npz`, `history.png`, `front.png`.', '']
     return '\n'.join(lines)
+
+
+def check_resume_overwrite(resume: bool, overwrite: bool) -> None:
+    """ValueError if a run is asked both to continue its checkpoint and to replace it."""
+    if resume and overwrite:
+        raise ValueError('resume and overwrite together: resume continues the run directory\'s checkpoint, '
+                         'overwrite replaces the run; ask for one')
 
 
 def load_finish_modules() -> None:
