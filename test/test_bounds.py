@@ -111,3 +111,14 @@ def test_settings_the_nodes_would_refuse_are_refused_before_they_start(tmp_path)
         'ros__parameters': {'plant': 'mujoco', 'mujoco': {'substeps': 2.5}}}}))
     _refused(_cli('validate', '--scenarios', 'nominal', '--gains', 'conventional', '--params-file', mujoco,
                   '--plant', 'mujoco'), 'mujoco.substeps must be like its default 0')
+
+
+def test_a_batch_too_large_and_a_front_with_a_column_twice_are_refused(tmp_path):
+    from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES
+    batch = tmp_path / 'batch.yaml'
+    batch.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'duration': 1.0}},
+                                     '/**/simulator': {'ros__parameters': {'batch_size': 2 ** 63 - 1}}}))
+    _refused(_cli('tune', '--params-file', batch, '--out', tmp_path / 'out'), 'batch_size')
+    front = tmp_path / 'front.csv'
+    front.write_text(','.join(GAIN_NAMES + ('kp_phi',)) + '\n' + ','.join(map(str, [*CONVENTIONAL_GAINS, 9.0])) + '\n')
+    _refused(_cli('validate', '--gains', front, '--scenarios', 'nominal'), "column 'kp_phi' is given twice")

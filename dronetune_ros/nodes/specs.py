@@ -20,6 +20,9 @@ from ..tuning.settings import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT, MAR
 
 #: A node parameter is a field of the one schema.
 Spec = Field
+#: Most candidates of one lockstep batch (its messages carry 16 doubles a drone per step: 100,000 candidates
+#: of a 1,000-scenario set would be 1.3 GB a step).
+MAX_BATCH = 100_000
 
 
 class ModelSpec(Spec):
@@ -55,7 +58,7 @@ SIMULATOR = {
     'plant': Spec('model', "the physics behind the lockstep: model (the paper's), mujoco, rotorpy, or a plant a package "
                            'adds (entry points dronetune_ros.plants); its switches are parameters <plant>.<option>',
                   constraints='a plant name'),
-    'batch_size': Spec(50, 'candidates per episode (each flies every scenario of the set)', range=AT_LEAST_ONE),
+    'batch_size': Spec(50, 'candidates per episode (each flies every scenario of the set)', range=Range(1, MAX_BATCH)),
     'command_timeout': Spec(1.0, 'seconds to wait for the command of a step before aborting the episode',
                             read_only=False, range=POSITIVE),
     'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible',
@@ -72,7 +75,7 @@ SIMULATOR = {
 }
 
 CONTROLLER = {
-    'batch_size': Spec(50, "candidates per state batch (the simulator's batch_size)", range=AT_LEAST_ONE),
+    'batch_size': Spec(50, "candidates per state batch (the simulator's batch_size)", range=Range(1, MAX_BATCH)),
     'integral_limit': Spec([float('inf')] * 4, 'anti-windup: limit of each integral term ki * integral (phi, theta, psi '
                        'in rad/s^2, z in m/s^2); inf: none', read_only=False, constraints='4 numbers > 0'),
     'integral_gate': Spec([float('inf')] * 4, 'conditional integration: an axis integrates only while its rate is '

@@ -74,6 +74,9 @@ def read_csv(path: str | Path) -> dict:
     with open(path, newline='') as stream:
         rows = list(csv.reader(stream))
     header, body = rows[0], rows[1:]
+    twice = next((name for j, name in enumerate(header) if name in header[:j]), None)
+    if twice is not None:
+        raise ValueError(f'{path}: column {twice!r} is given twice')
     columns = {}
     for j, name in enumerate(header):
         cells = [row[j] for row in body]
