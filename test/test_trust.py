@@ -355,9 +355,9 @@ def test_every_writable_parameter_of_every_node_can_be_set_while_it_runs(tmp_pat
 #: Numeric parameters whose range the schema states, by node, with (from, to) as ROS states it.
 RANGED = {
     'simulator': {'dt': (math.nextafter(0.0, 1.0), math.inf), 'duration': (math.nextafter(0.0, 1.0), 3600.0),
-                  'batch_size': (1, 2 ** 63 - 1), 'visualization_rate': (0.0, math.inf),
-                  'command_timeout': (math.nextafter(0.0, 1.0), math.inf), 'substeps': (1, 2 ** 63 - 1)},
-    'controller': {'dt': (math.nextafter(0.0, 1.0), math.inf), 'batch_size': (1, 2 ** 63 - 1),
+                  'batch_size': (1, 100_000), 'visualization_rate': (0.0, math.inf),
+                  'command_timeout': (math.nextafter(0.0, 1.0), math.inf), 'substeps': (1, 1000)},
+    'controller': {'dt': (math.nextafter(0.0, 1.0), math.inf), 'batch_size': (1, 100_000),
                    'threads': (1, 2 ** 63 - 1), 'gains_id': (0.0, math.inf)},
     'optimiser': {'population_size': (2, 2 ** 63 - 1), 'cvar_alpha': (math.nextafter(0.0, 1.0), 1.0),
                   'episode_timeout': (math.nextafter(0.0, 1.0), math.inf), 'max_tilt': (math.nextafter(0.0, 1.0),
