@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from dronetune_ros.controllers.px4 import parameters as px4p
-from dronetune_ros.controllers.px4.tuning import TUNED, bounds
+from dronetune_ros.controllers.px4.tuning import TUNED, TUNING
 from dronetune_ros.paramfiles import qgc
 from dronetune_ros.tuning.settings import TuningSettings
 from dronetune_ros.tuning.tuning import Tuning
@@ -53,7 +53,7 @@ def test_a_tuning_writes_the_params_file_that_flies_its_chosen_numbers(tmp_path)
     assert list(chosen['gains']) == list(TUNED)
     params = qgc.read(run_dir / 'best_gains.params')
     assert params == {name: qgc.float32(v) for name, v in chosen['gains'].items()}   # only the tuned ones
-    lower, upper = bounds(TUNED)
+    lower, upper = TUNING.bounds(TUNED)
     assert all(lo <= params[n] <= hi for n, lo, hi in zip(TUNED, lower, upper))
     # the file is what the tuning flew: simulate gives its objectives bit for bit, and PX4's defaults the reference
     flown = _cli('simulate', '--params-file', exp, '--gains', run_dir / 'best_gains.params', '--json')
@@ -219,7 +219,6 @@ def test_a_px4_run_records_each_generations_best_episode_flown_by_pxs_cascade(tm
     from rosbags.highlevel import AnyReader
 
     from dronetune_ros.controllers.px4.rollout import rollout
-    from dronetune_ros.controllers.px4.tuning import full
     from dronetune_ros.model import load_config
     from dronetune_ros.tuning.files import read_csv
     exp = _experiment(tmp_path, optimiser={'tuned': ['MC_ROLLRATE_P', 'MC_ROLL_P'], 'iterations': 2})
@@ -230,7 +229,7 @@ def test_a_px4_run_records_each_generations_best_episode_flown_by_pxs_cascade(tm
     X = np.column_stack([table[n] for n in ('MC_ROLLRATE_P', 'MC_ROLL_P')])
     best = [X[table['generation'] == g][np.argmin(table['cost'][table['generation'] == g])] for g in range(2)]
     params, scenario = load_config(exp)
-    want = rollout(full(np.array(best), ('MC_ROLLRATE_P', 'MC_ROLL_P'), params), params, scenario, traces=True).traces
+    want = rollout(TUNING.full(np.array(best), ('MC_ROLLRATE_P', 'MC_ROLL_P'), params), params, scenario, traces=True).traces
     with AnyReader([run_dir / 'episodes']) as reader:
         state = [c for c in reader.connections if c.topic == '/simulator/state']
         for number, (connection, _, raw) in enumerate(reader.messages(connections=state)):

@@ -17,12 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..controllers import FAMILIES
 from .sim import best_times
 
 CANDIDATES = 20
 
-
-FAMILIES = ('px4', 'ardupilot')
 
 
 def add_arguments(parser) -> None:

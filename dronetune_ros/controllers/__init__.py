@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import importlib
 
-FAMILIES = ('px4', 'ardupilot')
+from ..model.params import CONTROLLERS
+
+#: The flight-stack families: every control law of the model's but Luukkonen's.
+FAMILIES = tuple(c for c in CONTROLLERS if c != 'luukkonen')
 
 
 def family(controller: str):

@@ -144,7 +144,7 @@ class OptimiserNode(Node):
         sizes = np.diff([0] + [h['evaluations'] for h in result.history])
         gains = best_of_generations(result.X_evaluated, result.F_evaluated, sizes, s.scenario.weights)
         if s.family is not None:   # the tuned parameters over the vehicle's defaults
-            gains = s.family.tuning.full(gains, s.tuned, s.params)
+            gains = s.family.tuning.TUNING.full(gains, s.tuned, s.params)
         windup = (s.integral_limit, s.integral_gate) if s.tune_integral else (None, None)
         exact, what = what_is_recorded(s.plant, s.scenario_set)
         path = write_bag(tuning.files.dir / 'episodes', gains, s.params, s.scenario, self.get_namespace(), *windup,

@@ -22,6 +22,7 @@ import sys
 from .controller import ControllerNode
 from .runtime import run_node, step_on
 from .simulator import SimulatorNode
+from ..controllers import FAMILIES
 from .specs import CONTROLLER, controller_table
 
 
@@ -30,8 +31,8 @@ class Pair:
 
     def __init__(self, argv=()):
         # a -p value reaches both nodes: each accepts what the other declares
-        self.simulator = SimulatorNode(argv, partner_keys={**CONTROLLER, **controller_table('px4'),
-                                                           **controller_table('ardupilot')})   # any family's
+        partners = {k: v for name in FAMILIES for k, v in controller_table(name).items()}   # any family's
+        self.simulator = SimulatorNode(argv, partner_keys={**CONTROLLER, **partners})
         try:
             self.controller = ControllerNode(argv, partner_keys=self.simulator.get_parameters_by_prefix(''))
         except BaseException:

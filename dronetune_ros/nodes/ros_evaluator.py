@@ -419,7 +419,7 @@ class RosEvaluator:
 
     def _full(self, X) -> np.ndarray:
         """The whole flight-stack gain vectors of candidates X of the tuned parameters."""
-        return self.stack.tuning.full(X, self.tuned, self.scenario_set.params)
+        return self.stack.tuning.TUNING.full(X, self.tuned, self.scenario_set.params)
 
     def run(self, gains, ki=None, integral_limit=None, integral_gate=None) -> SetResult:
         """Every candidate (a row of ``gains`` [C, 8], ``ki`` [C, 4]) in every scenario of the set, with the

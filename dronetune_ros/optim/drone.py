@@ -140,7 +140,7 @@ class MarginFloors:
 
     def shortfall(self, X) -> np.ndarray:
         """Each candidate's shortfall below the floors (0: every loop clears them)."""
-        gains = self.stack.tuning.full(X, self.tuned, self.scenario_set.params)
+        gains = self.stack.tuning.TUNING.full(X, self.tuned, self.scenario_set.params)
         return np.array([self.stack.margins.shortfall(g, self.scenario_set, self.conditions, *self.floors)
                          for g in gains])
 

@@ -64,8 +64,13 @@ class AxisLoop:
         """Gain margin (dB; None if infinite), phase margin (deg; None without gain crossover), and
         the gain and phase crossover frequencies (rad/s)."""
         import control as ct
-        omega = np.logspace(-3.0, math.log10(0.999 * math.pi / self.dt), GRID)
+        omega = frequency_grid(self.dt)
         return response_margins(omega, ct.FRD(self.system(), omega, smooth=False))
+
+
+def frequency_grid(dt: float) -> np.ndarray:
+    """The GRID frequencies (rad/s) a loop of control step ``dt`` is read at: 1e-3 rad/s to just below Nyquist."""
+    return np.logspace(-3.0, math.log10(0.999 * math.pi / dt), GRID)
 
 
 def response_margins(omega, response) -> dict:

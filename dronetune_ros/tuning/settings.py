@@ -106,7 +106,8 @@ class TuningSettings:
         set_ = object.__setattr__
         if 'weights' in self.options:
             raise ValueError("the algorithm's weights are the scenario's weights (the shared /** block)")
-        make_algorithm(self.algorithm, **self.algorithm_options())  # validates name and options
+        # validates name and options
+        population = make_algorithm(self.algorithm, **self.algorithm_options()).params['population_size']
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ValueError(f'seed must be an integer >= 0, got {self.seed!r}')
         if not isinstance(self.tune_integral, (bool, np.bool_)):
@@ -135,7 +136,6 @@ class TuningSettings:
         for key in ('cvar_alpha', 'integral_limit', 'integral_gate'):
             set_(self, key, getattr(evaluation, key))
         set_(self, 'scenario_set', ScenarioSet(self.scenarios, self.params, self.scenario))
-        population = make_algorithm(self.algorithm, **self.algorithm_options()).params['population_size']
         sets = len(self.seeds) // len(names)
         if sets > population:
             raise ValueError(f'initial_gains: {sets} gain sets (with initial_gains_file\'s) exceed population_size '

@@ -226,7 +226,7 @@ class Tuning:
                 + ', '.join(f'F_{n} {v:.6g}' for n, v in zip(OBJECTIVE_NAMES, objectives)) + f', cost {cost:.6g}.\n')
         stack = s.family
         if stack is not None:
-            margins = stack.margins.loop_margins(stack.tuning.full(gains, names, s.params)[0], s.scenario_set,
+            margins = stack.margins.loop_margins(stack.tuning.TUNING.full(gains, names, s.params)[0], s.scenario_set,
                                                  s.margin_conditions)   # where the floors applied, if given
             lines = '\n'.join(stack.margins.describe(margins)) + '\n'
             atomic_write(files.dir / stack.GAINS_FILE, stack.gains_text(dict(zip(names, gains)), (

@@ -19,9 +19,9 @@ import math
 
 import numpy as np
 
-from ...stability.margins import GRID, stack_margins, zoh_response
+from ...stability.margins import frequency_grid, stack_margins, zoh_response
 from ...vehicles import allocation
-from ..filters import biquad
+from ..filters import biquad, biquad_response, low_pass_response
 from .parameters import NAMES, _rotors, factors, lowpass_alpha
 
 AXES = ('roll', 'pitch', 'yaw')
@@ -43,26 +43,20 @@ def torque_gains(gains, params) -> np.ndarray:
     return np.abs(np.diag(A[1:4] @ dw2)) / np.asarray(params.inertia)
 
 
-def _low_pass(alpha, z):
-    """The response of ``y += alpha (x - y)``."""
-    return alpha / (1.0 - (1.0 - alpha) / z)
-
-
 def axis_loops(gains, params, dt: float, delay_steps: int = 0, motor_time_constant: float = 0.0) -> tuple:
     """Frequency grid and responses ``{axis: {'rate': L_rate, 'attitude': L_att}}`` of an ardupilot gain vector."""
     v = dict(zip(NAMES, np.asarray(gains, dtype=float)))
-    omega = np.logspace(-3.0, math.log10(0.999 * math.pi / dt), GRID)
+    omega = frequency_grid(dt)
     z = np.exp(1j * omega * dt)
     tau = motor_time_constant if params.rotor_model else 0.0
-    b0, b1, b2, a1, a2 = biquad(v['INS_GYRO_FILTER'], 1.0 / dt)
-    gyro = (b0 + b1 / z + b2 / z ** 2) / (1.0 + a1 / z + a2 / z ** 2)
+    gyro = biquad_response(biquad(v['INS_GYRO_FILTER'], 1.0 / dt), z)
     delay = z ** -int(delay_steps)
     out = {}
     for axis, name, g in zip(AXES, _PREFIX, torque_gains(gains, params)):
         k = {key: v[f'ATC_RAT_{name}_{key}'] for key in ('P', 'I', 'D', 'FF', 'FLTT', 'FLTE', 'FLTD')}
-        error = _low_pass(lowpass_alpha(k['FLTE'], dt), z)
-        deriv = _low_pass(lowpass_alpha(k['FLTD'], dt), z)
-        target = _low_pass(lowpass_alpha(k['FLTT'], dt), z)
+        error = low_pass_response(lowpass_alpha(k['FLTE'], dt), z)
+        deriv = low_pass_response(lowpass_alpha(k['FLTD'], dt), z)
+        target = low_pass_response(lowpass_alpha(k['FLTT'], dt), z)
         pid = error * (k['P'] + k['I'] * dt * z / (z - 1.0) + k['D'] * deriv * (1.0 - 1.0 / z) / dt)
         rate = pid * gyro * zoh_response(omega, dt, g, tau, 1) * delay
         attitude = (v[f'ATC_ANG_{name}_P'] / z * target * (pid + k['FF']) * zoh_response(omega, dt, g, tau, 2) * delay

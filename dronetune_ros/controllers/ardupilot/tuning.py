@@ -22,5 +22,3 @@ TUNING = StackTuning(TABLE, defaults, rollout, TUNED, SEARCH_MAX, read, GAIN_FIL
                      'a Mission Planner / MAVProxy .parm file or an ardupilot controller parameter file (.yaml)',
                      {'frame': frame_tune}, {name: "it is the vehicle's motors' (set it in the vehicle's .parm); the "
                                              'hover throttle follows from it' for name in MOTOR_CURVE})
-check_tuned, bounds, seeds, full, evaluation = (TUNING.check_tuned, TUNING.bounds, TUNING.seeds, TUNING.full,
-                                                TUNING.evaluation)

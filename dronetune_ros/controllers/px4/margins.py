@@ -18,9 +18,9 @@ import math
 
 import numpy as np
 
-from ...stability.margins import GRID, stack_margins, zoh_response
+from ...stability.margins import frequency_grid, stack_margins, zoh_response
 from ...vehicles import allocation
-from ..filters import biquad
+from ..filters import biquad, biquad_response, low_pass_response
 from .parameters import NAMES, _rotors, alpha, normalised_allocation
 
 AXES = ('roll', 'pitch', 'yaw')
@@ -42,13 +42,11 @@ def torque_gains(params) -> np.ndarray:
 def axis_loops(gains, params, dt: float, delay_steps: int = 0, motor_time_constant: float = 0.0) -> dict:
     """Frequency grid and responses ``{axis: {'rate': L_rate, 'attitude': L_att}}`` of a px4 gain vector."""
     v = dict(zip(NAMES, np.asarray(gains, dtype=float)))
-    omega = np.logspace(-3.0, math.log10(0.999 * math.pi / dt), GRID)
+    omega = frequency_grid(dt)
     z = np.exp(1j * omega * dt)
     tau = motor_time_constant if params.rotor_model else 0.0
-    b0, b1, b2, a1, a2 = biquad(v['IMU_GYRO_CUTOFF'], 1.0 / dt)
-    gyro = (b0 + b1 / z + b2 / z ** 2) / (1.0 + a1 / z + a2 / z ** 2)
-    a = alpha(v['IMU_DGYRO_CUTOFF'], dt)
-    d_filter = a / (1.0 - (1.0 - a) / z)
+    gyro = biquad_response(biquad(v['IMU_GYRO_CUTOFF'], 1.0 / dt), z)
+    d_filter = low_pass_response(alpha(v['IMU_DGYRO_CUTOFF'], dt), z)
     delay = z ** -int(delay_steps)
     out = {}
     for axis, name, g in zip(AXES, ('ROLL', 'PITCH', 'YAW'), torque_gains(params)):

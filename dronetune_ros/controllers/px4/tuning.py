@@ -21,5 +21,3 @@ SEARCH_MAX = {'MC_ROLLRATE_I': 1.0, 'MC_PITCHRATE_I': 1.0, 'MC_YAWRATE_I': 0.5, 
 #: The search of a px4 tuning (controllers.stack.StackTuning).
 TUNING = StackTuning(TABLE, defaults, rollout, TUNED, SEARCH_MAX, read, GAIN_FILES,
                      'a QGroundControl .params file, a PX4 log (.ulg) or a px4 controller parameter file (.yaml)')
-check_tuned, bounds, seeds, full, evaluation = (TUNING.check_tuned, TUNING.bounds, TUNING.seeds, TUNING.full,
-                                                TUNING.evaluation)
