@@ -30,6 +30,14 @@ def _domain() -> int:
 
 os.environ['ROS_DOMAIN_ID'] = str(int(os.environ.get('DRONETUNE_TEST_DOMAIN', _domain())))
 
+if os.environ.get('PYTEST_XDIST_WORKER'):
+    # Each of the suite's workers runs its in-process kernels on one numba thread: with numba's default two
+    # workers ran 4 threads on 2 cores (issue 25 saw a model test take 97.6 s beside the other worker, 1.2 s
+    # alone). A test that means to split a batch sets its threads itself; the processes the tests start
+    # keep numba's default (the nodes choose theirs by their threads parameter).
+    import numba
+    numba.set_num_threads(1)
+
 
 class Processes:
     """Processes a test starts; every one is ended by its pid when the test finishes."""

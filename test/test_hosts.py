@@ -72,9 +72,10 @@ def counted(proc) -> tuple:
 
 
 def test_workers_on_other_hosts_tune_over_their_subnet_and_one_dies(tmp_path, processes, hosts):
+    # the pairs' start is a hang guard, not a verdict: under the whole suite on 2 cores they took over 20 s
     exp = experiment(tmp_path, 'hosts', 1, simulator={'realtime_factor': 4.0},
-                     optimiser={'workers': 2, 'episode_timeout': 2.0, 'max_retries': 1, 'startup_timeout': 20.0,
-                                'output_dir': str(tmp_path / 'ros')})
+                     optimiser={'workers': 2, 'episode_timeout': 2.0, 'max_retries': 1,
+                                'startup_timeout': patience(20.0), 'output_dir': str(tmp_path / 'ros')})
     env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'PYTHONUNBUFFERED': '1'}
     machine, bridge = counting(processes), counting(processes, hosts['br'])
     try:

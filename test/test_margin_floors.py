@@ -62,7 +62,7 @@ def test_a_candidate_below_the_floors_is_worse_by_its_shortfall_and_one_above_th
 
 
 def test_margin_floors_are_a_flight_stacks_and_within_their_ranges():
-    with pytest.raises(ValueError, match="min_phase_margin floors the loops of a flight stack's tuning"):
+    with pytest.raises(ValueError, match="min_phase_margin floors the loops of a controller family's tuning"):
         TuningSettings(min_phase_margin=45.0)
     with pytest.raises(ValueError, match='min_gain_margin must be >= 0 and <= 40, got 60'):
         TuningSettings(params=X500, scenario=Scenario(controller='px4'), min_gain_margin=60.0)
@@ -84,3 +84,26 @@ def test_the_floors_apply_at_the_latency_asked_for_and_a_longer_one_costs_more_o
     assert far.conditions['delay_steps'] == 4 and far.shortfall(X)[0] > near.shortfall(X)[0]
     with pytest.raises(ValueError, match='margin_delay_steps must be an integer'):
         TuningSettings(params=X500, scenario=scenario, margin_delay_steps=2.5)
+
+
+def test_the_floors_apply_at_the_motor_lag_asked_for_which_moves_the_shortfall():
+    """A held-out set's slowest motor (0.0266 s for config/px4_x500_holdout.yaml) is not the tuning set's (0.025 s):
+    ``margin_motor_time_constant`` holds the floors there, as ``margin_delay_steps`` does for latency. The shortfall
+    is not monotonic in the lag (a faster motor raises the crossover into the delay's phase loss): pinned here."""
+    scenario = Scenario(controller='px4', dt=0.004, duration=2.0)
+    nominal = ScenarioSet.nominal(X500, scenario)
+    s = TuningSettings(params=X500, scenario=scenario, min_phase_margin=45.0, margin_delay_steps=4,
+                       margin_motor_time_constant=0.0125, tuned=('MC_ROLLRATE_P',))
+    assert s.margin_conditions == {'delay_steps': 4, 'motor_time_constant': 0.0125}
+    assert s.fingerprint()['margin_motor_time_constant'] == 0.0125
+    assert 'margin_motor_time_constant' not in TuningSettings(params=X500, scenario=scenario, min_phase_margin=45.0,
+                                                              tuned=('MC_ROLLRATE_P',)).fingerprint()
+
+    def shortfall(motor: float) -> float:
+        conditions = {'delay_steps': 4, 'motor_time_constant': motor}
+        return DroneTuningProblem(scenarios=nominal, tuned=('MC_ROLLRATE_P',), margin_floors=(45.0, 6.0),
+                                  margin_conditions=conditions).floors.shortfall(np.array([[0.15]]))[0]
+    fast, slow, slower = shortfall(0.0125), shortfall(0.025), shortfall(0.04)   # measured: 11.9, 2.7, 2.1
+    assert fast > 2 * slow and slow > slower > 0
+    with pytest.raises(ValueError, match='margin_motor_time_constant'):
+        TuningSettings(params=X500, scenario=scenario, margin_motor_time_constant=2.0)

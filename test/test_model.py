@@ -550,3 +550,17 @@ def test_conditional_integration_holds_an_integrator_while_its_axis_moves():
     np.testing.assert_array_equal(gated.objectives, runs[False].objectives)
     with pytest.raises(ValueError, match='integral_gate must be 4 numbers > 0'):
         rollout(gains, ki=ki, integral_gate=[0.5, 0.5, 0.0, 0.2])
+
+
+@pytest.mark.parametrize('args, status, said', [
+    (['--controllers', 'luukkonen,se3', '--jobs', '2'], 0, 'kernels compiled or loaded in'),
+    (['--controllers', 'luukkonen', '--jobs', '0'], 2, "warm: error: --jobs 0: must be an integer >= 1"),
+    (['--controllers', 'luukkonen,pid'], 2, "warm: error: --controllers 'luukkonen,pid': each must be one of"),
+])
+def test_warm_compiles_each_family_in_a_process_of_its_own_and_refuses_bad_arguments(args, status, said):
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, '-m', 'dronetune_ros.model.warm', *args], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == status and said in run.stderr, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1, run.stderr

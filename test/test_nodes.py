@@ -22,6 +22,7 @@ from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, mo
 
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_NAMES, GAIN_UPPER, BatchController, QuadrotorParams,
                                  Scenario, rollout)
+from dronetune_ros.model.arrays import reference_rows
 from dronetune_ros.nodes.interface import COMMAND, LOCKSTEP_QOS, RESULT, RESULT_QOS, STATE
 from dronetune_ros.nodes.messages import pack, result_fields, unpack
 from dronetune_ros.nodes.processes import node_command
@@ -72,7 +73,7 @@ def test_lockstep_by_hand_ignores_stale_commands_and_reproduces_the_model(tmp_pa
         p.spin_until(lambda: states, what=f'state {answered}')
         (episode, step), x = unpack(states.pop(0), STATE, 3)
         x, setpoints = x[:, :12], x[:, 12:]
-        assert np.array_equal(setpoints, np.tile(scenario.reference, (3, 1)))
+        assert np.array_equal(setpoints, np.tile(reference_rows(scenario.reference), (3, 1)))
         if step < answered:
             continue  # a state sent again while we were slow
         assert episode == started
@@ -141,7 +142,7 @@ def test_controller_loads_best_gains_and_refuses_bad_ones_keeping_the_old(tmp_pa
     p.spin_until(lambda: states.get_subscription_count() > 0, what='the controller to subscribe')
     x = np.repeat(scenario.initial_state()[None, :], 3, axis=0) + np.linspace(0.0, 0.1, 36).reshape(3, 12)
     # sent again until answered: the controller says nothing while it checks its namespace
-    batch = np.hstack([x, np.tile(scenario.reference, (3, 1))])  # measured states, then setpoints
+    batch = np.hstack([x, np.tile(reference_rows(scenario.reference), (3, 1))])  # measured states, then references
     p.spin_until(lambda: got or states.publish(pack(STATE, [9, 0], batch)), what='a command')
     header, command = unpack(got[0], COMMAND, 3)
     controller_id = p.call(get, GetParameters.Request(names=['instance_id'])).values[0].double_value

@@ -15,13 +15,13 @@ from dronetune_ros.nodes.messages import (Inbox, Outbox, fill_odometry, pack, ra
 
 def test_outbox_views_write_into_the_message_and_unpack_reads_them_back():
     box = Outbox(STATE, 3)
-    states = np.arange(48.0).reshape(3, 16)
+    states = np.arange(3.0 * STATE.width).reshape(3, STATE.width)
     box.header[:] = (7, 42)
     box.values[:] = states
     msg = deserialize_message(bytes(box.wire), Float64MultiArray)
-    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [('drone', 3, 48),
-                                                                     ('measurement_setpoint', 16, 16)]
-    assert msg.layout.data_offset == 2 and len(msg.data) == 50
+    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [('drone', 3, 3 * STATE.width),
+                                                                     ('measurement_reference', STATE.width, STATE.width)]
+    assert msg.layout.data_offset == 2 and len(msg.data) == 2 + 3 * STATE.width
     header, values = unpack(msg, STATE, 3)
     assert header.tolist() == [7.0, 42.0] and np.array_equal(values, states)
 

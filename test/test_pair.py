@@ -17,6 +17,7 @@ from patience import patience
 from support import QUADROTOR, model_of, start, write_params
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, BatchController, BatchSimulator, rollout
+from dronetune_ros.model.reference import OBSERVATION
 from dronetune_ros.nodes.interface import LOCKSTEP_QOS, RESULT, RESULT_QOS, STATE
 from dronetune_ros.nodes.messages import result_fields, unpack
 from dronetune_ros.nodes.processes import node_command
@@ -139,7 +140,7 @@ def test_the_node_steps_give_the_same_numbers_on_one_thread_and_on_two():
         sim = BatchSimulator(scenario_set.params, scenario_set.base, len(gains), scenarios=arrays)
         law = BatchController(scenario_set.params, scenario_set.base, gains, repeat=len(arrays))
         sim.threads = law.threads = threads
-        seen, commands = np.empty((sim.n_drones, 16)), np.zeros((sim.n_drones, 4))
+        seen, commands = np.empty((sim.n_drones, OBSERVATION)), np.zeros((sim.n_drones, 4))
         while not sim.done:
             sim.observe(seen)
             law.command(seen, commands)

@@ -16,6 +16,7 @@ from support import QUADROTOR, model_of, objectives, wait_for, write_params
 
 from dronetune_ros import cli
 from dronetune_ros.model import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, ScenarioArrays, rollout
+from dronetune_ros.model.reference import NR
 from dronetune_ros.model.params import load_config
 from dronetune_ros.plants import Plant, fly, frames, make_plant, names, options_table, plant_class, plant_rollout
 from dronetune_ros.plants.compare import compare
@@ -93,7 +94,7 @@ def test_every_plant_is_found_by_name_and_offers_the_node_s_interface():
         assert isinstance(plant, Plant) and plant.n_drones == 2 and plant.step_index == 0 and not plant.done
         np.testing.assert_allclose(plant.states, np.tile(Scenario().initial_state(), (2, 1)), atol=1e-15)
         plant.step(np.tile([4.6, 0.0, 0.0, 0.0], (2, 1)))
-        assert plant.step_index == 1 and plant.running_cost().shape == (2,) and plant.references.shape == (2, 4)
+        assert plant.step_index == 1 and plant.running_cost().shape == (2,) and plant.references.shape == (2, NR)
     assert options_table('model') == {} and 'aero' in options_table('rotorpy')
 
 

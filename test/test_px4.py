@@ -12,6 +12,7 @@ from dronetune_ros.controllers.px4 import law, parameters as px4p
 from dronetune_ros.controllers.px4.rollout import rollout
 from dronetune_ros.model import QuadrotorParams, Scenario
 from dronetune_ros.model.params import with_vehicle
+from dronetune_ros.model.reference import OBSERVATION
 from dronetune_ros.paramfiles import qgc
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'px4_x500.yaml'
@@ -112,6 +113,23 @@ def test_the_filters_are_pxs_butterworth_and_first_order_low_passes():
     assert px4p.alpha(30.0, 1 / 250.0) == pytest.approx(0.42987, abs=1e-5) and px4p.alpha(0.0, 0.004) == 1.0
 
 
+def test_the_kept_setpoint_quaternion_flies_as_one_made_afresh_when_the_reference_holds_or_moves():
+    """The law keeps the attitude setpoint's quaternion between steps whose reference angles are the same: each
+    step's command equals that of a controller whose kept quaternion was spoilt (NaN: made again)."""
+    from dronetune_ros.model.arrays import pack_params
+    gains, Pc = _law(), pack_params(X500)
+    m = np.array([0.1, -0.2, -0.3, 0.2, 0.1, -0.1, 0.3, -0.2, 0.5, 0.4, -0.3, 0.2])
+    kept = _mem()
+    for ref in ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.1, -0.05, 0.3), (0.1, -0.05, 0.3), (0.1, -0.05, 0.0),
+                (0.1, 0.0, 0.0), (0.0, 0.0, 0.0)):
+        row = np.zeros(law.MISSION + 1)
+        row[:3], row[3] = ref, 0.5
+        fresh = kept.copy()
+        fresh[0, law.M_SP:law.M_SP + 3] = np.nan
+        assert law.control(m, row, gains, 0, kept, 0, Pc, DT) == law.control(m, row, gains, 0, fresh, 0, Pc, DT), ref
+        assert np.array_equal(kept, fresh)
+
+
 def test_pxs_defaults_fly_the_x500_out_of_the_papers_upset_and_a_bad_gain_loses_it():
     scenario = Scenario(dt=DT, duration=4.0)
     defaults = px4p.vector({'MPC_THR_HOVER': px4p.hover_thrust(X500)})
@@ -207,14 +225,17 @@ def test_a_px4_flight_logs_parameters_are_a_gain_set_of_the_vehicle_that_flew_it
     assert len(values) == 980 and values['MC_ROLLRATE_MAX'] == 60.0 and values['IMU_DGYRO_CUTOFF'] == 15.0
     gains = px4p.read(LOG, X500)
     for name in px4p.NAMES:
-        if name != 'MPC_THR_HOVER':
-            assert gains[px4p.NAMES.index(name)] == values[name], name   # the log's float32, every one
+        if name != 'MPC_THR_HOVER':    # the log's float32, every one it holds; PX4's default where it holds none
+            expected = values[name] if name in values else px4p.DEFAULTS[px4p.NAMES.index(name)]
+            assert gains[px4p.NAMES.index(name)] == expected, name
+    assert 'MPC_THR_XY_MARG' not in values    # the log's PX4 predates the horizontal thrust margin
     # the log's vehicle estimated its hover thrust (MPC_USE_HTE 1): the model flies its own hover there
     assert values['MPC_USE_HTE'] == 1.0 and gains[px4p.NAMES.index('MPC_THR_HOVER')] == px4p.defaults(X500)[
         px4p.NAMES.index('MPC_THR_HOVER')]
     assert px4p.from_log({**values, 'MPC_USE_HTE': 0.0})['MPC_THR_HOVER'] == values['MPC_THR_HOVER']
     # simulate flies the log's gains as the same values given by name
-    changed = {n: values[n] for n in px4p.NAMES if n != 'MPC_THR_HOVER' and values[n] != px4p.DEFAULTS[px4p.NAMES.index(n)]}
+    changed = {n: values[n] for n in px4p.NAMES if n != 'MPC_THR_HOVER' and n in values
+               and values[n] != px4p.DEFAULTS[px4p.NAMES.index(n)]}
     assert changed   # the log's vehicle was not on every default
     _, from_log = _simulate('--gains', str(LOG), '--json')
     _, by_name = _simulate('--gains', ','.join(f'{n}={v!r}' for n, v in changed.items()), '--json')
@@ -242,7 +263,7 @@ def test_the_stepwise_cascade_on_any_plant_flies_the_fused_episodes_bit_for_bit_
     assert np.array_equal(fused.diverged, stepwise.diverged)
     # a drone whose observation is not finite keeps its command and its state
     law_ = BatchController(robust.params, robust.base, gains[:1], repeat=2)
-    observed = np.hstack([np.zeros((2, 12)), np.zeros((2, 4))])
+    observed = np.zeros((2, OBSERVATION))
     out = np.full((2, 4), 7.0)
     observed[1, 3] = np.nan
     law_.command(observed, out)

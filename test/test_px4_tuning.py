@@ -162,7 +162,7 @@ def test_the_px4_controller_node_takes_pxs_parameters_by_name_within_pxs_ranges(
     ({}, {'lower_bounds': [0.0] * 3}, 'inprocess', 'lower_bounds must be 14 finite numbers (MC_ROLLRATE_P, '),
     ({'controller': 'luukkonen'}, {'tuned': ['MC_ROLLRATE_P']}, 'inprocess', "unknown parameter 'tuned' for node "
                                                                            'optimiser'),
-    ({'controller': 'px5'}, {}, 'inprocess', "controller must be one of luukkonen, px4, ardupilot, got 'px5'"),
+    ({'controller': 'px5'}, {}, 'inprocess', "controller must be one of luukkonen, px4, ardupilot, se3, got 'px5'"),
 ])
 def test_what_a_px4_tuning_cannot_be_is_refused_in_one_line_before_it_starts(tmp_path, model, optimiser, backend,
                                                                             named):

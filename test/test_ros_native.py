@@ -21,6 +21,7 @@ from support import QUADROTOR, experiment, model_of, start, write_params
 from visualization_msgs.msg import MarkerArray
 
 from dronetune_ros.model import GAIN_NAMES, KI_NAMES, read_param_file, rollout
+from dronetune_ros.model.arrays import reference_rows
 from dronetune_ros.nodes.interface import LOCKSTEP_QOS, SAMPLE_QOS, STATE
 from dronetune_ros.nodes.messages import quaternions, unpack
 from dronetune_ros.nodes.recording import TOPICS, WHAT
@@ -104,7 +105,7 @@ def test_the_population_is_published_as_poses_and_markers_of_the_models_states(t
     last = markers[-1].markers
     assert len(last) == 5 and {m.header.frame_id for m in last} == {'odom'}
     assert all(0.0 <= m.color.r <= 1.0 and m.color.a > 0 for m in last)
-    assert unpack(samples[-1], STATE, 5)[1].shape == (5, 16)
+    assert unpack(samples[-1], STATE, 5)[1].shape == (5, STATE.width)
     assert not root_clocks  # in a namespace the tuning keeps its own clock
 
 
@@ -135,7 +136,7 @@ def test_record_writes_a_rosbag2_bag_of_each_generations_best_episode(tmp_path):
                 msg = reader.deserialize(raw, connection.msgtype)
                 assert list(msg.data[:2]) == [1.0, 10.0]
                 assert np.array_equal(msg.data[2:14], want.states[1, 10])
-                assert np.array_equal(msg.data[14:], scenario.reference)
+                assert np.array_equal(msg.data[14:], reference_rows(scenario.reference))
                 assert stamp == round(((scenario.steps + 1) + 10) * scenario.dt * 1e9)
                 break
         else:

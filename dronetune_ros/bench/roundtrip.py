@@ -1,7 +1,7 @@
 """The floor of a lockstep step: a bare rclpy round trip of the same messages, between two processes
 (the simulator and controller started apart) or two nodes of one process (a ``pair``).
 
-``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, 16]`` state batch on
+``python -m dronetune_ros.bench.roundtrip pong N NS`` answers every ``[N, OBSERVATION]`` state batch on
 ``NS/simulator/state`` with an ``[N, 4]`` command batch on ``NS/controller/command``, doing nothing
 else, until SIGTERM (then it exits cleanly: a process killed by the signal's default action leaves
 its Fast DDS shared-memory segment in /dev/shm). :func:`floor` starts it (on the lockstep CPU, as
@@ -64,7 +64,7 @@ def pong(n: int, namespace: str) -> None:
 
 
 def floor(n: int = 50, steps: int = 3000, cpu: int | None = None) -> dict:
-    """Median and mean ms per round trip of ``[n, 16]`` states against ``[n, 4]`` commands."""
+    """Median and mean ms per round trip of ``[n, OBSERVATION]`` states against ``[n, 4]`` commands."""
     from std_msgs.msg import Float64MultiArray
 
     from ..nodes.interface import COMMAND, STATE

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controllers import FAMILIES
+from ..controllers import FLIGHT_STACKS
 from .sim import best_times
 
 CANDIDATES = 20
@@ -26,9 +26,9 @@ CANDIDATES = 20
 
 def add_arguments(parser) -> None:
     parser.add_argument('--json', action='store_true', help='print one JSON object')
-    parser.add_argument('--families', default=','.join(FAMILIES), help='the families to bench, comma-separated '
+    parser.add_argument('--families', default=','.join(FLIGHT_STACKS), help='the families to bench, comma-separated '
                         '(default: px4,ardupilot)')
-    for name in FAMILIES:
+    for name in FLIGHT_STACKS:
         parser.add_argument(f'--{name}-params-file', default=None,
                             help=f'the {name} tuning set (default: config/{name}_x500.yaml)')
         parser.add_argument(f'--{name}-holdout', default=None,
@@ -106,7 +106,7 @@ def measure(files: dict, out: str, repeats: int = 3) -> dict:
     """Every family's figures of ``files`` (name -> (tuning set, held-out set)); a family not benched is null."""
     if repeats < 1:
         raise ValueError(f'--repeats must be >= 1, got {repeats}')
-    result = {name: None for name in FAMILIES}
+    result = {name: None for name in FLIGHT_STACKS}
     for name, (experiment, holdout) in files.items():
         result[name] = {'experiment': str(experiment), 'holdout': str(holdout),
                         **family_figures(name, experiment, holdout, out, repeats)}
@@ -118,7 +118,7 @@ def measure(files: dict, out: str, repeats: int = 3) -> dict:
 
 def _print_table(r: dict) -> None:
     from ..controllers import family
-    for name in FAMILIES:
+    for name in FLIGHT_STACKS:
         p = r[name]
         if p is None:
             continue
@@ -146,9 +146,9 @@ def _print_table(r: dict) -> None:
 def run(args) -> int:
     from ..commands.tune import config_file
     names = [n.strip() for n in args.families.split(',') if n.strip()]
-    unknown = [n for n in names if n not in FAMILIES]
+    unknown = [n for n in names if n not in FLIGHT_STACKS]
     if unknown or not names:
-        raise ValueError(f'--families must name some of {", ".join(FAMILIES)}, got {args.families!r}')
+        raise ValueError(f'--families must name some of {", ".join(FLIGHT_STACKS)}, got {args.families!r}')
     files = {name: (getattr(args, f'{name}_params_file') or config_file(f'{name}_x500.yaml'),
                     getattr(args, f'{name}_holdout') or config_file(f'{name}_x500_holdout.yaml')) for name in names}
     result = measure(files, args.out, args.repeats)

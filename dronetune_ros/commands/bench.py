@@ -12,6 +12,8 @@ BENCHMARKS = (
     ('plants', 'dronetune_ros.bench.plants', "each plant's drone-seconds per second; gain sets on RotorPy with aero on"),
     ('stacks', 'dronetune_ros.bench.stacks', "flight stacks' families tuned and held out beside their defaults, margins, "
                                              'speed'),
+    ('missions', 'dronetune_ros.bench.missions', 'outer loops tuned on missions and held out beside the defaults, '
+                                                 'mission speed'),
 )
 
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.arrays import ScenarioArrays
+from ..model.arrays import ScenarioArrays, reference_rows
+from ..model.reference import OBSERVATION
 from ..model.params import QuadrotorParams, Scenario
 from ..model.rollout import RolloutResult, _result, buffers, episode_arrays, traces_of, wanted
 
@@ -52,7 +53,7 @@ class StackRollout:
 
 
 class BatchController:
-    """A family's controller for a batch, stepwise: commands [N, 4] from observations [N, 16], as the
+    """A family's controller for a batch, stepwise: commands [N, 4] from observations [N, OBSERVATION], as the
     Luukkonen law's ``model.BatchController`` gives them (the same calls), ``repeat`` drones (a set's
     scenarios) per gain vector [C, len(names)]; it knows the nominal vehicle only."""
 
@@ -82,16 +83,17 @@ class BatchController:
         self.last = np.zeros((self.n_drones, 4))
 
     def command(self, observed: np.ndarray, out: np.ndarray) -> None:
-        """Commands into ``out`` [N, 4] from observations [N, 16] (measured state, then setpoints)."""
+        """Commands into ``out`` [N, 4] from observations [N, OBSERVATION] (measured state, then reference row)."""
         n = self.n_drones
-        if observed.shape != (n, 16) or out.shape != (n, 4):
-            raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
+        if observed.shape != (n, OBSERVATION) or out.shape != (n, 4):
+            raise ValueError(f'observations must have shape ({n}, {OBSERVATION}) and commands ({n}, 4), got '
                              f'{observed.shape} and {out.shape}')
         self.family.kernel.batch_control(observed, self.repeat, self._law, self.mem, self._P, self.dt, out)
 
     def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
-        """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
+        """Commands [N, 4] for measurements [N, 12] and reference rows [N, NR] or setpoints [N, 4] (default: the
+        scenario's reference)."""
         n = self.n_drones
-        r = np.tile(self._ref, (n, 1)) if references is None else np.asarray(references, dtype=float)
+        r = reference_rows(np.tile(self._ref, (n, 1)) if references is None else references)
         self.command(np.hstack([np.asarray(measurements, dtype=float), r]), self.last)
         return self.last.copy()

@@ -3,7 +3,8 @@ state batches (``simulator/state`` as ``dronetune tune --record`` writes it, or 
 run, which also catches ``simulator/state_sample``).
 
 A state row is the model's measured state (x y z, vx vy vz in ENU; phi theta psi, Z-Y-X Euler angles of body
-FLU; their rates) and its setpoints (phi_d theta_d psi_d z_d); the angular velocity is the body rates made
+FLU; their rates) and its reference row (phi_d theta_d psi_d z_d first, then a mission's trajectory; recordings
+made before missions have the four setpoints alone); the angular velocity is the body rates made
 from the Euler rates. Of a batch of several drones, the first drone's row is read (said in the notes).
 Times are the bag's stamps (simulated time).
 """
@@ -14,13 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model.reference import NR
 from ..plants.frames import body_rates
 from .signals import FlightLog, standard
 
 #: The topics read, first found first (relative names; a namespace in front is allowed).
 STATE_TOPICS = ('simulator/state', 'simulator/state_sample')
-#: A state row: 12 measured values and 4 setpoints, behind a header of 2 (see ``nodes/interface.STATE``).
-WIDTH, HEADER = 16, 2
+#: A state row: 12 measured values and the reference row, behind a header of 2 (see ``nodes/interface.STATE``);
+#: rows of 16 (4 setpoints) are the recordings made before missions.
+WIDTHS, HEADER = (12 + NR, 16), 2
 
 
 def read(path) -> FlightLog:
@@ -43,13 +46,14 @@ def read(path) -> FlightLog:
                 msg = reader.deserialize(raw, connection.msgtype)
                 dims = msg.layout.dim
                 data = np.asarray(msg.data, dtype=float)
-                if (len(dims) != 2 or dims[1].size != WIDTH or msg.layout.data_offset != HEADER
-                        or data.size != HEADER + dims[0].size * WIDTH or dims[0].size < 1):
+                width = dims[1].size if len(dims) == 2 else 0
+                if (len(dims) != 2 or width not in WIDTHS or msg.layout.data_offset != HEADER
+                        or data.size != HEADER + dims[0].size * width or dims[0].size < 1):
                     raise ValueError(f'{path}: a {chosen} message at {stamp} ns is not a state batch '
                                      f'(dims {[(d.label, d.size) for d in dims]}, {data.size} values)')
                 drones = max(drones, dims[0].size)
                 stamps.append(stamp)
-                rows.append(data[HEADER:HEADER + WIDTH])
+                rows.append(data[HEADER:HEADER + 16])   # the state and the setpoints phi_d theta_d psi_d z_d
     except (AnyReaderError, ReaderError, KeyError, IndexError, EOFError, struct.error, OSError) as err:
         raise ValueError(f'{path}: not a readable rosbag2 bag ({type(err).__name__}: '
                          f'{" ".join(str(err).split())[:200]})') from None

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernel
+from . import kernel, reference
 from ..vehicles import allocation
 from .kernel import NOISE_CHANNELS, NP
 from .params import QuadrotorParams, Scenario
@@ -14,6 +14,18 @@ from .params import QuadrotorParams, Scenario
 #: Settling band (phi, theta, psi in rad, z in m) and final window (s) when nothing else is said.
 DEFAULT_BAND = (0.02, 0.02, 0.02, 0.05)
 DEFAULT_FINAL_WINDOW = 1.0
+
+
+def reference_rows(setpoints) -> np.ndarray:
+    """Reference rows [..., NR] of attitude and altitude setpoints [..., 4] (phi_d, theta_d, psi_d, z_d): no
+    mission, the tangent (1, 0). Any other width is returned as it is (rows already, or the caller's error)."""
+    setpoints = np.asarray(setpoints, dtype=float)
+    if setpoints.shape[-1:] != (4,):
+        return setpoints
+    out = np.zeros(setpoints.shape[:-1] + (reference.NR,))
+    out[..., :4] = setpoints
+    out[..., reference.TX] = 1.0
+    return out
 
 
 def pack_params(params: QuadrotorParams, mixer: QuadrotorParams | None = None, motor_time_constant: float = 0.0,
@@ -105,8 +117,9 @@ class ScenarioArrays:
     """Everything the kernel needs for S scenarios sharing timing and limits (one row each).
 
     ``params`` and ``scenario`` are the nominal model and the base scenario (timing, limits, cost
-    weights); the controller sees only ``params``. Per scenario: start state, reference per step
-    boundary [S, K + 1, 4], the plant's true parameters [S, NP], wind per step [S, K, 3], sensor
+    weights); the controller sees only ``params``. Per scenario: start state, reference row per step
+    boundary [S, K + 1, NR] (``reference.py``; setpoints [S, K + 1, 4] are taken as rows without a mission),
+    the plant's true parameters [S, NP], wind per step [S, K, 3], sensor
     noise per step [S, K, 8] (NOISE_CHANNELS order), and measurement and actuation delays in
     steps [S, 2]. Built by :meth:`nominal` for one scenario, or by a ``scenarios.ScenarioSet``.
     """
@@ -129,7 +142,9 @@ class ScenarioArrays:
     def __post_init__(self):
         set_ = object.__setattr__
         n, steps = len(self.initial_states), self.scenario.steps
-        shapes = {'initial_states': (n, 12), 'references': (n, steps + 1, 4), 'plant': (n, NP),
+        if np.shape(self.references)[-1:] == (4,):   # attitude and altitude setpoints alone
+            set_(self, 'references', reference_rows(self.references))
+        shapes = {'initial_states': (n, 12), 'references': (n, steps + 1, reference.NR), 'plant': (n, NP),
                   'wind': (n, steps, 3), 'noise': (n, steps, len(NOISE_CHANNELS)), 'delays': (n, 2)}
         for name, shape in shapes.items():
             value = getattr(self, name)
@@ -152,7 +167,7 @@ class ScenarioArrays:
         """The one ideal scenario: exact model, constant reference, no wind, noise or delay."""
         steps = scenario.steps
         return cls(params, scenario, scenario.initial_state()[None, :],
-                   np.tile(np.array(scenario.reference), (1, steps + 1, 1)), pack_params(params)[None, :],
+                   np.tile(reference_rows(scenario.reference), (1, steps + 1, 1)), pack_params(params)[None, :],
                    np.zeros((1, steps, 3)), np.zeros((1, steps, len(NOISE_CHANNELS))), np.zeros((1, 2), np.int64),
                    labels=('nominal',), **options)
 

@@ -9,7 +9,8 @@ factors of 1) leaves every operation of the ideal model exactly as it was. Packe
 (built in ``arrays.py``):
 
 ``P``     the vehicle and its actuators, entries named by :data:`PARAMS`
-``ref``   phi_d, theta_d, psi_d, z_d (per step in a scenario's reference array)
+``ref``   a reference row (``reference.py``: phi_d, theta_d, psi_d, z_d, then a mission's trajectory), per
+          step in a scenario's reference array
 ``wind``  air velocity (x, y, z) in m/s, held over a control step
 ``noise`` what the sensors add to phi, theta, psi, dphi, dtheta, dpsi, z, vz at a step
 ``lim``   max_tilt, max_yaw_error, max_distance
@@ -20,9 +21,9 @@ import numpy as np
 from numba import njit, prange
 
 from . import objectives
+from .jit import INLINE as _INLINE, OPTS as _OPTS
+from .reference import NR, OBSERVATION
 
-_OPTS = dict(cache=True, error_model='numpy', nogil=True)
-_INLINE = dict(inline='always', **_OPTS)
 
 #: The packed parameter vector ``P``, in order: the plant's true values (or the controller's nominal
 #: ones). Each name is also the index of its entry (``P[MASS]``), a constant numba compiles in.
@@ -290,24 +291,17 @@ def _axpy(s, a, k):
 
 @njit(**_INLINE)
 def rk4(s, u0, u_half, u1, P, wind, h):
-    """One classical RK4 step of length h; the command is u0 at the start, u_half midway, u1 at the end."""
-    k1 = derivatives(s, u0, P, wind)
-    k2 = derivatives(_axpy(s, 0.5 * h, k1), u_half, P, wind)
-    k3 = derivatives(_axpy(s, 0.5 * h, k2), u_half, P, wind)
-    k4 = derivatives(_axpy(s, h, k3), u1, P, wind)
-    c = h / 6.0
-    return (s[0] + c * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            s[1] + c * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            s[2] + c * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            s[3] + c * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            s[4] + c * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-            s[5] + c * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-            s[6] + c * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
-            s[7] + c * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
-            s[8] + c * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
-            s[9] + c * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
-            s[10] + c * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
-            s[11] + c * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]))
+    """One classical RK4 step of length h; the command is u0 at the start, u_half midway, u1 at the end.
+
+    The three later stages run in a loop (one copy of the derivatives to compile for them); the sum
+    k1 + 2 k2 + 2 k3 + k4 is accumulated in that order, so the result is the written-out formula's."""
+    k = derivatives(s, u0, P, wind)
+    acc = k
+    for stage in range(3):
+        a, w, u = (0.5 * h, 2.0, u_half) if stage < 2 else (h, 1.0, u1)
+        k = derivatives(_axpy(s, a, k), u, P, wind)
+        acc = _axpy(acc, w, k)
+    return _axpy(s, h / 6.0, acc)
 
 
 @njit(**_INLINE)
@@ -317,29 +311,30 @@ def plant_step(s, u, P, wind, dt, substeps, w):
     With the rotor model, the nominal mixer turns u into rotor-speed commands clipped to the
     limits and the true k, b, l turn speeds into forces; with a motor time constant the speeds
     ``w`` follow their commands as a first-order lag, solved exactly over each substep and
-    sampled at the RK4 stages. Without the rotor model u acts as it is.
+    sampled at the RK4 stages. Without the rotor model u acts as it is. One RK4 call site for
+    every case: each copy of the integrator is compiled anew.
     """
     h = dt / substeps
     zero = (0.0, 0.0, 0.0, 0.0)
-    if P[ROTOR_ON] == 0.0:
-        for _ in range(substeps):
-            s = rk4(s, u, u, u, P, wind, h)
-        return s, zero, zero, False
-    w2, clipped = mix(u, P)
-    cut = _cut(u, w2, P) if clipped else zero
-    if P[MOTOR_LAG] == 0.0:
-        applied = true_forces(w2, P)
-        for _ in range(substeps):
-            s = rk4(s, applied, applied, applied, P, wind, h)
-        return s, _roots(w2), cut, clipped
-    target = _roots(w2)
+    rotors = P[ROTOR_ON] != 0.0
+    lag = rotors and P[MOTOR_LAG] != 0.0
+    applied, target, cut, clipped = u, zero, zero, False
+    if rotors:
+        w2, clipped = mix(u, P)
+        cut = _cut(u, w2, P) if clipped else zero
+        target = _roots(w2)
+        if not lag:
+            applied = true_forces(w2, P)
+    start, half, end = applied, applied, applied
     for _ in range(substeps):
-        w_half = _toward(target, w, P[MOTOR_DECAY_HALF])
-        w_end = _toward(target, w, P[MOTOR_DECAY])
-        s = rk4(s, true_forces(_squares(w), P), true_forces(_squares(w_half), P),
-                true_forces(_squares(w_end), P), P, wind, h)
-        w = w_end
-    return s, w, cut, clipped
+        if lag:
+            w_half = _toward(target, w, P[MOTOR_DECAY_HALF])
+            w_end = _toward(target, w, P[MOTOR_DECAY])
+            start, half, end = true_forces(_squares(w), P), true_forces(_squares(w_half), P), true_forces(
+                _squares(w_end), P)
+            w = w_end
+        s = rk4(s, start, half, end, P, wind, h)
+    return s, (w if lag else target), cut, clipped
 
 
 # Rows of 2-D arrays read as tuples by direct indexing: a view (``a[k]``) inside the step loop
@@ -358,6 +353,13 @@ def _row4(a, k):
 @njit(**_INLINE)
 def _row8(a, k):
     return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7])
+
+
+@njit(**_INLINE)
+def _ref(a, k):
+    """Row k of a reference array [K + 1, NR] as a tuple (entries a step's code never reads cost nothing)."""
+    return (a[k, 0], a[k, 1], a[k, 2], a[k, 3], a[k, 4], a[k, 5], a[k, 6], a[k, 7], a[k, 8], a[k, 9], a[k, 10],
+            a[k, 11], a[k, 12], a[k, 13], a[k, 14])
 
 
 @njit(**_INLINE)
@@ -417,7 +419,7 @@ def fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history
     objective sums)."""
     act = _delayed(u, queue, k, da, Pc)
     s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
-    alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), _row4(R, k), lim, k + 1, u, cut, clipped, obj, want,
+    alive, prev, iae = objectives.accumulate(s, _ref(R, k + 1), _ref(R, k), lim, k + 1, u, cut, clipped, obj, want,
                                              a, prev, iae)
     _remember(history, 0, k, dm, s)
     if traced:
@@ -456,7 +458,7 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     dm, da = delays[j, 0], delays[j, 1]
     g_i, ki_i, wu_i = _row8(gains, c), _row4(ki, c), _row8(windup, c)
     a = acc[i]
-    prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
+    prev, iae = objectives.start(s, _ref(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     integ = (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
     # This drone's delay rings, kept as the nodes' steps keep theirs (_seen, _remember, _delayed).
@@ -470,11 +472,11 @@ def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, d
     alive, k = True, 0
     while alive and k < steps:
         seen = _seen(s, history, 0, k, dm, start)
-        ref_k = _row4(R, k)
+        ref_k = _ref(R, k)
         u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
         act = _delayed(u, queue, k, da, Pc)
         s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
-        alive, prev, iae = objectives.accumulate(s, _row4(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
+        alive, prev, iae = objectives.accumulate(s, _ref(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
                                                  a, prev, iae)
         _remember(history, 0, k, dm, s)
         if traced:
@@ -533,15 +535,16 @@ def batch_measure(states, history, x0, step, per, delays, noise, measured, k):
 
 @njit(**_INLINE)
 def _setpoints(a, k):
-    """Columns 12-15 of an observation row: the setpoints."""
-    return (a[k, 12], a[k, 13], a[k, 14], a[k, 15])
+    """Columns 12 on of an observation row: the reference row."""
+    return (a[k, 12], a[k, 13], a[k, 14], a[k, 15], a[k, 16], a[k, 17], a[k, 18], a[k, 19], a[k, 20], a[k, 21],
+            a[k, 22], a[k, 23], a[k, 24], a[k, 25], a[k, 26])
 
 
 @njit(**_OPTS)
 def _control_range(lo, hi, observed, per, gains, ki, windup, integ, P, dt, commands):
     for i in range(lo, hi):
         total = 0.0
-        for q in range(16):
+        for q in range(OBSERVATION):
             total += observed[i, q]
         if not math.isfinite(total):
             continue
@@ -555,7 +558,7 @@ def _control_range(lo, hi, observed, per, gains, ki, windup, integ, P, dt, comma
 
 @njit(parallel=True, **_OPTS)
 def batch_control(observed, per, gains, ki, windup, integ, P, dt, commands, k):
-    """The controller node's step: commands[N, 4] from observations[N, 16] (measured state, setpoints);
+    """The controller node's step: commands[N, 4] from observations[N, OBSERVATION] (measured state, reference row);
     drone i flies gains[i // per]. A drone whose observation is not finite keeps its command and its
     integrator (the sum of the values is not finite exactly when one of them is not, barring overflow)."""
     n = observed.shape[0]
@@ -581,7 +584,7 @@ def _score(i, s, u, cut, clipped, step, R, dm, lim, obj, want, states, history, 
         states[i, q] = s[q]
     _remember(history, i, step, dm, s)   # a loop of its own: a branch inside the one above cost the step 25 %
     prev, iae = objectives.kept(acc[i])
-    alive, prev, iae = objectives.accumulate(s, _row4(R, step + 1), _row4(R, step), lim, step + 1, u, cut, clipped,
+    alive, prev, iae = objectives.accumulate(s, _ref(R, step + 1), _ref(R, step), lim, step + 1, u, cut, clipped,
                                              obj, want, acc[i], prev, iae)
     objectives.keep(acc[i], prev, iae)
     if not alive:
@@ -591,13 +594,13 @@ def _score(i, s, u, cut, clipped, step, R, dm, lim, obj, want, states, history, 
 
 @njit(**_OPTS)
 def batch_observe(measured, refs, per, out):
-    """What each controller gets, into ``out`` [N, 16]: drone i's measurement and the setpoints
-    ``refs`` [S, 4] of its scenario i % per."""
+    """What each controller gets, into ``out`` [N, OBSERVATION]: drone i's measurement and the reference row
+    ``refs`` [S, NR] of its scenario i % per."""
     for i in range(measured.shape[0]):
         for q in range(12):
             out[i, q] = measured[i, q]
         j = i % per
-        for q in range(4):
+        for q in range(NR):
             out[i, 12 + q] = refs[j, q]
 
 
@@ -661,7 +664,7 @@ def batch_start(states, x0, per, Pc, plant, ref, obj, history, rotor_speeds, acc
         w = hover_speeds(Pc, plant[j])
         for q in range(4):
             rotor_speeds[i, q] = w[q]
-        objectives.start(_row12(x0, j), _row4(ref[j], 0), obj, acc[i])
+        objectives.start(_row12(x0, j), _ref(ref[j], 0), obj, acc[i])
         status[i, 0] = 1.0
         status[i, 1] = 0.0
 

@@ -1,8 +1,10 @@
 """Per-axis episode objectives, accumulated step by step in the numba kernel (one drone at a time).
 
 Every kind is computed for the four axes (phi, theta, psi, z) from the TRUE state (the sensors'
-noise and delay are the controller's problem, not the score's). Errors are e = x - x_d, sampled
-at the K + 1 step boundaries of an episode of T = K dt:
+noise and delay are the controller's problem, not the score's); on a mission (``reference.MISSION``) the
+axes are (along-track, cross-track, psi, z): the horizontal position error split along the path's tangent and
+across it (left positive), in m. Errors are e = x - x_d, sampled at the K + 1 step boundaries of an episode of
+T = K dt:
 
 ``iae``               time-averaged |e| (trapezoid): the paper's objective
 ``itae``              (2 / T^2) int t |e| dt (trapezoid): |e| weighted by time, a weighted mean of |e|
@@ -14,9 +16,9 @@ at the K + 1 step boundaries of an episode of T = K dt:
 
 Two more rows feed the success check: the largest |e| of the episode and of its final window.
 A drone that diverges at step k_d gets every objective B (2 - k_d / K), with B the bound of the
-kind (the divergence limits L for the error kinds, L^2 for ise, T for settling time, 1 for the
-shares), which exceeds the objective of a drone that stays within the limits and is better the
-longer the drone survived.
+kind (the divergence limits L for the error kinds, max_distance for a mission's along- and cross-track,
+L^2 for ise, T for settling time, 1 for the shares), which exceeds the objective of a drone that stays within
+the limits and is better the longer the drone survived.
 
 ``obj`` (packed in ``arrays.py``): settling band (4), 1 / authority (4, axis order), hover
 thrust, first sample of the final window. ``want`` [ROWS] says which rows to compute (IAE is
@@ -27,7 +29,9 @@ import math
 
 from numba import njit
 
-_INLINE = dict(inline='always', cache=True, error_model='numpy', nogil=True)
+from .jit import INLINE as _INLINE, OPTS as _OPTS
+from .reference import MISSION, PSI, PHI, THETA, TX, TY, X, Y, Z
+
 
 #: The objective kinds, in the order of the rows of a metrics array.
 KINDS = ('iae', 'itae', 'ise', 'overshoot', 'settling_time', 'control_effort', 'rotor_saturation')
@@ -36,32 +40,36 @@ MAX_ERROR, FINAL_ERROR = len(KINDS), len(KINDS) + 1
 ROW_NAMES = KINDS + ('max_error', 'final_error')
 ROWS = len(ROW_NAMES)
 #: Extra accumulator rows: approach sign, segment start, last sample outside the band, previous |e|,
-#: saturated steps (column 0).
+#: saturated steps (column 0) and whether the episode is a mission (its column 1).
 _SIGN, _SEGMENT, _LAST_OUT, _PREV, _SATURATED = ROWS, ROWS + 1, ROWS + 2, ROWS + 3, ROWS + 4
+_MISSION = _SATURATED
 ACC_ROWS = ROWS + 5
 #: Which command drives each axis (phi, theta, psi, z) in (T, tau_phi, tau_theta, tau_psi).
 _COMMAND_OF_AXIS = (1, 2, 3, 0)
 _IAE, _ITAE, _ISE, _OVERSHOOT, _SETTLING, _EFFORT, _CUT = range(7)
 
 
-@njit(**_INLINE)
+@njit(**_OPTS)
 def _signed_errors(s, ref):
-    return (s[6] - ref[0], s[7] - ref[1], s[8] - ref[2], s[2] - ref[3])
+    if ref[MISSION] != 0.0:
+        ex, ey = s[0] - ref[X], s[1] - ref[Y]
+        return (ex * ref[TX] + ey * ref[TY], ey * ref[TX] - ex * ref[TY], s[8] - ref[PSI], s[2] - ref[Z])
+    return (s[6] - ref[PHI], s[7] - ref[THETA], s[8] - ref[PSI], s[2] - ref[Z])
 
 
-@njit(**_INLINE)
+@njit(**_OPTS)
 def _sign(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 @njit(**_INLINE)
 def has_diverged(s, ref, lim):
-    """Non-finite state, tilt at the limit, yaw run away, or position run away."""
+    """Non-finite state, tilt at the limit, yaw run away, or position run away (from x_d, y_d, z_d)."""
     # Any NaN or inf among the states makes their sum non-finite.
     total = (s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8] + s[9] + s[10] + s[11])
-    dz = s[2] - ref[3]
+    dx, dy, dz = s[0] - ref[X], s[1] - ref[Y], s[2] - ref[Z]
     return (not math.isfinite(total) or abs(s[6]) >= lim[0] or abs(s[7]) >= lim[0]
-            or abs(s[8] - ref[2]) > lim[1] or s[0] * s[0] + s[1] * s[1] + dz * dz > lim[2] * lim[2])
+            or abs(s[8] - ref[PSI]) > lim[1] or dx * dx + dy * dy + dz * dz > lim[2] * lim[2])
 
 
 @njit(**_INLINE)
@@ -78,6 +86,7 @@ def start(s, ref, obj, a):
         a[MAX_ERROR, ax] = ea
         if obj[9] <= 0.0:
             a[FINAL_ERROR, ax] = ea
+    a[_MISSION, 1] = ref[MISSION]
     return (abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]))
 
 
@@ -160,7 +169,7 @@ def finish(a, status, lim, dt, steps, want, out):
     else:
         frac = 2.0 - status[1] / steps
         for ax in range(4):
-            bound = lim[0] if ax < 2 else (lim[1] if ax == 2 else lim[2])
+            bound = (lim[2] if a[_MISSION, 1] != 0.0 else lim[0]) if ax < 2 else (lim[1] if ax == 2 else lim[2])
             out[_IAE, ax] = bound * frac
             out[_ITAE, ax] = bound * frac
             out[_ISE, ax] = bound * bound * frac

@@ -32,7 +32,9 @@ GAIN_UPPER = np.array([20.0, 10.0, 10.0, 10.0, 10.0, 10.0, 3.0, 3.0])
 #: How the controller's torques act on the body (``QuadrotorParams.torque_input``).
 TORQUE_INPUTS = ('euler', 'body')
 #: The control laws that fly an episode (``Scenario.controller``): the paper's, PX4's cascade, ArduCopter's.
-CONTROLLERS = ('luukkonen', 'px4', 'ardupilot')
+CONTROLLERS = ('luukkonen', 'px4', 'ardupilot', 'se3')
+#: The controllers with an outer position loop, which fly missions (``missions/``).
+POSITION_LOOPS = ('px4', 'ardupilot', 'se3')
 #: ROS parameters every node takes without declaring them itself (rclpy's), so they may stand in a
 #: ``/**`` block; with them, any ``qos_overrides.`` key (rclpy's QoS overrides).
 ROS_STANDARD_KEYS = frozenset({'use_sim_time', 'start_type_description_service'})
@@ -172,7 +174,8 @@ class Scenario:
     max_yaw_error: float = _key(2.0 * math.pi, 'divergence: yaw error beyond this', 'rad', POSITIVE)
     max_distance: float = _key(50.0, 'divergence: distance from the reference beyond this', 'm', POSITIVE)
     controller: str = _key('luukkonen', "the control law: luukkonen (the paper's PD/PID), px4 (PX4's attitude, rate "
-                                        "and altitude cascade) or ardupilot (ArduCopter's), docs/flight_stacks.md",
+                                        "and altitude cascade), ardupilot (ArduCopter's), docs/flight_stacks.md, or "
+                                        "se3 (the geometric SE(3) tracking controller), docs/missions.md",
                            choices=CONTROLLERS)
 
     def __post_init__(self):

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel, objectives
-from .arrays import ScenarioArrays
+from .reference import NR, OBSERVATION
+from .arrays import ScenarioArrays, reference_rows
 from .params import GAIN_NAMES, KI_NAMES, QuadrotorParams, Scenario
 
 
@@ -179,8 +180,8 @@ class BatchSimulator:
 
     ``reset()``, then ``step(commands)`` until ``done``, then ``result()``. The simulator owns
     the scenarios and their disturbances: ``measurements`` [N, 12] is what the controller may
-    see (the state of the measurement delay ago plus sensor noise), ``references`` [N, 4] the
-    setpoints of the current step; ``states`` are the true states. Runs the same kernel
+    see (the state of the measurement delay ago plus sensor noise), ``references`` [N, NR] the
+    reference rows of the current step (``reference.py``); ``states`` are the true states. Runs the same kernel
     functions as :func:`rollout`, so a :class:`BatchController` fed with ``measurements`` and
     ``references`` reproduces ``rollout`` bitwise (``kinds`` as there).
 
@@ -241,11 +242,12 @@ class BatchSimulator:
 
     @property
     def references(self) -> np.ndarray:
-        """Setpoints (phi_d, theta_d, psi_d, z_d) [N, 4] of the current step."""
+        """Reference rows [N, NR] of the current step (``reference.py``)."""
         return np.tile(self.arrays.references[:, min(self.step_index, self.scenario.steps)], (self.n, 1))
 
     def observe(self, out: np.ndarray) -> None:
-        """What the controllers get, into ``out`` [N, 16] without a copy: ``measurements``, then ``references``."""
+        """What the controllers get, into ``out`` [N, OBSERVATION] without a copy: ``measurements``, then
+        ``references``."""
         kernel.batch_observe(self.measurements, self.arrays.references[:, min(self.step_index, self.scenario.steps)],
                              self.per, out)
 
@@ -327,24 +329,25 @@ class BatchController:
         self.last = np.zeros((self.n_drones, 4))
 
     def command(self, observed: np.ndarray, out: np.ndarray) -> None:
-        """The controller node's step: commands into ``out`` [N, 4] from observations [N, 16] (measured
+        """The controller node's step: commands into ``out`` [N, 4] from observations [N, OBSERVATION] (measured
         state, then setpoints) without a copy; a drone whose observation is not finite keeps its row of
         ``out`` and its integrator."""
         n = self.n_drones
-        if observed.shape != (n, 16) or out.shape != (n, 4):
-            raise ValueError(f'observations must have shape ({n}, 16) and commands ({n}, 4), got '
+        if observed.shape != (n, OBSERVATION) or out.shape != (n, 4):
+            raise ValueError(f'observations must have shape ({n}, {OBSERVATION}) and commands ({n}, 4), got '
                              f'{observed.shape} and {out.shape}')
         args = (observed, self.repeat, self.gains, self.ki, self._windup, self.integ, self._P, self.dt, out)
         kernel.batch_control(*args, ranges(n, self.threads))
 
     def compute(self, measurements: np.ndarray, references: np.ndarray | None = None) -> np.ndarray:
-        """Commands [N, 4] for measurements [N, 12] and setpoints [N, 4] (default: the scenario's reference)."""
+        """Commands [N, 4] for measurements [N, 12] and reference rows [N, NR] or setpoints [N, 4] (default: the
+        scenario's reference)."""
         n = self.n_drones
         s = np.asarray(measurements, dtype=float)
         if s.shape != (n, 12):
             raise ValueError(f'states must have shape ({n}, 12), got {s.shape}')
-        r = np.tile(self._ref, (n, 1)) if references is None else np.asarray(references, dtype=float)
-        if r.shape != (n, 4):
-            raise ValueError(f'references must have shape ({n}, 4), got {r.shape}')
+        r = reference_rows(np.tile(self._ref, (n, 1)) if references is None else references)
+        if r.shape != (n, NR):
+            raise ValueError(f'references must have shape ({n}, {NR}) or ({n}, 4), got {np.shape(references)}')
         self.command(np.hstack([s, r]), self.last)
         return self.last.copy()

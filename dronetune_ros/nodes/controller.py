@@ -1,6 +1,6 @@
 """The controller node: the batched PD/PID law between ``simulator/state`` and ``controller/command``.
 
-Each state ``[episode_id, step]`` + [N, 16] (measured state and setpoints per drone) is answered by a command
+Each state ``[episode_id, step]`` + [N, OBSERVATION] (measured state and reference row per drone) is answered by a command
 ``[episode_id, step, controller_id, gains_id]`` with (T, tau_phi, tau_theta, tau_psi) per drone. The
 gains are ROS parameters (double arrays: one value for every candidate, or one per candidate of the
 batch; each candidate's gains fly the S drones of its scenarios), with the anti-windup
@@ -31,8 +31,8 @@ from ..model import GAIN_NAMES, KI_NAMES, BatchController
 from .interface import COMMAND, COMMAND_TOPIC, LOCKSTEP_QOS, STATE, STATE_TOPIC
 from .messages import Inbox, Outbox
 from .parameters import declare_identity, declare_model, declare_table, prefer_command_line, reject_unknown
-from .runtime import (SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node, serve_turn,
-                      step_on)
+from .runtime import (IDLE_PERIOD, SERVICE_PERIOD, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node,
+                      serve_turn, step_on)
 from .specs import WINDUP_NAMES, check_controller, controller_table, gain_error, stack_gain_error, windup_error
 
 #: Seconds without a state after which the node goes back to spinning its executor only.
@@ -66,7 +66,7 @@ class ControllerNode(Node):
             self.law = BatchController(self.params, self.scenario, self._matrix(GAIN_NAMES), self._matrix(KI_NAMES),
                                        repeat=self.repeat, **self._windup())
         self.threads = self.law.threads = values['threads']
-        self.law.command(np.zeros((self.n_drones, 16)), np.zeros((self.n_drones, 4)))  # compile or load the kernel now
+        self.law.command(np.zeros((self.n_drones, STATE.width)), np.zeros((self.n_drones, 4)))  # compile or load the kernel now
         self.gains_id = self.get_parameter('gains_id').value
         self._pending = False  # gains set since the current episode began
         self.add_pre_set_parameters_callback(self._name_gain_set)
@@ -190,7 +190,7 @@ class ControllerNode(Node):
             self.guard.wait(executor)
             while True:
                 if time.monotonic() >= self._busy_until:
-                    executor.spin_once(timeout_sec=SERVICE_PERIOD)
+                    executor.spin_once(timeout_sec=IDLE_PERIOD)
                     self._check_namespace()
                     continue
                 msg = waiter.take(SERVICE_PERIOD)

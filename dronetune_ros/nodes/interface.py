@@ -8,6 +8,7 @@ from typing import NamedTuple
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..model.objectives import ROWS
+from ..model.reference import OBSERVATION
 
 # The lockstep: states out of the simulator, commands back from the controller.
 STATE_TOPIC = 'simulator/state'
@@ -20,6 +21,7 @@ ABORT_SERVICE = 'simulator/abort'
 ODOM_TOPIC = 'simulator/odom'
 POSES_TOPIC = 'simulator/poses'
 MARKERS_TOPIC = 'simulator/markers'
+PATHS_TOPIC = 'simulator/paths'
 STATE_SAMPLE_TOPIC = 'simulator/state_sample'
 CLOCK_TOPIC = 'clock'
 DIAGNOSTICS_TOPIC = '/diagnostics'
@@ -47,7 +49,7 @@ class Layout(NamedTuple):
     header: int
 
 
-STATE = Layout('drone', 'measurement_setpoint', 16, 2)   # 12 measured, 4 setpoints
+STATE = Layout('drone', 'measurement_reference', OBSERVATION, 2)   # 12 measured, the reference row (model.reference)
 COMMAND = Layout('drone', 'command', 4, 4)
 RESULT = Layout('drone', 'result', ROWS * 4 + 3, 4)       # metrics, saturation, diverged, divergence time
 

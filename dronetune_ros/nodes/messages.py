@@ -5,7 +5,8 @@ A batch message has two labelled dimensions, (rows, columns), and ``layout.data_
 values in front of the row-major array:
 
 - states ``[episode_id, step]``: per drone what its controller may know, the measured state (12 values,
-  noise and delay of its scenario included) and the setpoints ``phi_d theta_d psi_d z_d`` of the step;
+  noise and delay of its scenario included) and the reference row of the step (``model.reference``: the setpoints
+  ``phi_d theta_d psi_d z_d``, then a mission's trajectory);
 - commands ``[episode_id, step, controller_id, gains_id]``: the state's pair echoed, the id of the
   controller process that computed them and the id of the gain set it used;
 - episode results ``[episode_id, simulator_id, controller_id, gains_id]``: who ran the episode with

@@ -60,13 +60,14 @@ class OptimiserNode(Node):
                                                 namespace=self.get_namespace())
         self.generations = max(s.budget[0] for s in self.settings)
         self.budget = sum(s.budget[1] for s in self.settings)
-        load_finish_modules()  # now, not while services must be answered within 100 ms
         self._progress_pub = self.create_publisher(DiagnosticStatus, PROGRESS_TOPIC, RESULT_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DEFAULT_DEPTH)
         self._status = None  # the last progress status, sent again on /diagnostics every second
         self.create_timer(1.0, self._publish_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._front_pub = self.create_publisher(Float64MultiArray, FRONT_TOPIC, RESULT_QOS)
         self.guard = NamespaceGuard(self, 'optimiser', PROGRESS_TOPIC)
+        # now, not while services must be answered within 100 ms; after the guard, whose seconds run meanwhile
+        load_finish_modules()
 
     def run(self, executor) -> int:
         self.guard.wait(executor)  # before anything touches the simulator or controller

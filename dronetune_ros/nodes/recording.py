@@ -24,6 +24,7 @@ from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 
 from ..model import rollout
+from ..model.arrays import reference_rows
 from .interface import CLOCK_TOPIC, COMMAND, COMMAND_TOPIC, ODOM_TOPIC, POSES_TOPIC, STATE, STATE_TOPIC
 from .messages import fill_odometry, fill_poses, pack
 
@@ -59,7 +60,7 @@ def best_of_generations(X: np.ndarray, F: np.ndarray, sizes, weights) -> np.ndar
 def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = '/', integral_limit=None,
               integral_gate=None, what: str = '') -> Path:
     """Write the episodes of ``gains`` [G, 8 or 12] (one per generation; PD, then the integral gains with
-    their anti-windup; with a flight stack's ``controller`` (px4, ardupilot), whole gain vectors of the
+    their anti-windup; with a family's ``controller`` (px4, ardupilot, se3), whole gain vectors of the
     stack flown by its controller) as a bag directory at ``path``, with ``what`` they are in its metadata.
 
     The bag is written beside ``path`` and renamed into place when complete; an older bag there is replaced.
@@ -106,7 +107,7 @@ def write_bag(path: Path, gains: np.ndarray, params, scenario, namespace: str = 
                 fill_odometry(odom, states[k])
                 fill_poses(poses.poses, states[k:k + 1])
                 write('clock', clock, stamp)
-                write('state', pack(STATE, [generation, k], np.hstack([states[k], scenario.reference])[None, :]), stamp)
+                write('state', pack(STATE, [generation, k], np.hstack([states[k], reference_rows(scenario.reference)])[None, :]), stamp)
                 write('odom', odom, stamp)
                 write('poses', poses, stamp)
                 if k < steps:

@@ -19,7 +19,10 @@ aborted and why, step, step rate, stale commands) goes to ``/diagnostics`` twice
 For people and tools (only while someone subscribes): ``simulator/odom`` (one drone, every step),
 and at most ``visualization_rate`` times a wall second ``simulator/poses`` (every drone,
 geometry_msgs/PoseArray), ``simulator/markers`` (visualization_msgs/MarkerArray, coloured by each
-drone's cost so far, grey once diverged) and ``simulator/state_sample`` (the state batch,
+drone's cost so far, grey once diverged), ``simulator/paths`` (MarkerArray: the path each of the first
+``PATH_DRONES`` drones has flown this episode, namespace ``paths``, coloured as its marker, and the reference
+position of each of the first ``PATH_DRONES`` scenarios over the whole episode, namespace ``references``,
+``PATH_POINTS`` points at most each) and ``simulator/state_sample`` (the state batch,
 best effort, keep-last 1: an inspection copy tools can read at their own pace). Frames follow
 REP 105 (``odom`` -> ``drone<i>/base_link``) and stamps are simulated time, also published on
 ``clock`` (``/clock`` in the root namespace; in a namespace the tuning's own clock, which its nodes
@@ -36,7 +39,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import Point, Pose, PoseArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
@@ -46,15 +49,16 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..model import reference
 from ..plants import make_plant
 from .interface import (ABORT_SERVICE, CLOCK_TOPIC, COMMAND, COMMAND_TOPIC, DEFAULT_DEPTH, DIAGNOSTICS_TOPIC,
-                        LOCKSTEP_QOS, MARKERS_TOPIC, ODOM_TOPIC, POSES_TOPIC, RESET_SERVICE, RESULT, RESULT_QOS,
-                        RESULT_TOPIC, SAMPLE_QOS, STATE, STATE_SAMPLE_TOPIC, STATE_TOPIC)
+                        LOCKSTEP_QOS, MARKERS_TOPIC, ODOM_TOPIC, PATHS_TOPIC, POSES_TOPIC, RESET_SERVICE, RESULT,
+                        RESULT_QOS, RESULT_TOPIC, SAMPLE_QOS, STATE, STATE_SAMPLE_TOPIC, STATE_TOPIC)
 from .messages import Inbox, Outbox, cost_colours, fill_odometry, fill_poses, pack, random_id, result_rows
 from .parameters import (declare_identity, declare_model, declare_plant, declare_table, prefer_command_line,
                          reject_unknown)
-from .runtime import (SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken, SubscriptionWaiter, run_node,
-                      serve_turn, step_on)
+from .runtime import (IDLE_PERIOD, SERVICE_PERIOD, UNTRUSTED, NamespaceGuard, NamespaceTaken, SubscriptionWaiter,
+                      run_node, serve_turn, step_on)
 from .specs import SIMULATOR, check_simulator
 
 #: Seconds without a command after which the state is sent again (a controller that has just
@@ -62,6 +66,9 @@ from .specs import SIMULATOR, check_simulator
 RESEND_PERIOD = 0.1
 #: Seconds between two status messages on /diagnostics (the optimiser's sign that an episode progresses).
 STATUS_PERIOD = 0.5
+#: simulator/paths: the drones (and scenarios) drawn, and the most points a line has (a path drops every other
+#: one when full; a reference is sampled evenly).
+PATH_DRONES, PATH_POINTS = 50, 500
 
 
 class SimulatorNode(Node):
@@ -81,6 +88,7 @@ class SimulatorNode(Node):
         self.command_timeout, self.realtime_factor = values['command_timeout'], values['realtime_factor']
         self.visualization_rate, self.threads = values['visualization_rate'], values['threads']
         self.add_on_set_parameters_callback(self._check_set)
+        self.add_post_set_parameters_callback(self._apply_set)
 
         self._arrays = self.scenario_set.arrays()
         self.n_drones = self.batch_size * len(self._arrays)
@@ -97,6 +105,7 @@ class SimulatorNode(Node):
         self._odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, DEFAULT_DEPTH)
         self._poses_pub = self.create_publisher(PoseArray, POSES_TOPIC, SAMPLE_QOS)
         self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, SAMPLE_QOS)
+        self._paths_pub = self.create_publisher(MarkerArray, PATHS_TOPIC, SAMPLE_QOS)
         self._sample_pub = self.create_publisher(Float64MultiArray, STATE_SAMPLE_TOPIC, SAMPLE_QOS)
         self._clock_pub = self.create_publisher(ClockMsg, CLOCK_TOPIC, DEFAULT_DEPTH) if self.publish_clock else None
         self._status_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DEFAULT_DEPTH)
@@ -112,6 +121,10 @@ class SimulatorNode(Node):
         self._poses = PoseArray(poses=[Pose() for _ in range(self.n_drones)])
         self._poses.header.frame_id = 'odom'
         self._markers = MarkerArray(markers=[self._marker(i) for i in range(self.n_drones)])
+        self._paths = MarkerArray(markers=[self._line('paths', i) for i in range(min(self.n_drones, PATH_DRONES))]
+                                  + self._references())
+        self._trail = np.empty((min(self.n_drones, PATH_DRONES), PATH_POINTS, 3))
+        self._trail_points = 0
         self._show_at = 0.0
         self._clock_msg = ClockMsg()
         self._dt_ns = round(self.scenario.dt * 1e9)
@@ -142,6 +155,12 @@ class SimulatorNode(Node):
         except ValueError as err:
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
+
+    def _apply_set(self, parameters) -> None:
+        """A new realtime_factor paces the running episode from its next step (the others apply per episode)."""
+        for p in parameters:
+            if p.name == 'realtime_factor':
+                self.realtime_factor = p.value
 
     # -- services -----------------------------------------------------------------------------------
     def _why_not_start(self) -> str | None:
@@ -252,7 +271,7 @@ class SimulatorNode(Node):
                 if self.running:
                     self._episode(executor, waiter)
                 else:
-                    executor.spin_once(timeout_sec=SERVICE_PERIOD)
+                    executor.spin_once(timeout_sec=IDLE_PERIOD)
                     self._serve_at = 0.0
                     self._serve(executor)
         finally:
@@ -288,6 +307,45 @@ class SimulatorNode(Node):
         marker.frame_locked = False
         return marker
 
+    def _line(self, ns: str, i: int) -> Marker:
+        """A line strip in the odom frame: drone i's path (``paths``) or scenario i's reference (``references``)."""
+        line = Marker(ns=ns, id=i, type=Marker.LINE_STRIP, action=Marker.ADD)
+        line.header.frame_id = 'odom'
+        line.scale.x = 0.02 if ns == 'paths' else 0.01
+        line.color.r = line.color.g = line.color.b = 0.8
+        line.color.a = 0.9
+        return line
+
+    def _references(self) -> list:
+        """The reference positions of the first PATH_DRONES scenarios, PATH_POINTS at most each."""
+        refs = self._arrays.references
+        stride = max(1, -(-refs.shape[1] // PATH_POINTS))
+        lines = []
+        for j in range(min(len(self._arrays), PATH_DRONES)):
+            line = self._line('references', j)
+            line.points = [Point(x=float(x), y=float(y), z=float(z))
+                           for x, y, z in refs[j, ::stride][:, [reference.X, reference.Y, reference.Z]]]
+            lines.append(line)
+        return lines
+
+    def _show_paths(self, stamp, rgba) -> None:
+        """Add the drones' positions to their paths (every other point dropped when a path is full) and publish
+        them with the references."""
+        n = len(self._trail)
+        if self._trail_points == PATH_POINTS:
+            kept = self._trail[:, ::2].copy()
+            self._trail[:, :len(kept[0])] = kept
+            self._trail_points = len(kept[0])
+        self._trail[:, self._trail_points] = self.sim.states[:n, :3]
+        self._trail_points += 1
+        for i, line in enumerate(self._paths.markers[:n]):
+            line.header.stamp = stamp
+            line.color.r, line.color.g, line.color.b, line.color.a = (float(v) for v in rgba[i])
+            line.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in self._trail[i, :self._trail_points]]
+        for line in self._paths.markers[n:]:
+            line.header.stamp = stamp
+        self._paths_pub.publish(self._paths)
+
     def _show(self) -> None:
         """Every drone's pose, marker and state, for RViz/Foxglove and ``ros2 topic echo``."""
         states, stamp = self.sim.states, self._clock_msg.clock
@@ -297,13 +355,18 @@ class SimulatorNode(Node):
             self._poses.header.stamp = stamp
             fill_poses(self._poses.poses, states)
             self._poses_pub.publish(self._poses)
-        if self._markers_pub.get_subscription_count():
+        markers, paths = self._markers_pub.get_subscription_count(), self._paths_pub.get_subscription_count()
+        if markers or paths:
+            colours = cost_colours(self.sim.running_cost(), self.sim.diverged)
+        if markers:
             poses = [m.pose for m in self._markers.markers]
             fill_poses(poses, states)
-            for marker, rgba in zip(self._markers.markers, cost_colours(self.sim.running_cost(), self.sim.diverged)):
+            for marker, rgba in zip(self._markers.markers, colours):
                 marker.header.stamp = stamp
                 marker.color.r, marker.color.g, marker.color.b, marker.color.a = (float(v) for v in rgba)
             self._markers_pub.publish(self._markers)
+        if paths:
+            self._show_paths(stamp, colours)
 
     def _tick(self) -> None:
         """One step of simulated time: the /clock (and odometry stamp) time advances by dt."""
@@ -318,20 +381,19 @@ class SimulatorNode(Node):
     def _episode(self, executor, waiter) -> None:
         episode, steps = self.episode, self.scenario.steps
         self.command_timeout = self.get_parameter('command_timeout').value
-        self.realtime_factor = self.get_parameter('realtime_factor').value
         self.visualization_rate = self.get_parameter('visualization_rate').value
         if self.get_parameter('objectives').value != self.objectives:
             self.objectives = self.get_parameter('objectives').value
             self.sim = self._simulator(self.objectives)
         self.sim.reset()
+        self._trail_points = 0
         self.stale_commands = 0
         self._driver = None
-        start = time.monotonic()
+        start = due = time.monotonic()
         self._last_outcome = 'running'
         self._publish_status()
         for step in range(steps):
-            if self.realtime_factor > 0:
-                self._pace(executor, start + step * self.scenario.dt / self.realtime_factor)
+            due = self._pace(executor, due) if step and self.realtime_factor > 0 else time.monotonic()
             self._command = None
             self._publish_state()
             if not self._await_command(executor, waiter):
@@ -364,11 +426,17 @@ class SimulatorNode(Node):
         self._publish_status()  # before the result, so that the optimiser can read why
         self._result_pub.publish(pack(RESULT, self._header(), np.empty((0, RESULT.width))))
 
-    def _pace(self, executor, until: float) -> None:
-        """Sleep to the wall time of the next step (realtime_factor > 0), serving the executor."""
-        while (left := until - time.monotonic()) > 0:
+    def _pace(self, executor, previous: float) -> float:
+        """Sleep to dt / realtime_factor of wall time after the previous step's due time ``previous``, serving
+        the executor, with the factor as it is meanwhile (a change applies within SERVICE_PERIOD, 0 ends the
+        wait); this step's due time."""
+        while (factor := self.realtime_factor) > 0:
+            due = previous + self.scenario.dt / factor
+            if (left := due - time.monotonic()) <= 0:
+                return due
             time.sleep(min(left, SERVICE_PERIOD))
             self._serve(executor)
+        return time.monotonic()
 
     def _await_command(self, executor, waiter) -> bool:
         """Wait for the command of the current step, serving the executor; False on timeout or abort."""

@@ -20,8 +20,8 @@ from ..tuning.settings import DEFAULT_INTEGRAL_GATE, DEFAULT_INTEGRAL_LIMIT, MAR
 
 #: A node parameter is a field of the one schema.
 Spec = Field
-#: Most candidates of one lockstep batch (its messages carry 16 doubles a drone per step: 100,000 candidates
-#: of a 1,000-scenario set would be 1.3 GB a step).
+#: Most candidates of one lockstep batch (its messages carry 27 doubles a drone per step: 100,000 candidates
+#: of a 1,000-scenario set would be 21.6 GB a step).
 MAX_BATCH = 100_000
 
 
@@ -64,7 +64,8 @@ SIMULATOR = {
     'batch_size': Spec(50, 'candidates per episode (each flies every scenario of the set)', range=Range(1, MAX_BATCH)),
     'command_timeout': Spec(1.0, 'seconds to wait for the command of a step before aborting the episode',
                             read_only=False, range=POSITIVE),
-    'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible',
+    'realtime_factor': Spec(0.0, 'simulated seconds per wall second; 0 runs as fast as possible; a change applies '
+                                 'from the next step',
                             read_only=False, range=NON_NEGATIVE, constraints=f'0 or at least {MIN_REALTIME_FACTOR}'),
     'publish_clock': Spec(True, 'publish the simulated time on clock (/clock in the root namespace, <ns>/clock in one)'),
     'inspect_drone': Spec(0, 'drone published on simulator/odom', constraints='0 <= inspect_drone < batch_size',
@@ -125,7 +126,8 @@ OPTIMISER = {
                                   'running episode counts as failed', range=POSITIVE),
     'max_retries': Spec(3, 'retries of a failed episode (after 1, 2, 4, ... s) before the run stops',
                         range=NON_NEGATIVE),
-    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start, and for their '
+    'startup_timeout': Spec(30.0, 'seconds to wait for the simulator and controller at start (and 0.02 s more a '
+                                  'scenario of the set, which the simulator draws first), and for their '
                                   'answers before each episode; a start that must compile their kernels takes 30-60 s '
                                   'on 2 cores (the set-up compiles them: python -m dronetune_ros.model.warm after an '
                                   'install or a kernel edit, or raise this)', range=POSITIVE),
@@ -156,7 +158,7 @@ def optimiser_table(algorithm: str, tune_integral: bool = False, controller: str
                     params=None) -> dict:
     """The optimiser's parameters when it runs ``algorithm``: the algorithm's own (its aggregation
     weights are the model's ``weights``), then the node's, whose search box and initial gains default
-    to the 12 of a PID tuning with ``tune_integral``; with a flight stack's ``controller`` (px4, ardupilot)
+    to the 12 of a PID tuning with ``tune_integral``; with a family's ``controller`` (px4, ardupilot, se3)
     a ``tuned`` list of its parameters (default the family's TUNED) in its ranges, seeded by the vehicle
     ``params``'s defaults. ValueError for an unknown algorithm."""
     from ..controllers import family

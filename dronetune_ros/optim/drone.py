@@ -42,7 +42,7 @@ class InProcessEvaluator:
     """Evaluator ``X[N, n_var] -> objectives[N, 4]`` that runs the model in this process.
 
     For Luukkonen's law each row of X is PD gains (GAIN_NAMES) optionally followed by the integral gains
-    (KI_NAMES); for a flight-stack family (the scenarios' ``controller``: px4, ardupilot) the values of its parameters
+    (KI_NAMES); for a flight-stack family (the scenarios' ``controller``: px4, ardupilot, se3) the values of its parameters
     ``tuned`` over the vehicle's defaults. Every candidate flies every scenario of ``scenarios``
     (default: the nominal scenario of ``params`` and ``scenario``) and ``evaluation``
     (:class:`~dronetune_ros.scenarios.evaluate.Evaluation`) makes its objectives. ``plant`` (with its
@@ -135,7 +135,7 @@ class MarginFloors:
         if not any(floors):
             return None
         if evaluator.family is None:
-            raise ValueError("margin floors are a flight stack's tuning's (controller px4 or ardupilot)")
+            raise ValueError("margin floors are a controller family's tuning's (controller px4, ardupilot or se3)")
         return cls(floors, evaluator.family, evaluator.scenario_set, tuned, reference, conditions)
 
     def shortfall(self, X) -> np.ndarray:

@@ -77,7 +77,7 @@ class Plant(Protocol):
     def done(self) -> bool: ...
 
     @property
-    def references(self) -> np.ndarray: ...                 # [N, 4] setpoints of the current step
+    def references(self) -> np.ndarray: ...                 # [N, NR] reference rows of the current step
 
     @property
     def diverged(self) -> np.ndarray: ...                   # [N]

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import OBJECTIVE_NAMES, rollout
+from ..model import rollout
 from ..model.objectives import FINAL_ERROR, KINDS, MAX_ERROR
 from .spec import ScenarioSet
 
@@ -130,7 +130,8 @@ class SetResult:
             'diverged': int(self.diverged[c].sum()),
             'objective': kind,
             'cost': statistics(self.cost(kind)[c]),
-            'objectives': {k: {axis: statistics(self.objectives(k)[c, :, a]) for a, axis in enumerate(OBJECTIVE_NAMES)}
+            'objectives': {k: {axis: statistics(self.objectives(k)[c, :, a])
+                               for a, axis in enumerate(self.scenario_set.axes)}
                            for k in KINDS},
             'saturation': statistics(self.saturation[c]),
         }

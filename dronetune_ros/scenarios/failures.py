@@ -8,8 +8,8 @@ from dataclasses import asdict
 
 import numpy as np
 
-from ..model import OBJECTIVE_NAMES
 from ..model.objectives import FINAL_ERROR, MAX_ERROR
+from ..model.reference import PSI, X, Y, Z
 from .evaluate import SetResult
 
 _ANGLES = ('phi', 'theta')
@@ -17,15 +17,15 @@ _ANGLES = ('phi', 'theta')
 
 def crossed(state, reference, limits) -> str:
     """The divergence limit ``state`` (12 values) is beyond, as the kernel judges it (``limits``:
-    max_tilt, max_yaw_error, max_distance); the reference is (phi, theta, psi, z)."""
+    max_tilt, max_yaw_error, max_distance); ``reference`` is a reference row (``model.reference``)."""
     if not np.all(np.isfinite(state)):
         return 'the state stopped being finite (the integration failed)'
     tilt = max(range(2), key=lambda a: abs(state[6 + a]))
     if abs(state[6 + tilt]) >= limits[0]:
         return f'tilt: |{_ANGLES[tilt]}| = {abs(state[6 + tilt]):.3g} rad reached max_tilt {limits[0]:.3g}'
-    if abs(state[8] - reference[2]) > limits[1]:
-        return f'yaw error {abs(state[8] - reference[2]):.3g} rad beyond max_yaw_error {limits[1]:.3g}'
-    distance = math.hypot(state[0], state[1], state[2] - reference[3])
+    if abs(state[8] - reference[PSI]) > limits[1]:
+        return f'yaw error {abs(state[8] - reference[PSI]):.3g} rad beyond max_yaw_error {limits[1]:.3g}'
+    distance = math.hypot(state[0] - reference[X], state[1] - reference[Y], state[2] - reference[Z])
     if distance > limits[2]:
         return f'distance {distance:.3g} m from the reference beyond max_distance {limits[2]:.3g}'
     return 'no limit crossed in the episode flown again (it differs from the one validated)'
@@ -53,10 +53,10 @@ def failures(result: SetResult, c: int, gain_set, retrace: bool = True) -> list:
                 entry['why'] += ': ' + crossed(states[k], arrays.references[0, k], arrays.limits)
         else:
             beyond = [f'|{a} error| {metrics[MAX_ERROR, i]:.3g} left the envelope {ok.envelope[i]:.3g}'
-                      for i, a in enumerate(OBJECTIVE_NAMES) if metrics[MAX_ERROR, i] > ok.envelope[i]]
+                      for i, a in enumerate(scenario_set.axes) if metrics[MAX_ERROR, i] > ok.envelope[i]]
             beyond += [f'|{a} error| {metrics[FINAL_ERROR, i]:.3g} over the last {ok.final_window:g} s '
                        f'beyond the band {ok.band[i]:.3g}'
-                       for i, a in enumerate(OBJECTIVE_NAMES) if metrics[FINAL_ERROR, i] > ok.band[i]]
+                       for i, a in enumerate(scenario_set.axes) if metrics[FINAL_ERROR, i] > ok.band[i]]
             entry['why'] = '; '.join(beyond) or 'not judged (the envelope rows were not computed)'
         entry['drawn'] = plain(asdict(spec))
         out.append(entry)

@@ -24,19 +24,27 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import QuadrotorParams, Scenario, ScenarioArrays, load_config, read_param_file, split_config
-from ..model.params import default_params_file
-from ..model.arrays import DEFAULT_BAND, DEFAULT_FINAL_WINDOW, pack_params
+from ..model import (OBJECTIVE_NAMES, QuadrotorParams, Scenario, ScenarioArrays, load_config, read_param_file,
+                     split_config)
+from ..missions import MAX_WAYPOINTS, MISSIONS, Mission
+from ..model.params import POSITION_LOOPS, default_params_file
+from ..model.arrays import DEFAULT_BAND, DEFAULT_FINAL_WINDOW, pack_params, reference_rows
 from ..schema import NON_NEGATIVE, POSITIVE, Field, Range
 from . import signals
 
-#: A set's largest size: scenarios, and scenarios x control steps (its arrays hold the references, noise and
-#: wind of every step, 15 doubles: 5e7 steps are 6 GB of this machine's 23), and the most gusts a scenario
+#: A set's largest size: scenarios, and scenarios x control steps (its arrays hold the reference rows, noise and
+#: wind of every step, 26 doubles: 5e7 steps are 10 GB of this machine's 23), and the most gusts a scenario
 #: draws.
 MAX_SCENARIOS, MAX_SCENARIO_STEPS, MAX_GUSTS = 100_000, 50_000_000, 100
 
-#: Profiles of the reference, by name.
-PROFILES = ('hover', 'altitude_step', 'yaw_step', 'roll_doublet', 'pitch_doublet')
+#: Profiles of the reference, by name: the attitude and altitude ones, then the missions (``missions/``), which a
+#: set does not mix with them (their objectives' axes differ: along- and cross-track in m for phi and theta).
+ATTITUDE_PROFILES = ('hover', 'altitude_step', 'yaw_step', 'roll_doublet', 'pitch_doublet')
+PROFILES = ATTITUDE_PROFILES + MISSIONS
+#: A mission set's success band when it names none (along-track, cross-track in m, psi in rad, z in m).
+MISSION_BAND = (0.5, 0.5, 0.2, 0.5)
+#: The objectives' axes on a mission.
+MISSION_AXES = ('along', 'cross', 'psi', 'z')
 #: Longest delay a scenario may have, in control steps.
 MAX_DELAY = 100
 _TWO_PI = (0.0, 2.0 * math.pi)
@@ -84,6 +92,26 @@ SCENARIO_KEYS = {
     'bias_vertical_speed': Field(0.0, 'vertical speed sensor bias', unit='m/s'),
     'measurement_delay': Field(0, 'how old the measured state is', unit='control steps', range=NON_NEGATIVE),
     'actuation_delay': Field(0, 'how late a command reaches the rotors', unit='control steps', range=NON_NEGATIVE),
+    # The missions' keys (docs/missions.md), drawn after every other so that they leave the others' draws as they were.
+    'mission_speed': Field(2.0, "a mission's speed: a circle's, a lemniscate's mean, each leg's peak", unit='m/s',
+                           range=POSITIVE),
+    'mission_radius': Field(2.0, "a circle's radius, a lemniscate's half-length", unit='m', range=POSITIVE),
+    'mission_direction': Field(_TWO_PI, "where a circle's centre lies, a lemniscate's long axis, the transit's "
+                               'direction (default: drawn in [0, 2 pi])', unit='rad'),
+    'mission_ramp': Field(2.0, 'how long a circle or lemniscate takes to reach its speed', unit='s',
+                          range=NON_NEGATIVE),
+    'position_step': Field(1.0, 'the position_step mission\'s move x y z', unit='m', length=3),
+    'waypoints': Field(4, 'how many waypoints the waypoints mission draws after its start',
+                       range=Range(1, MAX_WAYPOINTS)),
+    'waypoint_spread': Field(3.0, 'how far a waypoint may lie from the previous one, on x and on y', unit='m',
+                             range=NON_NEGATIVE),
+    'waypoint_height': Field(0.5, 'how far a waypoint may lie from the previous one, up or down', unit='m',
+                             range=NON_NEGATIVE),
+    'transit_height': Field(2.0, 'the takeoff_land mission\'s climb, and its descent', unit='m', range=POSITIVE),
+    'transit_distance': Field(5.0, 'the takeoff_land mission\'s horizontal leg', unit='m', range=POSITIVE),
+    'vertical_speed': Field(1.0, 'the takeoff_land mission\'s peak speed of climb and descent', unit='m/s',
+                            range=POSITIVE),
+    'yaw_along': Field(0, "a mission's yaw: 0 holds the start yaw, 1 turns along the path", range=Range(0, 1)),
 }
 #: Keys drawn once per gust, from a stream of their own.
 GUST_KEYS = ('gust_start', 'gust_duration', 'gust_amplitude', 'gust_direction')
@@ -91,7 +119,7 @@ SET_KEYS = ('seed', 'n_scenarios', 'profiles', 'explicit', 'success', 'mixer')
 #: How the rotor limits are met: each command clipped, or torques kept first (see ``kernel.mix``).
 MIXERS = ('clip', 'torque_priority')
 SUCCESS_KEYS = ('envelope', 'band', 'final_window')
-_STREAM_SPEC, _STREAM_GUSTS, _STREAM_NOISE, _STREAM_TURBULENCE = range(4)
+_STREAM_SPEC, _STREAM_GUSTS, _STREAM_NOISE, _STREAM_TURBULENCE, _STREAM_WAYPOINTS = range(5)
 
 
 @dataclass(frozen=True)
@@ -114,6 +142,7 @@ class ScenarioSpec:
     bias: tuple                 # bias per noise channel
     measurement_delay: int
     actuation_delay: int
+    mission: Mission | None = None   # a mission profile's trajectory (then ``moves`` is empty)
 
 
 @dataclass(frozen=True)
@@ -280,6 +309,7 @@ class ScenarioSet:
             if isinstance(profiles, str) or not isinstance(profiles, (list, tuple)) or not profiles:
                 raise _fail(f'{src}.profiles', f'must be a list of profile names ({", ".join(PROFILES)})', profiles)
             self._profiles = tuple(self._profile(f'{src}.profiles[{i}]', p) for i, p in enumerate(profiles))
+        self._check_missions()
         if self.n > MAX_SCENARIOS or self.n * self.base.steps > MAX_SCENARIO_STEPS:
             raise ValueError(f'{src}: {self.n:,} scenarios of {self.base.steps:,} steps; a set holds at most '
                              f'{MAX_SCENARIOS:,} scenarios and {MAX_SCENARIO_STEPS:,} scenario steps (its arrays hold '
@@ -288,6 +318,36 @@ class ScenarioSet:
         self.mixer = block.get('mixer', 'clip')
         if self.mixer not in MIXERS:
             raise _fail(f'{src}.mixer', f'must be one of {", ".join(MIXERS)}', self.mixer)
+
+    @property
+    def profiles(self) -> tuple:
+        """The profiles the set's scenarios fly (each once)."""
+        if self.is_nominal:
+            return ('hover',)
+        names = [p for _, p, _ in self._entries] if hasattr(self, '_entries') else list(self._profiles)
+        return tuple(dict.fromkeys(names))
+
+    @property
+    def missions(self) -> bool:
+        """Whether the set's scenarios are missions (then all are)."""
+        return self.profiles[0] in MISSIONS
+
+    @property
+    def axes(self) -> tuple:
+        """The names of the objectives' four axes: (along, cross, psi, z) on missions (m, m, rad, m), else the
+        model's (phi, theta, psi, z). A run's files keep the columns F_phi ... F_z in either case."""
+        return MISSION_AXES if self.missions else OBJECTIVE_NAMES
+
+    def _check_missions(self) -> None:
+        """Missions neither mix with the attitude profiles nor fly without a position loop."""
+        src, kinds = self.source, {p in MISSIONS for p in self.profiles}
+        if len(kinds) > 1:
+            raise ValueError(f'{src}: profiles mix missions ({", ".join(p for p in self.profiles if p in MISSIONS)}) '
+                             f'with attitude profiles ({", ".join(p for p in self.profiles if p not in MISSIONS)}); '
+                             'a set is one or the other (their objectives\' axes differ)')
+        if self.missions and self.base.controller not in POSITION_LOOPS:
+            raise ValueError(f'{src}: mission {self.profiles[0]} needs a controller with a position loop '
+                             f'({", ".join(POSITION_LOOPS)}), got controller {self.base.controller}')
 
     def _profile(self, key: str, name) -> str:
         if name not in PROFILES:
@@ -334,16 +394,20 @@ class ScenarioSet:
             if key not in SUCCESS_KEYS:
                 raise ValueError(f'{src}: unknown key {key!r} (known: {", ".join(SUCCESS_KEYS)})')
 
-        def four(key, default):
+        def four(key, default, axes='phi, theta, psi in rad, z in m'):
             value = values.get(key, default)
             if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or len(value) != 4:
-                raise _fail(f'{src}.{key}', 'must be 4 numbers > 0 (phi, theta, psi in rad, z in m)', value)
+                raise _fail(f'{src}.{key}', f'must be 4 numbers > 0 ({axes})', value)
             return tuple(_number(f'{src}.{key}[{i}]', v, POSITIVE) for i, v in enumerate(value))
 
         window = _number(f'{src}.final_window', values.get('final_window', min(DEFAULT_FINAL_WINDOW, base.duration)),
                          POSITIVE)
         if window > base.duration:
             raise _fail(f'{src}.final_window', f'must be within the episode (duration {base.duration} s)', window)
+        if self.missions:
+            where = 'along-track, cross-track in m, psi in rad, z in m'
+            return Success(four('envelope', (base.max_distance, base.max_distance, base.max_yaw_error,
+                                             base.max_distance), where), four('band', MISSION_BAND, where), window)
         return Success(four('envelope', (base.max_tilt, base.max_tilt, base.max_yaw_error, base.max_distance)),
                        four('band', DEFAULT_BAND), window)
 
@@ -363,7 +427,15 @@ class ScenarioSet:
         v = {key: self._draw(rng, keys, key) for key in SCENARIO_KEYS if key not in GUST_KEYS}
         gust_rng = np.random.default_rng([self.seed, j, _STREAM_GUSTS])
         v['gusts'] = tuple(tuple(self._draw(gust_rng, keys, key) for key in GUST_KEYS) for _ in range(v['gusts']))
+        if profile == 'waypoints':
+            legs = np.random.default_rng([self.seed, j, _STREAM_WAYPOINTS]).uniform(-1.0, 1.0, (v['waypoints'], 3))
+            legs *= (v['waypoint_spread'], v['waypoint_spread'], v['waypoint_height'])
+            v['waypoint_points'] = tuple(map(tuple, self._mission_start() + np.cumsum(legs, axis=0)))
         return self._specify(label, profile, v)
+
+    def _mission_start(self) -> np.ndarray:
+        """Where a mission's reference starts: the base scenario's x, y and its altitude setpoint."""
+        return np.array([*self.base.initial_position[:2], self.base.reference[3]], dtype=float)
 
     def _draw(self, rng, keys: dict, key: str):
         """One key's value for a scenario: a number (three for vectors). Draws the same amount either way."""
@@ -408,7 +480,14 @@ class ScenarioSet:
 
         moves = {'hover': (), 'altitude_step': ((3, t, ramp, v['altitude_step']),),
                  'yaw_step': ((2, t, ramp, v['yaw_step']),), 'roll_doublet': doublet(0),
-                 'pitch_doublet': doublet(1)}[profile]
+                 'pitch_doublet': doublet(1)}.get(profile, ())
+        mission = None
+        if profile in MISSIONS:
+            moves = ()
+            mission = Mission(profile, tuple(self._mission_start()), float(base.reference[2]), bool(v['yaw_along']),
+                              v['mission_speed'], v['mission_radius'], v['mission_direction'], v['mission_ramp'], t,
+                              ramp, v['position_step'], v.get('waypoint_points', ()), v['transit_height'],
+                              v['transit_distance'], v['vertical_speed'])
         return ScenarioSpec(
             label, profile, tuple(start), moves,
             {k: v[k] for k in ('mass', 'inertia', 'drag', 'thrust_coefficient', 'torque_coefficient')},
@@ -416,7 +495,7 @@ class ScenarioSet:
             v['turbulence_altitude'], v['gusts'],
             (v['noise_attitude'],) * 3 + (v['noise_rate'],) * 3 + (v['noise_altitude'], v['noise_vertical_speed']),
             (*v['bias_attitude'], *v['bias_rate'], v['bias_altitude'], v['bias_vertical_speed']),
-            v['measurement_delay'], v['actuation_delay'])
+            v['measurement_delay'], v['actuation_delay'], mission)
 
     # -- arrays -------------------------------------------------------------------------------------
     def true_params(self, spec: ScenarioSpec) -> QuadrotorParams:
@@ -445,7 +524,9 @@ class ScenarioSet:
                                               spec.bias, steps))
         return ScenarioArrays(
             self.params, base, np.array([s.initial_state for s in specs]),
-            np.array([signals.reference(base.reference, s.moves, times) for s in specs]), np.array(plant),
+            np.array([s.mission.rows(times) if s.mission else reference_rows(signals.reference(base.reference, s.moves,
+                                                                                                times))
+                      for s in specs]), np.array(plant),
             np.array(wind), np.array(noise), np.array([[s.measurement_delay, s.actuation_delay] for s in specs]),
             band=self.success.band, final_window=self.success.final_window, labels=tuple(s.label for s in specs),
             **options)

@@ -29,6 +29,9 @@ MARGIN_FLOORS = {
     'margin_delay_steps': Field(-1, 'the delay at which the margin floors apply, in control steps (-1: the tuning '
                                     "set's worst; more: robust to a latency the set does not draw)", 'steps',
                                 Range(-1, 1000)),
+    'margin_motor_time_constant': Field(-1.0, 'the motor time constant at which the margin floors apply (-1: the '
+                                              "tuning set's slowest; another: a motor the set does not draw)",
+                                        's', Range(-1.0, 1.0)),
 }
 #: Most episodes of one generation (population x scenarios): its results are held at once, and at this
 #: machine's ~1,000 episodes a second a million is a quarter of an hour a generation.
@@ -36,7 +39,8 @@ MAX_GENERATION_EPISODES = 1_000_000
 #: Optimiser parameters that are not the algorithm's (the algorithm's come from ``algorithm_parameters``).
 RUN_KEYS = ('algorithm', 'seed', 'lower_bounds', 'upper_bounds', 'initial_gains', 'selection', 'output_dir', 'run_id',
             'objective', 'aggregate', 'cvar_alpha', 'tune_integral', 'integral_limit', 'integral_gate', 'tuned',
-            'min_phase_margin', 'min_gain_margin', 'margin_delay_steps', 'initial_gains_file')
+            'min_phase_margin', 'min_gain_margin', 'margin_delay_steps', 'margin_motor_time_constant',
+            'initial_gains_file')
 #: Anti-windup of a PID tuning. The limit of each integral term (phi, theta, psi in rad/s^2, z in
 #: m/s^2): 4 m/s^2 covers the hover thrust of a drone 40 % heavier than the controller believes.
 DEFAULT_INTEGRAL_LIMIT = (1.0, 1.0, 1.0, 4.0)
@@ -60,7 +64,7 @@ class TuningSettings:
     ``options`` are the algorithm's parameters (``population_size`` and ``iterations`` among them);
     aggregation algorithms take their ``weights`` from the scenario. The variables are the 8 PD
     gains, or with ``tune_integral`` also the 4 integral gains (clamped by ``integral_limit``, the
-    anti-windup); with the scenario's ``controller`` px4 or ardupilot, the stack's parameters ``tuned``
+    anti-windup); with the scenario's ``controller`` px4, ardupilot or se3, the family's parameters ``tuned``
     (default the family's ``tuning.TUNED``). ``initial_gains`` holds one or more gain sets (one value per
     variable each) seeding the first population; bounds and seeds default to the paper's box and the
     conventional gains (and KI bounds, zero integral gains), for a flight stack to its ranges and the
@@ -98,6 +102,7 @@ class TuningSettings:
     min_phase_margin: float = 0.0
     min_gain_margin: float = 0.0
     margin_delay_steps: int = -1
+    margin_motor_time_constant: float = -1.0
     initial_gains_file: str = ''
     scenario_set: ScenarioSet = field(init=False, repr=False, compare=False)
     file_seed: tuple = field(init=False, repr=False, compare=False)
@@ -159,7 +164,7 @@ class TuningSettings:
         fixed."""
         if self.family is None:
             if self.tuned:
-                raise ValueError(f'tuned names a flight stack\'s parameters (controller px4 or ardupilot); controller '
+                raise ValueError(f'tuned names a controller family\'s parameters (controller px4, ardupilot or se3); controller '
                                  f'{self.controller} tunes {", ".join(self.variables)} (tune_integral adds the '
                                  'integral gains)')
             return
@@ -180,8 +185,8 @@ class TuningSettings:
         for key, spec in MARGIN_FLOORS.items():
             value = spec.check(key, getattr(self, key))
             object.__setattr__(self, key, value)
-            if key != 'margin_delay_steps' and value and self.family is None:
-                raise ValueError(f'{key} floors the loops of a flight stack\'s tuning (controller px4 or ardupilot); '
+            if key.startswith('min_') and value and self.family is None:
+                raise ValueError(f'{key} floors the loops of a controller family\'s tuning (controller px4, ardupilot or se3); '
                                  f'controller {self.controller} has none')
 
     def _file_seed(self, names, lower, upper) -> tuple:
@@ -217,12 +222,14 @@ class TuningSettings:
 
     @property
     def margin_conditions(self) -> dict | None:
-        """Where the floors apply: the tuning set's worst delay and motor lag, the delay ``margin_delay_steps``
-        where it is given (None: the set's own, ``stability.loop_conditions``)."""
-        if self.margin_delay_steps < 0:
+        """Where the floors apply: the tuning set's worst delay and motor lag, or ``margin_delay_steps`` and
+        ``margin_motor_time_constant`` where given (None: the set's own, ``stability.loop_conditions``)."""
+        asked = {key: value for key, value in (('delay_steps', self.margin_delay_steps),
+                                               ('motor_time_constant', self.margin_motor_time_constant)) if value >= 0}
+        if not asked:
             return None
         from ..stability import loop_conditions
-        return {**loop_conditions(self.scenario_set), 'delay_steps': self.margin_delay_steps}
+        return {**loop_conditions(self.scenario_set), **asked}
 
     @property
     def family(self):
@@ -320,6 +327,8 @@ class TuningSettings:
         if any(self.margin_floors):   # so that a run without floors keeps the fingerprint it always had
             out.update(min_phase_margin=self.min_phase_margin, min_gain_margin=self.min_gain_margin,
                        margin_delay_steps=self.margin_delay_steps)
+            if self.margin_motor_time_constant >= 0:   # given: runs before the key keep their fingerprints
+                out['margin_motor_time_constant'] = self.margin_motor_time_constant
         if self.file_seed:
             out['initial_gains_file_seed'] = list(self.file_seed)
         out.update(model_block(self.params, self.scenario))

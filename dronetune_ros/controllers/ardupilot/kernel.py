@@ -7,10 +7,10 @@ import numpy as np
 from numba import njit, prange
 
 from ...model import objectives
-from ...model.kernel import _row4, _row8, _row12, _seen, _setpoints, ended, fly, hover_speeds, measure, rings
+from ...model.reference import OBSERVATION
+from ...model.jit import OPTS as _OPTS
+from ...model.kernel import _ref, _row8, _row12, _seen, _setpoints, ended, fly, hover_speeds, measure, rings
 from . import law as ardupilot
-
-_OPTS = dict(cache=True, error_model='numpy', nogil=True)
 
 
 @njit(**_OPTS)
@@ -21,14 +21,14 @@ def _rollout_drone(i, per, x0, law, mem, Pc, plant, ref, wind, noise, delays, li
     P, R, W, N = plant[j], ref[j], wind[j], noise[j]
     dm, da = delays[j, 0], delays[j, 1]
     a = acc[i]
-    prev, iae = objectives.start(s, _row4(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
+    prev, iae = objectives.start(s, _ref(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
     w = hover_speeds(Pc, P)
     history, queue, traced = rings(i, j, x0, dm, da, trace_s)
     start = _row12(x0, j)
     alive, k = True, 0
     while alive and k < steps:
         seen = _seen(s, history, 0, k, dm, start)
-        u = ardupilot.control(measure(seen, _row8(N, k)), _row4(R, k), law, c, mem, i, Pc, dt)
+        u = ardupilot.control(measure(seen, _row8(N, k)), _ref(R, k), law, c, mem, i, Pc, dt)
         s, w, alive, prev, iae = fly(i, k, u, s, w, Pc, P, R, W, lim, obj, want, dt, substeps, queue, history, da, dm,
                                      a, prev, iae, traced, trace_s, trace_u, trace_w)
         k += 1
@@ -48,12 +48,12 @@ def rollout_kernel(per, x0, law, mem, Pc, plant, ref, wind, noise, delays, lim, 
 
 @njit(**_OPTS)
 def batch_control(observed, per, law, mem, Pc, dt, commands):
-    """One fast-loop step for a batch: commands[N, 4] (thrust, body torques) from observations[N, 16]
+    """One fast-loop step for a batch: commands[N, 4] (thrust, body torques) from observations[N, OBSERVATION]
     (measured state, setpoints); drone i flies law[i // per] with its state in mem[i]. A drone whose
     observation is not finite keeps its command and its state."""
     for i in range(observed.shape[0]):
         total = 0.0
-        for q in range(16):
+        for q in range(OBSERVATION):
             total += observed[i, q]
         if not math.isfinite(total):
             continue

@@ -4,7 +4,12 @@ quaternion attitude controller (thrust vector first, then heading), the rate PID
 and derivative filters, P, I within IMAX frozen against motor limits, D, FF, D_FF, PDMX), AC_PosControl's
 vertical position P (square root, speed limits), velocity PID and acceleration PID with MOT_THST_HOVER
 and angle boost, and AP_MotorsMatrix's mix (yaw headroom, roll and pitch scaled to fit, throttle
-adjusted) through the thrust curve (MOT_THST_EXPO, MOT_SPIN_MIN/MAX). ArduCopter's fast-loop order: the
+adjusted) through the thrust curve (MOT_THST_EXPO, MOT_SPIN_MIN/MAX). On a mission (``model.reference``)
+AC_PosControl's horizontal controller makes the roll and pitch targets (position P by the square root within
+WPNAV_SPEED and WPNAV_ACCEL, the 2-D velocity PID with its filters and its integrator held against the
+acceleration limit, the trajectory's velocity and acceleration fed forward, the acceleration limited by the
+lean angle, then accel_to_lean_angles) and its vertical one takes the trajectory's climb rate and vertical
+acceleration as feed-forward (docs/missions.md). ArduCopter's fast-loop order: the
 rate PIDs and the motors act on the targets of the step before, then the attitude and altitude
 controllers make the next ones (docs/flight_stacks.md names the sources, ArduPilot at 5ecd6a1c, and what
 is not modelled).
@@ -20,10 +25,10 @@ import math
 
 from numba import njit
 
+from ...model.jit import OPTS as _OPTS
 from ...model import kernel
+from ...model.reference import AX, MISSION, PSI, VX, X, Z
 from ..rotations import body_rates, euler_quaternion, product as _product
-
-_OPTS = dict(cache=True, error_model='numpy', nogil=True)
 
 _AXES = ('X', 'Y', 'Z')
 _PID = ('P', 'I', 'D', 'FF', 'IMAX', 'ALPHA_T', 'ALPHA_E', 'ALPHA_D', 'PDMX', 'DFF')
@@ -43,7 +48,9 @@ LAW = (*(f'ANG_P_{a}' for a in _AXES), *(f'ACCEL_MAX_{a}' for a in _AXES), *(f'R
        'VELZ_P', 'VELZ_I', 'VELZ_D', 'VELZ_FF', 'VELZ_IMAX', 'VELZ_ALPHA_E', 'VELZ_ALPHA_D',
        'ACCZ_P', 'ACCZ_I', 'ACCZ_D', 'ACCZ_IMAX', 'ACCZ_ALPHA_T', 'ACCZ_ALPHA_E', 'ACCZ_ALPHA_D',
        'THR_ALPHA', 'THST_EXPO', 'SPIN_MIN', 'SPIN_MAX', 'THST_HOVER', 'YAW_HEADROOM',
-       *(f'{f}_FACTOR_{r}' for f in ('ROLL', 'PITCH', 'YAW') for r in range(4)))
+       *(f'{f}_FACTOR_{r}' for f in ('ROLL', 'PITCH', 'YAW') for r in range(4)),
+       'POSXY_P', 'POSXY_ERR_MAX', 'POSXY_ACCEL', 'VELXY_P', 'VELXY_I', 'VELXY_D', 'VELXY_FF', 'VELXY_IMAX',
+       'VELXY_ALPHA_E', 'VELXY_ALPHA_D', 'LEAN_MAX', 'ANGLE_LIMIT_ALPHA')
 (ANG_P, ACCEL_MAX, RATE_MAX, INPUT_TC, RATE_FF_ENAB, ANGLE_BOOST, SLEW_YAW, RAT, GYRO, THR_MIX, POSZ_P,
  POSZ_ERR_MIN, POSZ_ERR_MAX, POSZ_ACCEL, VELZ, ACCZ_P, ACCZ_I, ACCZ_D, ACCZ_IMAX, ACCZ_ALPHA_T, ACCZ_ALPHA_E,
  ACCZ_ALPHA_D, THR_ALPHA, THST_EXPO, SPIN_MIN, SPIN_MAX, THST_HOVER, YAW_HEADROOM, ROLL_FACTOR, PITCH_FACTOR,
@@ -52,6 +59,10 @@ LAW = (*(f'ANG_P_{a}' for a in _AXES), *(f'ACCEL_MAX_{a}' for a in _AXES), *(f'R
     'GYRO_B0', 'THR_MIX', 'POSZ_P', 'POSZ_ERR_MIN', 'POSZ_ERR_MAX', 'POSZ_ACCEL', 'VELZ_P', 'ACCZ_P', 'ACCZ_I',
     'ACCZ_D', 'ACCZ_IMAX', 'ACCZ_ALPHA_T', 'ACCZ_ALPHA_E', 'ACCZ_ALPHA_D', 'THR_ALPHA', 'THST_EXPO', 'SPIN_MIN',
     'SPIN_MAX', 'THST_HOVER', 'YAW_HEADROOM', 'ROLL_FACTOR_0', 'PITCH_FACTOR_0', 'YAW_FACTOR_0'))
+(POSXY_P, POSXY_ERR_MAX, POSXY_ACCEL, VELXY_P, VELXY_I, VELXY_D, VELXY_FF, VELXY_IMAX, VELXY_ALPHA_E, VELXY_ALPHA_D,
+ LEAN_MAX, ANGLE_LIMIT_ALPHA) = (LAW.index(n) for n in (
+    'POSXY_P', 'POSXY_ERR_MAX', 'POSXY_ACCEL', 'VELXY_P', 'VELXY_I', 'VELXY_D', 'VELXY_FF', 'VELXY_IMAX',
+    'VELXY_ALPHA_E', 'VELXY_ALPHA_D', 'LEAN_MAX', 'ANGLE_LIMIT_ALPHA'))
 NPID = len(_PID)
 (K_P, K_I, K_D, K_FF, K_IMAX, K_ALPHA_T, K_ALPHA_E, K_ALPHA_D, K_PDMX, K_DFF) = range(NPID)
 NL = len(LAW)
@@ -61,19 +72,23 @@ _PID_STATE = ('TARGET', 'ERROR', 'DERIV', 'INT', 'TARGET_DERIV')
 #: each rate PID's filtered target, error, derivative, integrator and target derivative; the gyro filter's
 #: delay elements; the motors' limit flags (roll, pitch, yaw, throttle lower, upper), throttle input, its
 #: filtered value and the average-maximum throttle; the vertical velocity PID (error, derivative,
-#: integrator) and acceleration PID (target, error, derivative, integrator), the last vertical speed, and
-#: whether the controller has started.
+#: integrator) and acceleration PID (target, error, derivative, integrator), the last vertical speed,
+#: whether the controller has started, and on missions the horizontal velocity PID (error, derivative,
+#: integrator, each x and y), the last step's acceleration limit vector and the throttle's lean-angle limit.
 MEM = ('ATT_W', 'ATT_X', 'ATT_Y', 'ATT_Z', *(f'EULER_RATE_{a}' for a in _AXES), *(f'ANG_VEL_{a}' for a in _AXES),
        *(f'RATE_TARGET_{a}' for a in _AXES), 'FF_SCALAR', 'THRUST_ANGLE',
        *(f'PID_{a}_{k}' for a in _AXES for k in _PID_STATE), *(f'GYRO_{a}{k}' for a in _AXES for k in (1, 2)),
        'LIMIT_ROLL', 'LIMIT_PITCH', 'LIMIT_YAW', 'LIMIT_LOWER', 'LIMIT_UPPER', 'THROTTLE_IN', 'THROTTLE_FILT',
        'THROTTLE_AVG_MAX', 'VELZ_ERROR', 'VELZ_DERIV', 'VELZ_INT', 'ACCZ_TARGET', 'ACCZ_ERROR', 'ACCZ_DERIV',
-       'ACCZ_INT', 'VZ_PREV', 'STARTED')
+       'ACCZ_INT', 'VZ_PREV', 'STARTED', 'VELXY_ERROR_X', 'VELXY_ERROR_Y', 'VELXY_DERIV_X', 'VELXY_DERIV_Y',
+       'VELXY_INT_X', 'VELXY_INT_Y', 'LIMIT_X', 'LIMIT_Y', 'ALTHOLD_LEAN')
 (M_ATT, M_EULER_RATE, M_ANG_VEL, M_RATE_TARGET, M_FF_SCALAR, M_THRUST_ANGLE, M_PID, M_GYRO, M_LIMIT, M_THROTTLE_IN,
  M_THROTTLE_FILT, M_THROTTLE_AVG_MAX, M_VELZ, M_ACCZ, M_VZ_PREV, M_STARTED) = (MEM.index(n) for n in (
     'ATT_W', 'EULER_RATE_X', 'ANG_VEL_X', 'RATE_TARGET_X', 'FF_SCALAR', 'THRUST_ANGLE', 'PID_X_TARGET', 'GYRO_X1',
     'LIMIT_ROLL', 'THROTTLE_IN', 'THROTTLE_FILT', 'THROTTLE_AVG_MAX', 'VELZ_ERROR', 'ACCZ_TARGET', 'VZ_PREV',
     'STARTED'))
+M_VELXY_ERROR, M_VELXY_DERIV, M_VELXY_INT, M_LIMIT_XY, M_ALTHOLD_LEAN = (MEM.index(n) for n in (
+    'VELXY_ERROR_X', 'VELXY_DERIV_X', 'VELXY_INT_X', 'LIMIT_X', 'ALTHOLD_LEAN'))
 NPS = len(_PID_STATE)
 NM = len(MEM)
 #: ArduPilot's float epsilon (is_zero, is_positive) and its attitude controller's constants
@@ -84,6 +99,9 @@ RP_ACCEL_MIN, RP_ACCEL_MAX = math.radians(40.0), math.radians(720.0)
 Y_ACCEL_MIN, Y_ACCEL_MAX = math.radians(10.0), math.radians(120.0)
 THRUST_ERROR_ANGLE, YAW_MAX_ERROR_ANGLE = math.radians(30.0), math.radians(45.0)
 GRAVITY_CMSS = 980.665   # GRAVITY_MSS x 100
+#: AC_AttitudeControl's lean-angle limit from the throttle: the throttle share of the maximum it leaves room
+#: for (AC_ATTITUDE_CONTROL_ANGLE_LIMIT_THROTTLE_MAX) and the least limit (AC_ATTITUDE_CONTROL_ANGLE_LIMIT_MIN).
+ANGLE_LIMIT_THROTTLE_MAX, ANGLE_LIMIT_MIN = 0.8, math.radians(10.0)
 
 
 @njit(**_OPTS)
@@ -518,13 +536,20 @@ def _accz_pid(target, measurement, first, law, c, mem, i, dt):
 
 @njit(**_OPTS)
 def altitude(m, ref, first, law, c, mem, i, dt):
-    """AC_PosControl::update_z_controller on the setpoint ``ref[3]`` (no kinematic shaping of the target),
-    then AC_AttitudeControl_Multi::set_throttle_out with angle boost: the motors' throttle input and
-    average maximum (``mem``). The vertical acceleration is the measured vertical speed differenced."""
+    """AC_PosControl::update_z_controller on the setpoint ``ref[3]`` (no kinematic shaping of the target; on
+    a mission the trajectory's climb rate and vertical acceleration added as its feed-forward), then
+    AC_AttitudeControl_Multi::set_throttle_out with angle boost: the motors' throttle input and average maximum
+    and the lean-angle limit the throttle leaves (``mem``). The vertical acceleration is the measured vertical
+    speed differenced."""
     z, vz = 100.0 * m[2], 100.0 * m[5]
     error = _clip(100.0 * ref[3] - z, law[c, POSZ_ERR_MIN], law[c, POSZ_ERR_MAX])
     vel_target = sqrt_controller(error, law[c, POSZ_P], law[c, POSZ_ACCEL], 0.0)   # AC_P_1D: no step clamp
+    mission = ref[MISSION] != 0.0
+    if mission:
+        vel_target += 100.0 * ref[VX + 2]
     accel_target = _velz_pid(vel_target, vz, first, law, c, mem, i, dt)
+    if mission:
+        accel_target += 100.0 * ref[AX + 2]
     accel = 0.0 if first else (vz - mem[i, M_VZ_PREV]) / dt
     mem[i, M_VZ_PREV] = vz
     hover = law[c, THST_HOVER]
@@ -533,10 +558,94 @@ def altitude(m, ref, first, law, c, mem, i, dt):
     if law[c, ANGLE_BOOST] != 0.0:
         inverted = _clip(10.0 * math.cos(m[7]) * math.cos(m[6]), 0.0, 1.0)
         boosted = throttle * inverted / _clip(math.cos(mem[i, M_THRUST_ANGLE]), 0.1, 1.0)
+    lean = math.acos(_clip(throttle / ANGLE_LIMIT_THROTTLE_MAX, 0.0, 1.0))   # the thrust maximum is 1
+    mem[i, M_ALTHOLD_LEAN] += law[c, ANGLE_LIMIT_ALPHA] * (lean - mem[i, M_ALTHOLD_LEAN])
     mix = law[c, THR_MIX]
     avg_in = _clip(max(throttle, boosted), 0.0, 1.0)
     mem[i, M_THROTTLE_IN] = boosted
     mem[i, M_THROTTLE_AVG_MAX] = _clip(max(avg_in, avg_in * max(0.0, 1.0 - mix) + hover * mix), 0.0, 1.0)
+
+
+@njit(**_OPTS)
+def _velxy_pid(target, measurement, first, law, c, mem, i, dt):
+    """AC_PID_2D::update_all of the horizontal velocity (cm/s): the filtered error and derivative, the
+    integrator not lengthened along the last step's acceleration limit vector, within IMAX; P + I + D + FF."""
+    e, d, n = M_VELXY_ERROR, M_VELXY_DERIV, M_VELXY_INT
+    if first:
+        for a in range(2):
+            mem[i, e + a] = target[a] - measurement[a]
+            mem[i, d + a] = 0.0
+    else:
+        for a in range(2):
+            last = mem[i, e + a]
+            mem[i, e + a] += law[c, VELXY_ALPHA_E] * ((target[a] - measurement[a]) - mem[i, e + a])
+            if dt >= FLT_EPSILON:
+                mem[i, d + a] += law[c, VELXY_ALPHA_D] * ((mem[i, e + a] - last) / dt - mem[i, d + a])
+    ex, ey = mem[i, e], mem[i, e + 1]
+    dx, dy = ex * law[c, VELXY_I] * dt, ey * law[c, VELXY_I] * dt
+    ix, iy = mem[i, n], mem[i, n + 1]
+    before = math.sqrt(ix * ix + iy * iy)
+    ix, iy = ix + dx, iy + dy
+    if dx * mem[i, M_LIMIT_XY] + dy * mem[i, M_LIMIT_XY + 1] >= FLT_EPSILON:   # along the limit: no longer
+        ix, iy = _limit_length(ix, iy, before)
+    ix, iy = _limit_length(ix, iy, law[c, VELXY_IMAX])
+    mem[i, n], mem[i, n + 1] = ix, iy
+    return (ex * law[c, VELXY_P] + ix + mem[i, d] * law[c, VELXY_D] + target[0] * law[c, VELXY_FF],
+            ey * law[c, VELXY_P] + iy + mem[i, d + 1] * law[c, VELXY_D] + target[1] * law[c, VELXY_FF])
+
+
+@njit(**_OPTS)
+def _limit_length(x, y, most):
+    """Vector2::limit_length: (x, y) shortened to ``most`` if longer (a limit <= 0 is none)."""
+    n = math.sqrt(x * x + y * y)
+    if most > 0.0 and n > most and n > 0.0:
+        return x * most / n, y * most / n
+    return x, y
+
+
+@njit(**_OPTS)
+def _limit_accel(vel, accel, most):
+    """AP_Math's limit_accel_xy: ``accel`` within ``most``, the part across ``vel`` kept first; (accel, whether
+    it was limited)."""
+    if not most >= FLT_EPSILON or accel[0] * accel[0] + accel[1] * accel[1] <= most * most:
+        return accel, False
+    n = math.sqrt(vel[0] * vel[0] + vel[1] * vel[1])
+    if n == 0.0:
+        return _limit_length(accel[0], accel[1], most), True
+    ux, uy = vel[0] / n, vel[1] / n
+    along = ux * accel[0] + uy * accel[1]
+    cx, cy = accel[0] - ux * along, accel[1] - uy * along
+    cross = math.sqrt(cx * cx + cy * cy)
+    if cross > most:
+        cx, cy, along = cx * most / cross, cy * most / cross, 0.0
+    else:
+        room = math.sqrt(max(most * most - cross * cross, 0.0))
+        along = _clip(along, -room, room)
+    return (cx + ux * along, cy + uy * along), True
+
+
+@njit(**_OPTS)
+def horizontal(m, ref, first, law, c, mem, i, dt):
+    """AC_PosControl::update_xy_controller on a mission reference (cm in ArduPilot, ENU here): the roll and
+    pitch targets (rad) of the position P (AC_P_2D: the error within its limit, the square root within the
+    acceleration limit) plus the trajectory's velocity, the velocity PID plus its acceleration, limited by the
+    lean angle (the smaller of ANGLE_MAX or PSC_ANGLE_MAX and the throttle's), through accel_to_lean_angles
+    about the measured heading."""
+    ex, ey = _limit_length(100.0 * (ref[X] - m[0]), 100.0 * (ref[X + 1] - m[1]), law[c, POSXY_ERR_MAX])
+    n = math.sqrt(ex * ex + ey * ey)
+    scale = sqrt_controller(n, law[c, POSXY_P], law[c, POSXY_ACCEL], dt) / n if n > 0.0 else 0.0
+    vel_desired = (100.0 * ref[VX], 100.0 * ref[VX + 1])
+    target = (ex * scale + vel_desired[0], ey * scale + vel_desired[1])
+    out = _velxy_pid(target, (100.0 * m[3], 100.0 * m[4]), first, law, c, mem, i, dt)
+    accel = (out[0] + 100.0 * ref[AX], out[1] + 100.0 * ref[AX + 1])
+    lean = min(max(mem[i, M_ALTHOLD_LEAN], ANGLE_LIMIT_MIN), law[c, LEAN_MAX])
+    limited, was = _limit_accel(vel_desired, accel, GRAVITY_CMSS * math.tan(lean))
+    mem[i, M_LIMIT_XY], mem[i, M_LIMIT_XY + 1] = (accel[0], accel[1]) if was else (0.0, 0.0)
+    cy, sy = math.cos(m[8]), math.sin(m[8])
+    forward = limited[0] * cy + limited[1] * sy
+    right = limited[0] * sy - limited[1] * cy
+    pitch = math.atan(forward / GRAVITY_CMSS)
+    return math.atan(right * math.cos(pitch) / GRAVITY_CMSS), pitch
 
 
 @njit(**_OPTS)
@@ -555,14 +664,15 @@ def _start(m, gyro, law, c, mem, i):
     mem[i, M_FF_SCALAR] = 1.0
     hover = law[c, THST_HOVER]
     mem[i, M_THROTTLE_IN] = mem[i, M_THROTTLE_FILT] = mem[i, M_THROTTLE_AVG_MAX] = hover
+    mem[i, M_ALTHOLD_LEAN] = math.acos(_clip(hover / ANGLE_LIMIT_THROTTLE_MAX, 0.0, 1.0))   # in flight: settled
     mem[i, M_STARTED] = 1.0
 
 
 @njit(**_OPTS)
 def control(m, ref, law, c, mem, i, Pc, dt):
-    """One fast-loop step on measurement ``m`` (the model's 12 states) and setpoints ``ref`` (phi_d,
-    theta_d, psi_d, z_d): the rate PIDs on the last rate target, the motors on the last throttle, then the
-    attitude and altitude controllers for the next step; returns the command (T in N, body torques in N m)
+    """One fast-loop step on measurement ``m`` (the model's 12 states) and reference row ``ref`` (the attitude
+    and altitude setpoints, or a mission's trajectory): the rate PIDs on the last rate target, the motors on the
+    last throttle, then the position (on a mission), attitude and altitude controllers for the next step; returns the command (T in N, body torques in N m)
     the rotor speeds of the actuators make on the nominal vehicle ``Pc``, for the plant's mixer."""
     raw = body_rates(m)
     first = mem[i, M_STARTED] == 0.0
@@ -578,7 +688,11 @@ def control(m, ref, law, c, mem, i, Pc, dt):
     mem[i, M_THROTTLE_FILT] += law[c, THR_ALPHA] * (mem[i, M_THROTTLE_IN] - mem[i, M_THROTTLE_FILT])
     mem[i, M_THROTTLE_FILT] = _clip(mem[i, M_THROTTLE_FILT], 0.0, 1.0)
     thrust = motors(roll + roll_ff, pitch + pitch_ff, yaw + yaw_ff * mem[i, M_FF_SCALAR], law, c, mem, i)
-    attitude(m, ref, gyro, law, c, mem, i, dt)
+    if ref[MISSION] != 0.0:
+        roll_t, pitch_t = horizontal(m, ref, first, law, c, mem, i, dt)
+        attitude(m, (roll_t, pitch_t, ref[PSI], ref[Z]), gyro, law, c, mem, i, dt)
+    else:
+        attitude(m, ref, gyro, law, c, mem, i, dt)
     altitude(m, ref, first, law, c, mem, i, dt)
     lo, span = Pc[kernel.W_MIN], Pc[kernel.W_MAX] - Pc[kernel.W_MIN]
     w = (lo + thrust_to_actuator(thrust[0], law, c) * span, lo + thrust_to_actuator(thrust[1], law, c) * span,

@@ -5,7 +5,8 @@ the kernel's ``law`` vector made from them for a vehicle and a control step.
 Sources (ArduPilot, GPL-3, read for these facts only): libraries/AC_AttitudeControl/AC_AttitudeControl.cpp
 and .h (ATC_ANG_*_P, ATC_ACCEL_*_MAX, ATC_RATE_*_MAX, ATC_INPUT_TC, ATC_RATE_FF_ENAB, ATC_ANGLE_BOOST,
 ATC_SLEW_YAW), AC_AttitudeControl_Multi.cpp and .h (ATC_RAT_*: AC_PID's P, I, D, FF, IMAX, FLTT, FLTE, FLTD,
-PDMX, D_FF; ATC_THR_MIX_MAX), AC_PosControl.cpp and .h (PSC_POSZ_P, PSC_VELZ_*, PSC_ACCZ_*),
+PDMX, D_FF; ATC_THR_MIX_MAX), AC_PosControl.cpp and .h (PSC_POSZ_P, PSC_VELZ_*, PSC_ACCZ_*, PSC_POSXY_P,
+PSC_VELXY_*, PSC_ANGLE_MAX), AC_WPNav.cpp (WPNAV_SPEED, WPNAV_ACCEL), ArduCopter/Parameters.cpp (ANGLE_MAX),
 libraries/AP_Motors/AP_MotorsMulticopter.cpp (MOT_*), libraries/AP_InertialSensor (INS_GYRO_FILTER),
 ArduCopter/Parameters.cpp (PILOT_SPEED_UP, PILOT_SPEED_DN, PILOT_ACCEL_Z); docs/flight_stacks.md names the
 commits.
@@ -97,6 +98,22 @@ PARAMETERS = {
     'MOT_SPIN_MAX': _p(0.95, 'actuator at full thrust, of the output range', 0.9, 1.0),
     'MOT_THST_HOVER': _p(0.35, 'throttle that hovers', 0.2, 0.8),
     'MOT_YAW_HEADROOM': _p(200.0, 'yaw kept before roll and pitch are cut', 0.0, 500.0, 'PWM'),
+    # The horizontal position controller of missions (AC_PosControl's _POSXY_, _VELXY_, _ANGLE_MAX; ArduCopter's
+    # ANGLE_MAX; AC_WPNav's WPNAV_SPEED and WPNAV_ACCEL, which Auto and Guided set as its correction limits).
+    'PSC_POSXY_P': _p(1.0, 'horizontal position P: speed per position error', 0.5, 2.0, '1/s'),
+    'PSC_VELXY_P': _p(2.0, 'horizontal velocity P: acceleration per velocity error', 0.1, 6.0, '1/s'),
+    'PSC_VELXY_I': _p(1.0, 'horizontal velocity I', 0.02, 1.0, '1/s^2'),
+    'PSC_VELXY_D': _p(0.5, 'horizontal velocity D, on the filtered velocity error', 0.0, 1.0),
+    'PSC_VELXY_IMAX': _p(1000.0, 'horizontal velocity integrator limit', 0.0, 4500.0, 'cm/s^2'),
+    'PSC_VELXY_FLTE': _p(5.0, 'horizontal velocity error filter, 0 for none', 0.0, 100.0, 'Hz'),
+    'PSC_VELXY_FLTD': _p(5.0, 'horizontal velocity derivative filter, 0 for none', 0.0, 100.0, 'Hz'),
+    'PSC_VELXY_FF': _p(0.0, 'horizontal velocity feed-forward on the target', 0.0, 6.0),
+    'PSC_ANGLE_MAX': _p(0.0, 'largest lean the position controller asks for, 0 for ANGLE_MAX', 0.0, 45.0, 'deg'),
+    'ANGLE_MAX': _p(4500.0, 'largest lean angle', 1000.0, 8000.0, 'cdeg'),
+    'WPNAV_SPEED': _p(1000.0, 'horizontal speed of a mission, the position P\'s correction limit', 20.0, 2000.0,
+                      'cm/s'),
+    'WPNAV_ACCEL': _p(250.0, 'horizontal acceleration of a mission, the position P\'s square-root limit', 50.0,
+                      500.0, 'cm/s^2'),
 }
 TABLE = ParameterTable('ardupilot', PARAMETERS)
 NAMES = TABLE.names
@@ -186,6 +203,13 @@ def law_vector(gains: np.ndarray, params, dt: float) -> np.ndarray:
             'THR_ALPHA': lowpass_alpha(THROTTLE_CUTOFF, dt), 'THST_EXPO': v['MOT_THST_EXPO'],
             'SPIN_MIN': v['MOT_SPIN_MIN'], 'SPIN_MAX': v['MOT_SPIN_MAX'], 'THST_HOVER': v['MOT_THST_HOVER'],
             'YAW_HEADROOM': 0.001 * v['MOT_YAW_HEADROOM'],
+            'POSXY_P': v['PSC_POSXY_P'], 'POSXY_ACCEL': v['WPNAV_ACCEL'],
+            'POSXY_ERR_MAX': _error_limit(v['WPNAV_SPEED'], v['PSC_POSXY_P'], v['WPNAV_ACCEL']),
+            **{f'VELXY_{k}': v[f'PSC_VELXY_{k}'] for k in ('P', 'I', 'D', 'FF', 'IMAX')},
+            'VELXY_ALPHA_E': lowpass_alpha(v['PSC_VELXY_FLTE'], dt),
+            'VELXY_ALPHA_D': lowpass_alpha(v['PSC_VELXY_FLTD'], dt),
+            'LEAN_MAX': math.radians(v['PSC_ANGLE_MAX'] if v['PSC_ANGLE_MAX'] > 0.0 else v['ANGLE_MAX'] / 100.0),
+            'ANGLE_LIMIT_ALPHA': dt / (dt + ANGLE_LIMIT_TC),
             **{f'{name}_FACTOR_{r}': f[axis, r] for axis, name in enumerate(('ROLL', 'PITCH', 'YAW')) for r in range(4)}}
         for a, n in zip('XYZ', ('RLL', 'PIT', 'YAW')):
             values.update({f'RAT_{a}_{k}': v[f'ATC_RAT_{n}_{k}'] for k in ('P', 'I', 'D', 'FF', 'IMAX', 'PDMX')})
@@ -197,6 +221,8 @@ def law_vector(gains: np.ndarray, params, dt: float) -> np.ndarray:
 
 #: AC_PosControl's throttle filter cutoff (POSCONTROL_THROTTLE_CUTOFF_FREQ_HZ), Hz.
 THROTTLE_CUTOFF = 2.0
+#: AC_AttitudeControl's time constant of the throttle's lean-angle limit (ATC_ANG_LIM_TC's default), s.
+ANGLE_LIMIT_TC = 1.0
 
 
 def _error_limit(speed: float, p: float, accel: float) -> float:
@@ -247,7 +273,8 @@ def frame_tune(params) -> np.ndarray:
 GAIN_FILES = ('.parm', '.param', '.yaml', '.yml')
 #: The parameter groups the family flies: a name in them it does not know is refused (a typo), while the
 #: rest of a vehicle's file (ArduPilot saves every parameter) is left out.
-GROUPS = ('ATC_ANG_', 'ATC_RAT_', 'ATC_ACCEL_', 'ATC_RATE_', 'PSC_POSZ_', 'PSC_VELZ_', 'PSC_ACCZ_')
+GROUPS = ('ATC_ANG_', 'ATC_RAT_', 'ATC_ACCEL_', 'ATC_RATE_', 'PSC_POSZ_', 'PSC_VELZ_', 'PSC_ACCZ_', 'PSC_POSXY_',
+          'PSC_VELXY_')
 #: ArduPilot's parameters in those groups that the family does not model: accepted at 0, their "off".
 OFF = frozenset({*(f'ATC_RAT_{a}_{k}' for a in ('RLL', 'PIT', 'YAW') for k in ('SMAX', 'NTF', 'NEF')),
                  *(f'PSC_ACCZ_{k}' for k in ('FF', 'PDMX', 'D_FF', 'SMAX', 'NTF', 'NEF'))})

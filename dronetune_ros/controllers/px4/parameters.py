@@ -67,7 +67,15 @@ PARAMETERS = {
     'MPC_THR_MAX': _p(1.0, 'largest normalised collective thrust', 0.0, 1.0),
     'MPC_Z_VEL_MAX_UP': _p(3.0, 'largest climb rate', 0.5, 8.0, 'm/s'),
     'MPC_Z_VEL_MAX_DN': _p(1.5, 'largest descent rate', 0.5, 4.0, 'm/s'),
-    'MPC_VELD_LP': _p(5.0, 'vertical acceleration (velocity derivative) low-pass cutoff', 0.0, 10.0, 'Hz'),
+    'MPC_VELD_LP': _p(5.0, 'velocity derivative (the velocity loops\' D) low-pass cutoff', 0.0, 10.0, 'Hz'),
+    # The position controller of missions (multicopter_position_control_gain_params.c, _limits_params.c).
+    'MPC_XY_P': _p(0.95, 'horizontal position P: velocity per position error', 0.0, 2.0, '1/s'),
+    'MPC_XY_VEL_P_ACC': _p(1.8, 'horizontal velocity P: acceleration per velocity error', 1.2, 5.0, '1/s'),
+    'MPC_XY_VEL_I_ACC': _p(0.4, 'horizontal velocity I', 0.0, 60.0, '1/s^2'),
+    'MPC_XY_VEL_D_ACC': _p(0.2, 'horizontal velocity D, on the measured acceleration', 0.1, 2.0),
+    'MPC_XY_VEL_MAX': _p(12.0, 'largest horizontal velocity setpoint', 0.0, 20.0, 'm/s'),
+    'MPC_TILTMAX_AIR': _p(45.0, 'largest tilt the position controller asks for', 20.0, 89.0, 'deg'),
+    'MPC_THR_XY_MARG': _p(0.3, 'thrust kept for horizontal control when the vertical saturates', 0.0, 0.5),
 }
 TABLE = ParameterTable('px4', PARAMETERS)
 NAMES = TABLE.names
@@ -145,6 +153,9 @@ def law_vector(gains: np.ndarray, params, dt: float) -> np.ndarray:
             'Z_P': v['MPC_Z_P'], 'VZ_P': v['MPC_Z_VEL_P_ACC'], 'VZ_I': v['MPC_Z_VEL_I_ACC'], 'VZ_D': v['MPC_Z_VEL_D_ACC'],
             'THR_HOVER': v['MPC_THR_HOVER'], 'THR_MIN': v['MPC_THR_MIN'], 'THR_MAX': v['MPC_THR_MAX'],
             'VZ_MAX_UP': v['MPC_Z_VEL_MAX_UP'], 'VZ_MAX_DN': v['MPC_Z_VEL_MAX_DN'],
+            'XY_P': v['MPC_XY_P'], 'VXY_P': v['MPC_XY_VEL_P_ACC'], 'VXY_I': v['MPC_XY_VEL_I_ACC'],
+            'VXY_D': v['MPC_XY_VEL_D_ACC'], 'VXY_MAX': v['MPC_XY_VEL_MAX'], 'TILT_MAX': math.radians(v['MPC_TILTMAX_AIR']),
+            'THR_XY_MARG': v['MPC_THR_XY_MARG'],
             **{f'MIX_{i}{j}': mix[i, j] for i in range(4) for j in range(4)},
             **{f'EFFECT_{i}{j}': effect[i, j] for i in range(4) for j in range(4)}}
         out[c] = [values[name] for name in px4.LAW]
