@@ -30,8 +30,10 @@ from support import (QUADROTOR, expected_run, experiment, leftovers, log_has, mo
                      write_params)
 
 from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_NAMES, KI_NAMES, BatchController
+from dronetune_ros.model.arrays import reference_rows
 from dronetune_ros.nodes.interface import COMMAND, LOCKSTEP_QOS, RESULT_QOS, STATE
 from dronetune_ros.nodes.messages import pack, unpack
+from dronetune_ros.nodes.processes import node_command
 
 HERE = Path(__file__).resolve().parent
 
@@ -64,6 +66,36 @@ def test_nodes_die_with_a_killed_tune_and_the_next_run_is_exact(tmp_path, proces
     same_rows_as_inprocess(exp, tmp_path / 'second' / 'orphan_nsbbo_seed5', tmp_path)
 
 
+def test_nodes_die_with_a_tune_killed_while_they_build_a_large_scenario_set(tmp_path, processes):
+    """Issue 27, finding 4: SIGKILL of 'dronetune tune' while its nodes start on a large scenario set left the
+    pair and the optimiser running. The kill lands while the pair draws and packs 20,000 scenarios (tens of
+    seconds of Python, its memory growing): its parent-death signal stops it there, not once the set is built
+    (rclpy's own handler let it finish the build, then fail with a traceback), and every node ends."""
+    exp = write_params(tmp_path / 'large.yaml', {
+        '/**': {'duration': 10.0, 'scenarios': {'seed': 1, 'n_scenarios': 20_000, 'wind_speed': [0.0, 5.0],
+                                                'turbulence': [0.0, 7.7], 'gusts': [0, 2]}},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 4, 'iterations': 2}})
+    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/large'))
+
+    def pair_building() -> bool:   # the pair's memory has grown past what its imports take: it packs the set
+        for pid in leftovers(tmp_path):
+            try:
+                status = Path(f'/proc/{pid}/status').read_text()
+                if b'nodes.pair' in Path(f'/proc/{pid}/cmdline').read_bytes():
+                    return int(status.split('VmRSS:')[1].split()[0]) > 400_000
+            except (OSError, IndexError):
+                pass
+        return False
+    wait_for(pair_building, 60, 'the pair to build the scenario set')
+    assert len(leftovers(tmp_path)) == 3   # the command, the pair and the optimiser
+    tune.kill()
+    tune.wait(patience(10))
+    wait_for(lambda: not leftovers(tmp_path), 10, 'every node of the killed run to end')
+    for node in ('pair', 'optimiser'):   # each stopped where it was, not once the set was built
+        log = (tmp_path / 'out' / 'logs' / 'large' / f'{node}.log').read_text()
+        assert 'Traceback' not in log and 'candidates x 20000 scenarios' not in log, log
+
+
 @pytest.mark.parametrize('signals', [(signal.SIGTERM, signal.SIGTERM), (signal.SIGINT, signal.SIGHUP)])
 def test_a_second_signal_during_the_clean_up_does_not_leave_the_nodes_behind(tmp_path, processes, signals):
     """Issue 27: SIGTERM after SIGTERM, or Ctrl-C then SIGHUP (a terminal closed), made 'dronetune tune' exit at
@@ -80,12 +112,24 @@ def test_a_second_signal_during_the_clean_up_does_not_leave_the_nodes_behind(tmp
 
 # -- 2. two runs in one namespace -----------------------------------------------------------------------
 
-def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_exact(tmp_path, processes):
+def test_a_second_tuning_in_the_same_namespace_is_refused_and_the_first_stays_exact(tmp_path, processes, probe):
     exp = experiment(tmp_path, 'twice', 6, simulator={'realtime_factor': 2.0})
     first = processes.python(*tune_command(exp, tmp_path / 'first', '--namespace', '/twice'))
     wait_for(lambda: (tmp_path / 'first' / 'twice_nsbbo_seed6' / 'history.csv').exists(), 90, 'the first generation')
+    # the first is held at a step a second (its running episode too) until the second is refused: a second
+    # tuning that started slowly under load once found the first already finished, and ran
+    p = probe('/twice')
+    pace = p.node.create_client(SetParameters, 'simulator/set_parameters')
+
+    def paced(factor):
+        factor = Parameter('realtime_factor', value=factor).to_parameter_msg()
+        reply = p.call(pace, SetParameters.Request(parameters=[factor]))
+        assert reply.results[0].successful, reply.results[0].reason
+    paced(0.01)
     second = processes.python(*tune_command(exp, tmp_path / 'second', '--namespace', '/twice'))
     _, err2 = second.communicate(timeout=patience(120))
+    assert first.poll() is None
+    paced(2.0)
     assert second.returncode != 0
     assert "namespace '/twice'" in err2 and 'already' in err2, err2
     assert not (tmp_path / 'second' / 'twice_nsbbo_seed6' / 'evaluations.csv').exists()
@@ -159,7 +203,7 @@ def test_a_non_finite_state_never_enters_the_controller(tmp_path, processes, pro
     x = np.repeat(scenario.initial_state()[None, :], 2, axis=0)
     poisoned = x.copy()
     poisoned[1, 7] = math.nan
-    setpoints = np.tile(scenario.reference, (2, 1))
+    setpoints = np.tile(reference_rows(scenario.reference), (2, 1))
     law = BatchController(params, scenario, np.repeat(CONVENTIONAL_GAINS[None, :], 2, axis=0))  # never given the NaN
     for step, batch in enumerate((x, poisoned, x)):
         # Sent again until answered: the controller may ignore states while it checks its namespace, and
@@ -187,7 +231,8 @@ def test_state_batches_that_are_not_ones_are_ignored_with_the_reason_and_the_nex
     p.node.create_subscription(Float64MultiArray, 'controller/command', got.append, LOCKSTEP_QOS)
     states = p.node.create_publisher(Float64MultiArray, 'simulator/state', LOCKSTEP_QOS)
     p.spin_until(lambda: states.get_subscription_count() > 0, 30, 'the controller to subscribe')
-    x = np.hstack([np.repeat(scenario.initial_state()[None, :], 3, axis=0), np.tile(scenario.reference, (3, 1))])
+    x = np.hstack([np.repeat(scenario.initial_state()[None, :], 3, axis=0),
+                   np.tile(reference_rows(scenario.reference), (3, 1))])
     first = pack(STATE, [12, 0], x[:2])
     p.spin_until(lambda: got or states.publish(first), 30, 'a first command')
     for junk in (b'\x00\x01\x00\x00' + b'\xff' * 40, serialize_message(pack(STATE, [12, 1], x)),
@@ -525,6 +570,22 @@ def test_episodes_longer_than_the_episode_timeout_finish(tmp_path, processes):
     same_rows_as_inprocess(exp, tmp_path / 'out' / 'slow_nsbbo_seed10', tmp_path)
 
 
+def test_a_large_scenario_set_is_waited_for_while_the_simulator_draws_it(tmp_path, processes):
+    """A 50,000-scenario set, within the bounds, failed: the simulator draws and packs its set before it answers
+    (over 30 s here) and the optimiser gave up after its startup_timeout (30 s) asking whether the nodes were
+    running. The wait at start now allows 0.02 s a scenario more: 3,000 turbulent scenarios (about 8 s to draw
+    here) with a startup_timeout of 2 s."""
+    exp = write_params(tmp_path / 'drawn.yaml', {
+        '/**': {'duration': 1.0, 'scenarios': {'seed': 2, 'n_scenarios': 3000, 'wind_speed': [0.0, 5.0],
+                                                'turbulence': [0.0, 7.7], 'gusts': [0, 2]}},
+        '/**/simulator': {'batch_size': 4, 'publish_clock': False}, '/**/controller': {'batch_size': 4},
+        '/**/optimiser': {'algorithm': 'nsbbo', 'population_size': 4, 'iterations': 1, 'seed': 2,
+                          'startup_timeout': 2.0}})
+    tune = processes.python(*tune_command(exp, tmp_path / 'out', '--namespace', '/drawn'))
+    _, err = tune.communicate(timeout=patience(180))
+    assert tune.returncode == 0, err
+
+
 # -- 11. bad input, before any node starts ------------------------------------------------------------------
 
 def _bad(tmp_path, case):
@@ -643,7 +704,6 @@ def test_a_worker_killed_while_it_starts_is_left_out_and_the_others_run(tmp_path
 def test_a_sigint_while_a_node_imports_ends_it_quietly(tmp_path, processes, how):
     """Issue 27, finding 8: Ctrl-C during a node's imports (about a second of rclpy, numba, kernels) left a
     KeyboardInterrupt traceback in its log; now it ends as SIGINT's default does, without a word."""
-    from dronetune_ros.nodes.processes import node_command
     for node in ('simulator', 'pair', 'optimiser'):
         command = node_command(node, namespace='/quiet')
         if how == 'executable':   # what ros2 run starts: the console script
@@ -714,3 +774,38 @@ def test_overwrite_keeps_the_old_run_until_the_new_one_has_a_generation(tmp_path
                           capture_output=True, text=True, timeout=patience(60))
     assert node.returncode == 1 and 'no /nobody_here/simulator/reset' in node.stderr, node.stderr
     assert {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()} == before
+
+
+def in_take(where: str, module: str, *args) -> list:
+    """The arguments that run ``module`` with SIGINT sent while rclpy builds a ``where`` it takes."""
+    return [str(HERE / 'signal_in_take.py'), where, module, *args]
+
+
+def test_ctrl_c_landing_while_a_progress_message_is_taken_stops_dronetune_tune_with_130(tmp_path, processes):
+    """CI, 2026-12-24: Ctrl-C arrived while rclpy's C++ layer was building the progress message it took; the
+    KeyboardInterrupt raised there came out as 'RuntimeError: Unable to convert call argument' and the command
+    exited 1. The signal is now noted, and the loop stops between its steps: exit 130, the nodes ended."""
+    exp = experiment(tmp_path, 'taken', 5, simulator={'realtime_factor': 0.5})   # a run long enough to be heard
+    tune = processes.python(*in_take('diagnostic_msgs.msg:DiagnosticStatus', 'dronetune_ros.cli',
+                                     *tune_command(exp, tmp_path / 'out', '--namespace', '/taken')[2:]))
+    _, err = tune.communicate(timeout=patience(120))
+    assert tune.returncode == 130, err
+    assert 'RuntimeError' not in err and 'dronetune: interrupted' in err
+    assert leftovers(tmp_path) == []
+
+
+def test_a_signal_landing_while_a_node_takes_a_request_ends_it_cleanly(tmp_path, processes, probe):
+    """The nodes raise the signal's KeyboardInterrupt on their main thread; landing while rclpy's C++ layer builds
+    a request the executor took, it came out as a RuntimeError: a traceback and exit 1. It is the stop."""
+    exp = experiment(tmp_path, 'request', 5)
+    log = tmp_path / 'simulator.log'
+    with open(log, 'ab') as stream:
+        sim = processes.python(*in_take('rcl_interfaces.srv:GetParameters_Request', 'dronetune_ros.nodes.simulator',
+                                        *node_command('simulator', [QUADROTOR, exp], '/request')[3:]),
+                               stdout=stream, stderr=subprocess.STDOUT)
+    p = probe('/request')
+    getter = p.node.create_client(GetParameters, 'simulator/get_parameters')
+    p.spin_until(getter.service_is_ready, 60, 'the simulator')
+    getter.call_async(GetParameters.Request(names=['dt']))
+    assert sim.wait(patience(30)) == 0, log.read_text()
+    assert 'Traceback' not in log.read_text()

@@ -15,7 +15,6 @@ import os
 import signal
 import sys
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -135,17 +134,25 @@ class ProgressWatcher:
         self.context.try_shutdown()
 
 
-@contextmanager
-def _signals_as_interrupt():
-    """SIGTERM and SIGHUP (the terminal closed) stop the run like Ctrl-C."""
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
+class Interrupts:
+    """SIGINT, SIGTERM and SIGHUP (the terminal closed) ask the run to stop: the first is noted and the loop
+    stops between its steps, since an exception raised wherever the main thread is can land inside rclpy's C++
+    layer or between a node's start and its clean-up (docs/ros.md, "Signals and faults")."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+    def __enter__(self):
+        self.signal = None
+        self._previous = {sig: signal.signal(sig, self._note) for sig in self.SIGNALS}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._previous.items():
             signal.signal(sig, handler)
+
+    def _note(self, signum, frame) -> None:
+        if self.signal is None:
+            self.signal = signum
 
 
 def _node_blocks(files, namespace: str) -> dict:
@@ -278,25 +285,28 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
     for run_dir in run_dirs:
         check_run_dir(run_dir, resume, overwrite)
     ns = None if namespace == '/' else namespace
-    procs, pairs_of, watcher, failure, interrupted = [], [], None, '', False
+    procs, pairs_of, watcher, failure = [], [], None, ''
     start = time.monotonic()
-    with _signals_as_interrupt():
+    with Interrupts() as stop:
         try:
             if backend == 'ros':
                 cpus = [cpu] if workers == 1 else worker_cpus(workers)
                 for pair, where in staggered(zip(pairs, cpus)):
+                    if stop.signal:
+                        break
                     pair_logs = logs / pair[len(namespace):].strip('/') if pair != namespace else logs
                     pairs_of.append([start_node(name, pair_logs, files, None if pair == '/' else pair, cpu=where)
                                      for name in (('simulator', 'controller') if separate else ('pair',))])
                     procs += pairs_of[-1]
-            optimiser = start_node('optimiser', logs, files, ns,
-                                   {'output_dir': str(out), 'backend': backend, 'resume': resume,
-                                    'overwrite': overwrite, 'launcher': 'dronetune tune', 'workers': workers,
-                                    **({'record': True} if record else {}), **({'runs': runs} if runs else {})})
-            procs.append(optimiser)
-            watcher = ProgressWatcher(ns, progress or (lambda values: None))
+            if not stop.signal:
+                optimiser = start_node('optimiser', logs, files, ns,
+                                       {'output_dir': str(out), 'backend': backend, 'resume': resume,
+                                        'overwrite': overwrite, 'launcher': 'dronetune tune', 'workers': workers,
+                                        **({'record': True} if record else {}), **({'runs': runs} if runs else {})})
+                procs.append(optimiser)
+                watcher = ProgressWatcher(ns, progress or (lambda values: None))
             reported = set()
-            while optimiser.running:
+            while not stop.signal and optimiser.running:
                 watcher.spin(0.2)
                 broken = [pair for pair in pairs_of if any(not p.running for p in pair)]
                 if broken and len(broken) == len(pairs_of):  # no pair left to run the episodes
@@ -305,19 +315,11 @@ def tune(experiment: str | Path, backend: str = 'ros', out: str | Path = 'result
                 for p in (p for pair in broken for p in pair if not p.running and p not in reported):
                     reported.add(p)  # the optimiser gives the pair up and the others go on
                     print(f'dronetune: {p.ending()}; the other workers go on', file=sys.stderr)
-        except KeyboardInterrupt:
-            interrupted = True
         finally:
-            # A second signal (Ctrl-C again, SIGTERM after SIGTERM, SIGHUP as the terminal closes) must not cut
-            # the clean-up short: the nodes would outlive this process.
-            previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-            try:
-                if watcher is not None:
-                    watcher.close()
-                stop_all(procs)
-            finally:
-                for sig, handler in previous.items():
-                    signal.signal(sig, handler)
+            if watcher is not None:
+                watcher.close()
+            stop_all(procs)
+        interrupted = stop.signal is not None
     code = 130 if interrupted else (1 if failure else procs[-1].returncode)
     if code and not interrupted and not failure:
         failure = procs[-1].ending()

@@ -72,6 +72,9 @@ RESULT_WAIT = 2.0
 #: Seconds of silence after which a worker whose simulator has published its status (every 0.5 s, even
 #: during an episode) is taken for gone: its process died. The pool then drops it at once.
 SILENT = 5.0
+#: Seconds per scenario added to the wait for the pair at start: the simulator draws and packs its set before it
+#: answers (docs/ros.md, the threat model's large set).
+DRAW_SECONDS = 0.02
 
 
 class _Waiting:
@@ -172,11 +175,11 @@ class Worker:
         self.pooled = False   # one of several workers: a silent one ends its waits (a lone one is waited for)
 
     # -- connection -------------------------------------------------------------------------------
-    def connect(self, model: dict, objectives: str, check=None) -> None:
-        """Wait for the pair's services, check they run ``model`` (the model block and the scenario set's
-        parameters, no more and no fewer), have the simulator compute the metric kinds ``objectives``,
-        learn the batch size and the two nodes' ids."""
-        deadline = time.monotonic() + self.startup_timeout
+    def connect(self, model: dict, objectives: str, check=None, drawing: float = 0.0) -> None:
+        """Wait for the pair's services (``drawing`` s more than ``startup_timeout``: its set's drawing), check
+        they run ``model`` (the model block and the scenario set's parameters, no more and no fewer), have the
+        simulator compute the metric kinds ``objectives``, learn the batch size and the two nodes' ids."""
+        deadline = time.monotonic() + self.startup_timeout + drawing
         for client in (self._reset, self._abort, self._set_gains, self._set_simulator, *self._get.values(),
                        *self._list.values()):
             self.waiting.service(client, deadline, 'connecting', check)
@@ -411,7 +414,7 @@ class RosEvaluator:
     ``evaluation`` makes the objectives, as for :class:`~dronetune_ros.optim.drone.InProcessEvaluator`.
     ``objectives`` is what the simulator computes (default: the evaluation's kind; ``'all'`` for
     :meth:`run` with success and every kind). With a flight-stack family (the connected scenario's
-    ``controller``: px4, ardupilot) a candidate is the values of the stack's parameters ``tuned`` over the
+    ``controller``: px4, ardupilot, se3) a candidate is the values of the stack's parameters ``tuned`` over the
     vehicle's defaults.
     """
 
@@ -447,9 +450,10 @@ class RosEvaluator:
         self.scenario_set = scenario_set if scenario_set is not None else ScenarioSet.nominal(params, scenario)
         model = {**model_block(params, scenario), **flatten(self.scenario_set.describe())}
         connected = []
+        drawing = 0.0 if self.scenario_set.is_nominal else DRAW_SECONDS * len(self.scenario_set)
         for worker in self.workers:
             try:
-                worker.connect(model, self.objectives, check)
+                worker.connect(model, self.objectives, check, drawing)
                 connected.append(worker)
             except EpisodeError as err:   # not there in time (killed while it started?): the others may run
                 if len(self.workers) == 1 or (worker is self.workers[-1] and not connected):

@@ -27,6 +27,10 @@ from . import rcl
 #: Seconds between two turns of the executor while a lockstep loop runs (services, parameters): a
 #: small share of the loop's time for answers within a few tens of ms (docs/ros.md, "Speed").
 SERVICE_PERIOD = 0.02
+#: Seconds an idle node's executor waits at most (no episode running): a request, a message or a signal
+#: wakes it at once, so this only spaces the namespace checks; at SERVICE_PERIOD an idle pair took 7.6 %
+#: of a core.
+IDLE_PERIOD = 0.2
 #: Callbacks a turn may run: one ``spin_once`` runs one, and a request queued behind a timer or a
 #: parameter event would wait a whole period more for each.
 TURN_CALLBACKS = 4
@@ -269,6 +273,11 @@ def run_node(name: str, make_node, argv=None) -> int:
         status = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (RuntimeError, SystemError):
+        # The signal's KeyboardInterrupt, landing while rclpy's C++ layer builds a message or request it took,
+        # comes out as one of these (test_trust: a signal landing while a node takes a request).
+        if stop.signal is None:
+            raise
     finally:
         # A terminal's Ctrl-C reaches a launched node twice (from the terminal and from launch): Stop
         # ignores the second, so it cannot cut the clean-up (or the interpreter's exit) short.
