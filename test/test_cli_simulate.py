@@ -104,3 +104,22 @@ def test_bench_sim_json_has_the_documented_keys(capsys):
         assert data[key] > 0
     assert set(data['batch_sizes']) == {'32', '50'}
     assert data['paper_seconds_960_episodes'] == {'sequential': 1505.0, 'parallel': 930.0}
+    # Round 1's kernel from the history, timed beside today's: the paper's episode gives the same objectives.
+    versus = data['round1']
+    here = subprocess.run(['git', '-C', str(Path(cli.__file__).parents[1]), 'cat-file', '-e', f'{versus["commit"]}^{{commit}}'],
+                          capture_output=True).returncode == 0
+    if here:
+        assert versus['same_objectives'] is True and versus['ratio_1core'] > 0, versus
+    else:
+        assert versus['commit'] in versus['missing'], versus
+    assert 0 < data['fraction_of_peak_1core'] < 1
+
+
+def test_the_flops_of_a_paper_step_are_counted_on_the_kernel_s_own_source():
+    """Four RK4 stages each take sin and cos of the three angles, the thrust divides by cos(phi) cos(theta): the
+    counter sees exactly those calls, and a few hundred flops of arithmetic beside them."""
+    from dronetune_ros.bench import flops
+    ops = flops.per_step(10)
+    assert ops['counts']['sin'] == 12 and ops['counts']['cos'] == 14, ops
+    assert 300 < ops['arithmetic'] < 2000, ops
+    assert ops['flop_equivalent'] == ops['arithmetic'] + 26 * flops.ELEMENTARY_FLOPS

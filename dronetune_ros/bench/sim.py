@@ -6,19 +6,34 @@ The paper's Table "Run time for sequential and parallel BBO" times BBO with ps 3
 through :func:`rollout` on one numba thread and on all of them; batches of 50 (the paper's
 population for the other experiments) are timed too. Peak memory of a 10,000-drone rollout is
 measured in a fresh interpreter so that this process's own memory does not count.
+
+Beside today's kernel, on the same batches and taking turns with it on one core, runs round 1's (issue 28's
+yardstick, :data:`ROUND1`): its model package, taken from this checkout's git history into a cache directory
+and imported as ``round1_model``; the ratio of the two is printed with the check that both give the same
+objectives.
 """
 from __future__ import annotations
 
+import importlib.util
+import io
 import json
+import os
+import shutil
 import subprocess
 import sys
+import tarfile
 import time
+from pathlib import Path
 
 import numpy as np
+
+from . import flops
 
 PAPER_SECONDS_960 = {'sequential': 1505.0, 'parallel': 930.0}
 BATCH_SIZES = (32, 50)
 RSS_DRONES = 10_000
+#: Round 1's last commit: the plain path's speed is judged against its kernel (issue 28).
+ROUND1 = 'c681693'
 
 _RSS_CHILD = '''
 import resource, sys
@@ -36,6 +51,41 @@ def add_arguments(parser) -> None:
     parser.add_argument('--seed', type=int, default=0, help='seed of the random gains (default 0)')
     parser.add_argument('--batches', type=int, default=30, help='sequential batches per batch size (default 30)')
     parser.add_argument('--repeats', type=int, default=3, help='timings per configuration; the best counts (default 3)')
+    parser.add_argument('--no-round1', dest='round1', action='store_false',
+                        help=f'leave out the timing of round 1\'s kernel ({ROUND1}, compiled once into a cache: ~1 min)')
+
+
+def round1_model():
+    """Round 1's model package (:data:`ROUND1`'s ``dronetune_ros/model``, which imports nothing else of the
+    project) as the module ``round1_model``, or the reason it cannot be had (no git, or a clone without that
+    history). It is extracted once into ``$XDG_CACHE_HOME/dronetune_ros/`` where numba keeps its compiled kernel."""
+    if 'round1_model' in sys.modules:
+        return sys.modules['round1_model'], ''
+    checkout = Path(__file__).resolve().parents[2]
+    cache = Path(os.environ.get('XDG_CACHE_HOME') or Path.home() / '.cache') / 'dronetune_ros' / ROUND1
+    package = cache / 'round1_model'
+    if not (package / '__init__.py').is_file():
+        try:
+            archive = subprocess.run(['git', '-C', str(checkout), 'archive', ROUND1, 'dronetune_ros/model'],
+                                     capture_output=True, check=True, timeout=60).stdout
+        except (OSError, subprocess.SubprocessError) as err:
+            return None, f'round 1 ({ROUND1}) is not in {checkout}\'s git history ({type(err).__name__})'
+        staging = cache / f'.staging-{os.getpid()}'
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+            tar.extractall(staging, filter='data')
+        try:
+            (staging / 'dronetune_ros' / 'model').rename(package)  # whole, or not at all
+        except OSError:
+            if not (package / '__init__.py').is_file():  # not another bench's copy landing first
+                raise
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+    spec = importlib.util.spec_from_file_location('round1_model', package / '__init__.py',
+                                                  submodule_search_locations=[str(package)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules['round1_model'] = module
+    spec.loader.exec_module(module)
+    return module, ''
 
 
 def _peak_rss_mb(drones: int) -> float:
@@ -69,8 +119,9 @@ def best_times(batches, repeats: int, evaluators) -> list:
     return [sum(times) for times in best]
 
 
-def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
-    """Timings on one thread and on all threads, per batch size, plus the peak RSS figures."""
+def measure(seed: int = 0, batches: int = 30, repeats: int = 3, round1: bool = True) -> dict:
+    """Timings on one thread and on all threads, per batch size, plus the peak RSS figures; with ``round1``, round
+    1's kernel on one thread beside today's (:func:`round1_model`)."""
     import numba
 
     from ..model import GAIN_LOWER, GAIN_UPPER, Scenario, rollout
@@ -82,15 +133,24 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
     all_threads = numba.config.NUMBA_NUM_THREADS
     before = numba.get_num_threads()
     seconds = {}
+    old, missing = round1_model() if round1 else (None, 'left out (--no-round1)')
     try:
         for threads in (1, all_threads):
             numba.set_num_threads(threads)
-            rollout(gains[BATCH_SIZES[0]][0])  # JIT (or cache load) and thread start-up, untimed
+            for warm in (rollout, old.rollout) if old is not None else (rollout,):
+                warm(gains[BATCH_SIZES[0]][0])  # JIT (or cache load) and thread start-up, untimed
             for n in BATCH_SIZES:
-                seconds[n, threads] = best_time(gains[n], repeats)
+                if threads == 1 and old is not None:
+                    seconds[n, 1], seconds[n, 'round1'] = best_times(gains[n], repeats, [rollout, old.rollout])
+                else:
+                    seconds[n, threads] = best_time(gains[n], repeats)
     finally:
         numba.set_num_threads(before)
-    diverged = np.mean([rollout(g).diverged.mean() for n in BATCH_SIZES for g in gains[n]])
+    results = [rollout(g) for n in BATCH_SIZES for g in gains[n]]
+    diverged = np.mean([r.diverged.mean() for r in results])
+    # Control steps an episode flew on average (a diverged one stops): the rate of steps is the rate of episodes times it.
+    flown = np.mean(np.concatenate([np.where(r.diverged, np.round(r.divergence_time / scenario.dt), scenario.steps)
+                                    for r in results]))
 
     episodes = {n: n * batches for n in BATCH_SIZES}
     per_size = {str(n): {'episodes': episodes[n],
@@ -105,15 +165,27 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3) -> dict:
     # 960 episodes = the paper's 30 iterations of a population of 32, scaled from our 32-drone batches.
     t960_1 = seconds[32, 1] * 960 / episodes[32]
     t960_all = seconds[32, all_threads] * 960 / episodes[32]
+    versus = {'commit': ROUND1, 'missing': missing}
+    if old is not None:
+        rate_old = total / sum(seconds[n, 'round1'] for n in BATCH_SIZES)
+        same = all(np.array_equal(rollout(g).objectives, old.rollout(g).objectives) for g in gains[BATCH_SIZES[0]])
+        versus.update(episodes_per_s_1core=rate_old, ratio_1core=rate_1 / rate_old, same_objectives=same)
+    ops, peak = flops.per_step(), flops.peak_flops()
+    reached = rate_1 * flown * ops['flop_equivalent']
     return {
         'scenario': {'duration_s': scenario.duration, 'dt_s': scenario.dt, 'integrator': 'RK4',
                      'substeps': scenario.substeps},
         'seed': seed, 'batches': batches, 'repeats': repeats, 'threads_all_cores': all_threads,
-        'diverged_fraction': float(diverged),
+        'diverged_fraction': float(diverged), 'steps_per_episode': float(flown),
         'batch_sizes': per_size,
         'episodes_per_s_1core': rate_1,
         'episodes_per_s_all_cores': rate_all,
         'parallel_speedup': rate_all / rate_1,
+        'round1': versus,
+        'flops_per_step': ops,
+        'flops_per_s_1core': reached,
+        'peak_flops_per_s_1core': peak,
+        'fraction_of_peak_1core': reached / peak['flops_per_s'],
         'seconds_960_episodes': t960_all,
         'seconds_960_episodes_1core': t960_1,
         'paper_seconds_960_episodes': PAPER_SECONDS_960,
@@ -135,6 +207,17 @@ def _print_table(r: dict) -> None:
             print(f"{n:>6} {threads:>8} {row['seconds_' + label]:>9.3f} {row['episodes_per_s_' + label]:>11.0f}")
     print(f"all batches: {r['episodes_per_s_1core']:.0f} episodes/s on 1 core, {r['episodes_per_s_all_cores']:.0f} "
           f"on {r['threads_all_cores']} ({r['parallel_speedup']:.2f}x)")
+    v = r['round1']
+    if 'ratio_1core' in v:
+        print(f"round 1 ({v['commit']}), taking turns on 1 core: {v['episodes_per_s_1core']:.0f} episodes/s; today's "
+              f"over round 1's: {v['ratio_1core']:.2f}x (the same objectives: {'yes' if v['same_objectives'] else 'NO'})")
+    else:
+        print(f"round 1 ({v['commit']}): {v['missing']}")
+    ops, peak = r['flops_per_step'], r['peak_flops_per_s_1core']
+    print(f"per control step: {ops['arithmetic']:.0f} flops and {ops['elementary']:.0f} sin/cos/sqrt calls (counted on the "
+          f"kernel's source), {ops['flop_equivalent']:.0f} flop-equivalent at {ops['elementary_flops']} each; on 1 core "
+          f"{r['flops_per_s_1core'] / 1e9:.2f} GFlop/s, {100 * r['fraction_of_peak_1core']:.1f} % of its peak "
+          f"({peak['ghz']:.2f} GHz x {peak['flops_per_cycle']} = {peak['flops_per_s'] / 1e9:.1f} GFlop/s)")
     paper = r['paper_seconds_960_episodes']
     print(f"\n{'960 episodes (30 x 32)':<24} {'ours (s)':>9} {'paper (s)':>10} {'paper / ours':>13}")
     print(f"{'sequential (1 core)':<24} {r['seconds_960_episodes_1core']:>9.3f} {paper['sequential']:>10.0f} "
@@ -146,7 +229,7 @@ def _print_table(r: dict) -> None:
 
 
 def run(args) -> int:
-    result = measure(args.seed, args.batches, args.repeats)
+    result = measure(args.seed, args.batches, args.repeats, args.round1)
     if args.json:
         print(json.dumps(result))
     else:
