@@ -79,8 +79,11 @@
     iterations: 20
     objective: ise
     selection: weighted
+    # With the attitude shaping too (input time constant, roll and pitch angle P and acceleration limits): the
+    # figure-eights' turns lagged behind them (docs/missions.md).
     tuned: [PSC_POSXY_P, PSC_VELXY_P, PSC_VELXY_I, PSC_VELXY_D, PSC_POSZ_P, PSC_VELZ_P, PSC_ACCZ_P, PSC_ACCZ_I,
-            ATC_ANG_YAW_P, ATC_RAT_YAW_P, ATC_RAT_YAW_I]
+            ATC_ANG_YAW_P, ATC_RAT_YAW_P, ATC_RAT_YAW_I, ATC_INPUT_TC, ATC_ANG_RLL_P, ATC_ANG_PIT_P, ATC_ACCEL_R_MAX,
+            ATC_ACCEL_P_MAX]
     # Every loop's margins at one step beyond the set's worst latency at least these (config/ardupilot_x500.yaml).
     min_phase_margin: 45.0           # deg
     min_gain_margin: 6.0             # dB
