@@ -52,7 +52,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--batches', type=int, default=30, help='sequential batches per batch size (default 30)')
     parser.add_argument('--repeats', type=int, default=3, help='timings per configuration; the best counts (default 3)')
     parser.add_argument('--no-round1', dest='round1', action='store_false',
-                        help=f'leave out the timing of round 1\'s kernel ({ROUND1}, compiled once into a cache: ~1 min)')
+                        help=f'leave out the timing of round 1\'s kernel ({ROUND1}, compiled once into a cache, about 15 s)')
 
 
 def round1_model():
