@@ -168,7 +168,9 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3, round1: bool = T
     versus = {'commit': ROUND1, 'missing': missing}
     if old is not None:
         rate_old = total / sum(seconds[n, 'round1'] for n in BATCH_SIZES)
-        same = all(np.array_equal(rollout(g).objectives, old.rollout(g).objectives) for g in gains[BATCH_SIZES[0]])
+        # results begins with the first batch size's rollouts, in the order of its batches
+        same = all(np.array_equal(r.objectives, old.rollout(g).objectives)
+                   for r, g in zip(results, gains[BATCH_SIZES[0]]))
         versus.update(episodes_per_s_1core=rate_old, ratio_1core=rate_1 / rate_old, same_objectives=same)
     ops, peak = flops.per_step(), flops.peak_flops()
     reached = rate_1 * flown * ops['flop_equivalent']
