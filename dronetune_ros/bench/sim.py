@@ -10,7 +10,8 @@ measured in a fresh interpreter so that this process's own memory does not count
 Beside today's kernel, on the same batches and taking turns with it on one core, runs round 1's (issue 28's
 yardstick, :data:`ROUND1`): its model package, taken from this checkout's git history into a cache directory
 and imported as ``round1_model``; the ratio of the two is printed with the check that both give the same
-objectives.
+objectives. The fast path (``model/lanes.py``, the drones in SIMD lanes) takes the same turns; its ratios to
+both and the largest relative difference of its objectives from today's are printed beside them.
 """
 from __future__ import annotations
 
@@ -124,7 +125,7 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3, round1: bool = T
     1's kernel on one thread beside today's (:func:`round1_model`)."""
     import numba
 
-    from ..model import GAIN_LOWER, GAIN_UPPER, Scenario, rollout
+    from ..model import GAIN_LOWER, GAIN_UPPER, Scenario, lanes, rollout
     if batches < 1 or repeats < 1:
         raise ValueError(f'--batches and --repeats must be >= 1, got {batches} and {repeats}')
     scenario = Scenario()  # the paper's, which rollout() uses by default
@@ -137,13 +138,16 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3, round1: bool = T
     try:
         for threads in (1, all_threads):
             numba.set_num_threads(threads)
-            for warm in (rollout, old.rollout) if old is not None else (rollout,):
+            turns = [rollout, lanes.rollout] + ([old.rollout] if old is not None else [])
+            for warm in turns:
                 warm(gains[BATCH_SIZES[0]][0])  # JIT (or cache load) and thread start-up, untimed
             for n in BATCH_SIZES:
-                if threads == 1 and old is not None:
-                    seconds[n, 1], seconds[n, 'round1'] = best_times(gains[n], repeats, [rollout, old.rollout])
+                if threads == 1:
+                    seconds[n, 1], seconds[n, 'lanes'], *rest = best_times(gains[n], repeats, turns)
+                    if rest:
+                        seconds[n, 'round1'] = rest[0]
                 else:
-                    seconds[n, threads] = best_time(gains[n], repeats)
+                    seconds[n, threads], seconds[n, 'lanes_all'] = best_times(gains[n], repeats, turns[:2])
     finally:
         numba.set_num_threads(before)
     results = [rollout(g) for n in BATCH_SIZES for g in gains[n]]
@@ -174,6 +178,20 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3, round1: bool = T
         versus.update(episodes_per_s_1core=rate_old, ratio_1core=rate_1 / rate_old, same_objectives=same)
     ops, peak = flops.per_step(), flops.peak_flops()
     reached = rate_1 * flown * ops['flop_equivalent']
+    rate_lanes = total / sum(seconds[n, 'lanes'] for n in BATCH_SIZES)
+    fast = [lanes.rollout(g) for n in BATCH_SIZES for g in gains[n]]
+    fast_lanes = {
+        'episodes_per_s_1core': rate_lanes,
+        'episodes_per_s_all_cores': total / sum(seconds[n, 'lanes_all'] for n in BATCH_SIZES),
+        'ratio_1core': rate_lanes / rate_1,
+        'ratio_1core_round1': rate_lanes / versus['episodes_per_s_1core'] if old is not None else None,
+        'max_relative_difference': max(float(np.max(np.abs(f.objectives - r.objectives) / np.abs(r.objectives)))
+                                       for f, r in zip(fast, results)),
+        'same_divergences': all(np.array_equal(f.divergence_time, r.divergence_time, equal_nan=True)
+                                for f, r in zip(fast, results)),
+        # today's counted work of a step (libm's sin and cos at their flop-equivalent) at the lanes' rate
+        'fraction_of_peak_1core': rate_lanes * flown * ops['flop_equivalent'] / peak['flops_per_s'],
+    }
     return {
         'scenario': {'duration_s': scenario.duration, 'dt_s': scenario.dt, 'integrator': 'RK4',
                      'substeps': scenario.substeps},
@@ -184,6 +202,7 @@ def measure(seed: int = 0, batches: int = 30, repeats: int = 3, round1: bool = T
         'episodes_per_s_all_cores': rate_all,
         'parallel_speedup': rate_all / rate_1,
         'round1': versus,
+        'lanes': fast_lanes,
         'flops_per_step': ops,
         'flops_per_s_1core': reached,
         'peak_flops_per_s_1core': peak,
@@ -215,6 +234,13 @@ def _print_table(r: dict) -> None:
               f"over round 1's: {v['ratio_1core']:.2f}x (the same objectives: {'yes' if v['same_objectives'] else 'NO'})")
     else:
         print(f"round 1 ({v['commit']}): {v['missing']}")
+    f = r['lanes']
+    versus_round1 = f", {f['ratio_1core_round1']:.2f}x round 1's" if f['ratio_1core_round1'] else ''
+    print(f"the lanes (SIMD, model/lanes.py), in the same turns: {f['episodes_per_s_1core']:.0f} episodes/s on 1 core "
+          f"({f['ratio_1core']:.2f}x today's{versus_round1}; {f['episodes_per_s_all_cores']:.0f} on "
+          f"{r['threads_all_cores']}), {100 * f['fraction_of_peak_1core']:.1f} % of the peak; objectives within "
+          f"{f['max_relative_difference']:.1e} relative of today's, the same divergences: "
+          f"{'yes' if f['same_divergences'] else 'NO'}")
     ops, peak = r['flops_per_step'], r['peak_flops_per_s_1core']
     print(f"per control step: {ops['arithmetic']:.0f} flops and {ops['elementary']:.0f} sin/cos/sqrt calls (counted on the "
           f"kernel's source), {ops['flop_equivalent']:.0f} flop-equivalent at {ops['elementary_flops']} each; on 1 core "

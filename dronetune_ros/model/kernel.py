@@ -64,11 +64,15 @@ def derivatives(s, u, P, wind):
     body axes, whose generalised force is W^T tau (virtual work: tau . omega = (W^T tau) . eta_d), so
     the same equation is the Newton-Euler rigid body I omega_d + omega x I omega = tau.
     """
+    return motion(s, u, P, wind, math.sin(s[6]), math.cos(s[6]), math.sin(s[7]), math.cos(s[7]), math.sin(s[8]),
+                  math.cos(s[8]))
+
+
+@njit(**_INLINE)
+def motion(s, u, P, wind, sp, cp, st, ct, ss, cs):
+    """:func:`derivatives` given the sines and cosines of the three angles (``lanes.py`` brings its own)."""
     ixx, iyy, izz = P[IXX], P[IYY], P[IZZ]
     dphi, dth, dpsi = s[9], s[10], s[11]
-    sp, cp = math.sin(s[6]), math.cos(s[6])
-    st, ct = math.sin(s[7]), math.cos(s[7])
-    ss, cs = math.sin(s[8]), math.cos(s[8])
     t_m = u[0] / P[MASS]
     # C eta_d from eq. 12 with the products collected: M = (Iyy - Izz) sin(phi) cos(phi),
     # K = (Iyy - Izz) (cos^2(phi) - sin^2(phi)), Q = Iyy sin^2(phi) + Izz cos^2(phi) - Ixx.
@@ -117,6 +121,12 @@ def control(m, gains, ki, windup, integ, ref, P, dt):
     while the axis's measured rate (dphi, dtheta, dpsi, vz) is within its gate, i.e. near a
     steady state (conditional integration). Infinite bounds and gates leave the plain PID.
     """
+    return law(m, gains, ki, windup, integ, ref, P, dt, math.cos(m[6]), math.cos(m[7]))
+
+
+@njit(**_INLINE)
+def law(m, gains, ki, windup, integ, ref, P, dt, cphi, ctheta):
+    """:func:`control` given the cosines of the measured roll and pitch."""
     e_phi = ref[0] - m[6]
     e_th = ref[1] - m[7]
     e_psi = ref[2] - m[8]
@@ -125,7 +135,7 @@ def control(m, gains, ki, windup, integ, ref, P, dt):
     i_th = min(max(integ[1] + (e_th * dt if abs(m[10]) <= windup[5] else 0.0), -windup[1]), windup[1])
     i_psi = min(max(integ[2] + (e_psi * dt if abs(m[11]) <= windup[6] else 0.0), -windup[2]), windup[2])
     i_z = min(max(integ[3] + (e_z * dt if abs(m[5]) <= windup[7] else 0.0), -windup[3]), windup[3])
-    u = ((P[GRAVITY] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[MASS] / (math.cos(m[6]) * math.cos(m[7])),
+    u = ((P[GRAVITY] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[MASS] / (cphi * ctheta),
          (gains[1] * (-m[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[IXX],
          (gains[3] * (-m[10]) + gains[2] * e_th + ki[1] * i_th) * P[IYY],
          (gains[5] * (-m[11]) + gains[4] * e_psi + ki[2] * i_psi) * P[IZZ])

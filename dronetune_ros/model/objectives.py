@@ -65,11 +65,12 @@ def _sign(x):
 @njit(**_INLINE)
 def has_diverged(s, ref, lim):
     """Non-finite state, tilt at the limit, yaw run away, or position run away (from x_d, y_d, z_d)."""
-    # Any NaN or inf among the states makes their sum non-finite.
+    # Any NaN or inf among the states makes their sum non-finite, and then total - total is NaN. The tests are
+    # joined by | rather than or: no branch, so that a loop over drones (lanes.py) can be vectorised.
     total = (s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8] + s[9] + s[10] + s[11])
     dx, dy, dz = s[0] - ref[X], s[1] - ref[Y], s[2] - ref[Z]
-    return (not math.isfinite(total) or abs(s[6]) >= lim[0] or abs(s[7]) >= lim[0]
-            or abs(s[8] - ref[PSI]) > lim[1] or dx * dx + dy * dy + dz * dz > lim[2] * lim[2])
+    return (((total - total) != 0.0) | (abs(s[6]) >= lim[0]) | (abs(s[7]) >= lim[0])
+            | (abs(s[8] - ref[PSI]) > lim[1]) | (dx * dx + dy * dy + dz * dz > lim[2] * lim[2]))
 
 
 @njit(**_INLINE)

@@ -36,10 +36,12 @@ def warm(controllers=None) -> float:
 
 
 def _warm_luukkonen():
-    """The paper's law: the stepwise pair and the fused rollout, with every objective kind and traces."""
+    """The paper's law: the stepwise pair and the fused rollout, with every objective kind and traces, and the
+    lanes (the fast path, ``lanes.py``: freshly compiled in a process it ran at half the speed it runs at loaded
+    from the cache, measured, so it is compiled here rather than in ``bench sim``)."""
     from ..plants import make_plant
     from ..scenarios import ScenarioSet
-    from . import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, rollout
+    from . import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, lanes, rollout
     from .reference import OBSERVATION
     params, scenario = QuadrotorParams(), Scenario(duration=0.05)
     arrays = ScenarioSet.nominal(params, scenario).arrays()
@@ -56,6 +58,7 @@ def _warm_luukkonen():
     for kinds in (('iae',), 'all'):
         rollout(CONVENTIONAL_GAINS, params, scenario, kinds=kinds)
     rollout(CONVENTIONAL_GAINS, params, scenario, traces=True)
+    lanes.rollout(CONVENTIONAL_GAINS, params, scenario)
 
 
 def _warm_family(name):

@@ -1,0 +1,94 @@
+"""The fast path (model/lanes.py) against the reference path: its sine and cosine against libm's, its objectives
+within the stated tolerance of the reference path's with the same divergences, and the scenarios it refuses."""
+import math
+
+import numpy as np
+import pytest
+
+from dronetune_ros.model import CONVENTIONAL_GAINS, GAIN_LOWER, GAIN_UPPER, QuadrotorParams, Scenario, lanes, rollout
+from dronetune_ros.scenarios import ScenarioSet
+from dronetune_ros.scenarios.evaluate import SetEvaluation
+from test_golden import GAINS
+
+#: The tolerance of the objectives, relative: nearly every episode within TYPICAL, every one within WORST.
+#: Measured over 6 seeds of 1000 random gain sets, each PD, PID and PID with windup on the paper's scenario:
+#: the largest difference 1.3e-15 to 4.8e-15 per seed and case but for 2 episodes of the 18,000 (7.7e-12 and
+#: 2.6e-10, PID trajectories that pass an integrator gate or a limit within the sines' last bit).
+TYPICAL, SHARE, WORST = 1e-13, 0.995, 1e-8
+#: Drawn vehicles and starts, no disturbance: what the lanes fly.
+PLAIN = {'seed': 3, 'n_scenarios': 16, 'mass': [0.8, 1.2], 'inertia': [0.7, 1.3], 'drag': [0.5, 1.5],
+         'initial_attitude': [-0.8, 0.8], 'initial_altitude': [-1.0, 1.0], 'initial_rate': [-0.3, 0.3]}
+
+
+def ulps(a, b):
+    return np.abs(a - b) / np.spacing(np.abs(b))
+
+
+def test_the_lanes_sine_and_cosine_are_libm_s_within_half_an_ulp_of_one():
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(-1.5, 1.5, 20000), rng.uniform(-40.0, 40.0, 20000),
+                        np.arange(-8, 9) * math.pi / 4, [0.0, 1e-300, -1e-8, 1e3]])
+    sc = np.array([lanes.sincos(v) for v in x])
+    for mine, libm in ((sc[:, 0], np.sin(x)), (sc[:, 1], np.cos(x))):
+        # measured: 1.1e-16 (2^-53) at most, 1 ulp where |value| >= 1/16
+        assert np.abs(mine - libm).max() <= 2.0 ** -52
+        large = np.abs(libm) >= 1.0 / 16
+        assert ulps(mine[large], libm[large]).max() <= 2.0
+    assert lanes.sincos(0.0) == (0.0, 1.0)
+
+
+def assert_close(fast, ref):
+    assert np.array_equal(fast.diverged, ref.diverged)
+    assert np.array_equal(fast.divergence_time, ref.divergence_time, equal_nan=True)
+    rel = np.abs(fast.objectives - ref.objectives) / np.abs(ref.objectives)
+    assert rel.max() <= WORST
+    assert np.mean(rel.max(axis=1) <= TYPICAL) >= SHARE
+
+
+@pytest.mark.parametrize('ki', [None, [0.3, 0.2, 0.1, 0.4]])
+def test_the_golden_cases_the_lanes_fly_agree_with_the_reference_path(ki):
+    ref, fast = rollout(GAINS, ki=ki), lanes.rollout(GAINS, ki=ki)
+    assert ref.diverged.any() and not ref.diverged.all()
+    assert_close(fast, ref)
+    conventional = lanes.rollout(CONVENTIONAL_GAINS)
+    assert conventional.cost[0] == pytest.approx(0.39309815289721106, rel=TYPICAL)
+
+
+def test_a_thousand_random_gain_sets_agree_with_the_reference_path_pd_and_pid_with_windup():
+    rng = np.random.default_rng(11)
+    gains = rng.uniform(GAIN_LOWER, GAIN_UPPER, (1000, 8))
+    assert_close(lanes.rollout(gains), rollout(gains))
+    ki = rng.uniform(0.0, 2.0, (1000, 4))
+    windup = dict(integral_limit=[0.5, 0.5, 0.5, 2.0], integral_gate=[1.0, 1.0, 1.0, 0.5])
+    ref = rollout(gains, ki=ki, **windup)
+    assert ref.diverged.mean() > 0.05 and not ref.diverged.all()
+    assert_close(lanes.rollout(gains, ki=ki, **windup), ref)
+
+
+def test_a_plain_scenario_set_evaluates_on_the_lanes_as_on_the_reference_path():
+    s = ScenarioSet(PLAIN)
+    gains = np.vstack([np.random.default_rng(5).uniform(GAIN_LOWER, GAIN_UPPER, (37, 8)), CONVENTIONAL_GAINS])
+    ref = SetEvaluation(s, kinds=('iae',)).run(gains)
+    fast = SetEvaluation(s, kinds=('iae',), rollout=lanes.rollout).run(gains)
+    assert np.array_equal(fast.diverged, ref.diverged)
+    np.testing.assert_allclose(fast.cost(), ref.cost(), rtol=WORST, atol=0.0)
+
+
+@pytest.mark.parametrize('params, scenario, block, named', [
+    (QuadrotorParams(rotor_model=True), Scenario(), None, 'rotor_model: true'),
+    (None, Scenario(substeps=3), None, 'substeps 3'),
+    (None, Scenario(controller='px4'), None, "controller 'px4'"),
+    (None, None, {'wind_speed': [1.0, 2.0]}, 'wind'),
+    (None, None, {'noise_attitude': 0.01}, 'sensor noise'),
+    (None, None, {'measurement_delay': [1, 2]}, 'delay'),
+    (None, None, {'profiles': ['altitude_step']}, 'a reference that changes'),
+])
+def test_scenarios_the_lanes_do_not_fly_are_refused_naming_what_they_hold(params, scenario, block, named):
+    if block is None:
+        call = dict(params=params, scenario=scenario)
+    else:
+        call = dict(scenarios=ScenarioSet({'seed': 1, 'n_scenarios': 3, **block}).arrays())
+    with pytest.raises(ValueError, match=named):
+        lanes.rollout(CONVENTIONAL_GAINS, **call)
+    with pytest.raises(ValueError, match="kinds"):
+        lanes.rollout(CONVENTIONAL_GAINS, kinds=('ise',))
