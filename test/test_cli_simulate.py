@@ -113,6 +113,10 @@ def test_bench_sim_json_has_the_documented_keys(capsys):
     else:
         assert versus['commit'] in versus['missing'], versus
     assert 0 < data['fraction_of_peak_1core'] < 1
+    # The fast path in the same turns: within its tolerance of today's (test_lanes.py), the same divergences.
+    fast = data['lanes']
+    assert fast['same_divergences'] is True and fast['max_relative_difference'] < 1e-8, fast
+    assert fast['ratio_1core'] > 0 and 0 < fast['fraction_of_peak_1core'] < 1
 
 
 def test_the_flops_of_a_paper_step_are_counted_on_the_kernel_s_own_source():

@@ -128,5 +128,6 @@ def test_bench_robust_times_the_evaluation_and_the_tuning(tmp_path, capsys):
     assert code == 0 and r['scenarios'] == 4
     for row in r['evaluation'].values():
         assert row['one_scenario']['episodes'] == 50 and row['4_scenarios']['episodes'] == 200 and row['ratio'] > 0
+        assert row['lanes']['ratio'] > 0 and row['lanes']['many_scenarios_over_reference'] > 0
     assert r['tuning']['episodes'] == 8 * 2 * 4
     assert (Path(r['tuning']['run_dir']) / 'best_gains.yaml').exists()

@@ -6,7 +6,8 @@ of ``config/robust.yaml`` (wind, noise, delay, rotor limits and lag, uncertain p
 the same candidates: random gains in the box (some diverge early, as in a tuning's first
 generations) and the conventional gains (none diverge). Then the whole robust tuning of
 ``config/robust.yaml`` (50 x 30 candidates x 32 scenarios = 48,000 episodes) in process on one
-core (best of ``--repeats`` runs), its results written to ``--out``.
+core (best of ``--repeats`` runs), its results written to ``--out``. The evaluations are timed on the fast path
+(``model/lanes.py``) too.
 """
 from __future__ import annotations
 
@@ -48,6 +49,27 @@ def _rates(evaluators, batches, repeats: int) -> list:
     return out
 
 
+def _lanes(paper, robust, batches, repeats: int, one: dict, many: dict) -> dict:
+    """The same evaluations on the fast path (``model/lanes.py``), in turns: episodes/s of each, the robust set's
+    over the one scenario's, each over the reference path's figure above."""
+    from ..model import lanes
+    from ..scenarios.evaluate import SetEvaluation
+    fast = [SetEvaluation(e.scenario_set, kinds=('iae',), rollout=lanes.rollout) for e in (paper, robust)]
+    limit, gate = robust.evaluation.integral_limit, robust.evaluation.integral_gate
+
+    def flown_one(X):
+        return fast[0].run(X[:, :8])
+
+    def flown_many(X):
+        return fast[1].run(X[:, :8], X[:, 8:] if X.shape[1] == 12 else None, limit, gate)
+    flown_one(batches[0]), flown_many(batches[0])   # compile or load, untimed
+    t_one, t_many = best_times(batches, repeats, [flown_one, flown_many])
+    rate_one, rate_many = one['episodes'] / t_one, many['episodes'] / t_many
+    return {'one_scenario_episodes_per_s': rate_one, 'many_scenarios_episodes_per_s': rate_many,
+            'ratio': rate_many / rate_one, 'one_scenario_over_reference': rate_one / one['episodes_per_s'],
+            'many_scenarios_over_reference': rate_many / many['episodes_per_s']}
+
+
 def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int = 3) -> dict:
     """The figures, with numba on one thread (restored afterwards)."""
     import numba
@@ -76,6 +98,7 @@ def measure(experiment, out: str, seed: int = 0, batches: int = 10, repeats: int
             figures[name] = {'one_scenario': one, f'{per}_scenarios': many,
                              'ratio': many['episodes_per_s'] / one['episodes_per_s'],
                              'steps_ratio': many['steps_per_s'] / one['steps_per_s']}
+            figures[name]['lanes'] = _lanes(paper, robust, X, repeats, one, many)
         runs = []
         for _ in range(repeats):   # the whole tuning, best of the repeats (each run is the same)
             start = time.perf_counter()
@@ -108,6 +131,11 @@ def _print_table(r: dict) -> None:
         print(f"{name:<14} {one['episodes_per_s']:>14.0f} ({100 * one['diverged_share']:>3.0f} %) "
               f"{many['episodes_per_s']:>14.0f} ({100 * many['diverged_share']:>3.0f} %) {row['ratio']:>7.2f} "
               f"{row['steps_ratio']:>12.2f}")
+    for name, row in r['evaluation'].items():
+        f = row['lanes']
+        print(f"{name} on the lanes (model/lanes.py): {f['one_scenario_episodes_per_s']:.0f} and "
+              f"{f['many_scenarios_episodes_per_s']:.0f} episodes/s, ratio {f['ratio']:.2f}; "
+              f"{f['one_scenario_over_reference']:.2f}x and {f['many_scenarios_over_reference']:.2f}x the reference path's")
     t = r['tuning']
     print(f"\nrobust tuning: {t['generations']} generations x {t['candidates'] // t['generations']} candidates x {per} "
           f"scenarios = {t['episodes']} episodes in {t['seconds_run_loop']:.2f} s ({t['seconds_evaluating']:.2f} s "

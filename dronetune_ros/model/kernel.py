@@ -168,19 +168,19 @@ def mix(u, P):
         lo, hi = min(min(d1, d2), min(d3, d4)), max(max(d1, d2), max(d3, d4))
         room = w2_max - w2_min
         scaled = hi - lo > room
-        if scaled:
-            f = room / (hi - lo)
-            d1, d2, d3, d4, lo, hi = d1 * f, d2 * f, d3 * f, d4 * f, lo * f, hi * f
+        # times 1.0 when not scaled (x * 1.0 is x): no branch, for the lanes (lanes.py)
+        f = room / (hi - lo) if scaled else 1.0
+        d1, d2, d3, d4, lo, hi = d1 * f, d2 * f, d3 * f, d4 * f, lo * f, hi * f
         fitted = min(max(base, w2_min - lo), w2_max - hi)
         return ((min(max(fitted + d1, w2_min), w2_max), min(max(fitted + d2, w2_min), w2_max),
                  min(max(fitted + d3, w2_min), w2_max), min(max(fitted + d4, w2_min), w2_max)),
-                scaled or fitted != base)
+                scaled | (fitted != base))
     r1, r2, r3, r4 = base - tt - ty, base - tp + ty, base + tt - ty, base + tp + ty
     w1 = min(max(r1, w2_min), w2_max)
     w2 = min(max(r2, w2_min), w2_max)
     w3 = min(max(r3, w2_min), w2_max)
     w4 = min(max(r4, w2_min), w2_max)
-    return (w1, w2, w3, w4), (w1 != r1 or w2 != r2 or w3 != r3 or w4 != r4)
+    return (w1, w2, w3, w4), ((w1 != r1) | (w2 != r2) | (w3 != r3) | (w4 != r4))
 
 
 @njit(**_INLINE)
@@ -208,8 +208,7 @@ def _mix_geometric(u, P):
         for i in range(4):
             for j in range(4):
                 de = d[j] / c[j] - d[i] / c[i]
-                if de > 0.0:
-                    f = min(f, (w2_max / c[j] - w2_min / c[i]) / de)
+                f = min(f, (w2_max / c[j] - w2_min / c[i]) / de) if de > 0.0 else f
         f = max(f, 0.0)
         d = (d[0] * f, d[1] * f, d[2] * f, d[3] * f)
         lo, hi = -math.inf, math.inf
@@ -219,11 +218,11 @@ def _mix_geometric(u, P):
         t = min(max(u[0], lo), hi)
         return ((min(max(c[0] * t + d[0], w2_min), w2_max), min(max(c[1] * t + d[1], w2_min), w2_max),
                  min(max(c[2] * t + d[2], w2_min), w2_max), min(max(c[3] * t + d[3], w2_min), w2_max)),
-                f < 1.0 or t != u[0])
+                (f < 1.0) | (t != u[0]))
     r = (c[0] * u[0] + d[0], c[1] * u[0] + d[1], c[2] * u[0] + d[2], c[3] * u[0] + d[3])
     w = (min(max(r[0], w2_min), w2_max), min(max(r[1], w2_min), w2_max), min(max(r[2], w2_min), w2_max),
          min(max(r[3], w2_min), w2_max))
-    return w, (w[0] != r[0] or w[1] != r[1] or w[2] != r[2] or w[3] != r[3])
+    return w, ((w[0] != r[0]) | (w[1] != r[1]) | (w[2] != r[2]) | (w[3] != r[3]))
 
 
 @njit(**_INLINE)

@@ -38,7 +38,8 @@ def warm(controllers=None) -> float:
 def _warm_luukkonen():
     """The paper's law: the stepwise pair and the fused rollout, with every objective kind and traces, and the
     lanes (the fast path, ``lanes.py``: freshly compiled in a process it ran at half the speed it runs at loaded
-    from the cache, measured, so it is compiled here rather than in ``bench sim``)."""
+    from the cache, measured, so it is compiled here rather than in a bench), on a plain episode and on one with
+    every feature."""
     from ..plants import make_plant
     from ..scenarios import ScenarioSet
     from . import CONVENTIONAL_GAINS, BatchController, QuadrotorParams, Scenario, lanes, rollout
@@ -59,6 +60,11 @@ def _warm_luukkonen():
         rollout(CONVENTIONAL_GAINS, params, scenario, kinds=kinds)
     rollout(CONVENTIONAL_GAINS, params, scenario, traces=True)
     lanes.rollout(CONVENTIONAL_GAINS, params, scenario)
+    featured = ScenarioSet({'n_scenarios': 2, 'wind_speed': [1.0, 2.0], 'noise_attitude': 0.01, 'measurement_delay': 1,
+                            'actuation_delay': 1, 'motor_time_constant': [0.0125, 0.025], 'mixer': 'torque_priority'},
+                           replace(params, rotor_model=True), scenario)
+    for block in (featured, ScenarioSet({'n_scenarios': 2, 'measurement_delay': 1}, params, scenario)):
+        lanes.rollout(CONVENTIONAL_GAINS, scenarios=block.arrays(), ki=np.zeros(4))
 
 
 def _warm_family(name):
