@@ -19,9 +19,10 @@ from test_scenarios import EVERYTHING, ROTORS
 #: 2.6e-10, PID trajectories that pass an integrator gate or a limit within the sines' last bit).
 TYPICAL, SHARE, WORST = 1e-13, 0.995, 1e-8
 #: With every scenario feature on (test_scenarios.EVERYTHING: wind, gusts, turbulence, noise, biases, delays,
-#: profiles, rotor limits with torque priority and motor lag), 100 random PID gain sets with windup over its 10
-#: scenarios, 4 seeds: the paper's drone at most 4.7e-13, 99.9-100 % of the episodes within 1e-13; the x500
-#: (its geometric mixer, body torques) at most 1.2e-8, 99.1-99.7 % within 1e-13; the same divergences in all.
+#: profiles, rotor limits with torque priority and motor lag), 1000 random PID gain sets with windup over 4 of its
+#: scenarios, 3 seeds: the paper's drone at most 2.3e-13, 99.8-100 % of the episodes within 1e-13; the x500 (its
+#: geometric mixer, body torques) at most 4.1e-9, 99.18-99.40 % within 1e-13 (100 gain sets over 10 scenarios, 4
+#: seeds: 1.2e-8 and 99.1 % at worst); the same divergences and rotor-limit shares in all.
 FEATURES_SHARE, FEATURES_WORST = 0.98, 1e-6
 X500 = replace(with_vehicle(QuadrotorParams(), 'x500'), rotor_model=True, torque_input='body')
 #: Drawn vehicles and starts, no disturbance.
@@ -93,9 +94,9 @@ def test_a_plain_scenario_set_evaluates_on_the_lanes_as_on_the_reference_path():
 
 @pytest.mark.parametrize('params', [ROTORS, X500], ids=['paper-rotors', 'x500'])
 def test_every_scenario_feature_on_agrees_with_the_reference_path(params):
-    arrays = ScenarioSet({**EVERYTHING, 'seed': 40}, params).arrays()
+    arrays = ScenarioSet({**EVERYTHING, 'seed': 40, 'n_scenarios': 4}, params).arrays()
     rng = np.random.default_rng(200)
-    gains, ki = rng.uniform(GAIN_LOWER, GAIN_UPPER, (100, 8)), rng.uniform(0.0, 1.0, (100, 4))
+    gains, ki = rng.uniform(GAIN_LOWER, GAIN_UPPER, (1000, 8)), rng.uniform(0.0, 1.0, (1000, 4))
     windup = dict(integral_limit=[1.0, 1.0, 1.0, 4.0], integral_gate=[0.5, 0.5, 0.5, 0.2])
     ref = rollout(gains, ki=ki, scenarios=arrays, **windup)
     assert ref.diverged.any() and (ref.saturation > 0).any()

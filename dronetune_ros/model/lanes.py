@@ -28,6 +28,7 @@ from .jit import INLINE as _INLINE, OPTS as _OPTS
 from .params import KI_NAMES
 from .reference import MISSION, PHI, PSI, THETA, Z
 
+#: The packed vehicle's length (kernel.PARAMS), a constant for to_fixed_tuple.
 _NP = kernel.NP
 #: Drones a block steps together: a few AVX2 vectors, small enough for the block's arrays to stay in L1.
 LANES = 16
@@ -129,13 +130,13 @@ def _rk4(s, u0, u_half, u1, P, wind, h, sp, cp, st, ct, ss, cs):
 # arrays (measured, docs/architecture.md). So the first loop reads the measurement ring and writes the commands,
 # the second reads the actuation ring and writes the state, and each ring takes its slot in a copy of its own.
 @njit(**_OPTS)
-def _command(H, U, LAW, IN, Pc, R, N, x0, dt, k, dm):
+def _command(H, U, LAW, IN, Pc, R, N, x0, dt, k, dm, nl):
     """Control step k's commands of every lane: the sensors (the delay ring ``H``, the noise), the law (``LAW``:
     the 8 gains, the 4 integral gains, the 8 windup bounds; one array, as every array is an alias check more),
     into ``U``."""
     ref, noise = kernel._ref(R, k), kernel._row8(N, k)
     seen_at, early = (k - dm) % (dm + 1), k < dm
-    for l in range(LANES):
+    for l in range(nl):
         seen = _lanes12(H, 12 * seen_at, l)
         if early:
             seen = x0
@@ -150,7 +151,7 @@ def _command(H, U, LAW, IN, Pc, R, N, x0, dt, k, dm):
 
 
 @njit(**_INLINE)
-def _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, rotors, lag):
+def _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, nl, rotors, lag):
     """Control step k's flight of every lane: the command that reaches the rotors (the ring ``Q``), the rotors
     (with ``rotors``: mixer and limits; with ``lag``: the motors' lag, speeds ``WR``), one RK4 step in the wind
     (``kernel.plant_step`` with one substep), the divergence test, the IAE sums and the rotor-limit count; the
@@ -162,7 +163,7 @@ def _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, rotors, 
     sent_at, hover = (k - da) % (da + 1), k < da
     thrust = Pc[kernel.MASS] * Pc[kernel.GRAVITY]
     zero = (0.0, 0.0, 0.0, 0.0)
-    for l in range(LANES):
+    for l in range(nl):
         s = _lanes12(S, 0, l)
         act = _lanes4(Q, 4 * sent_at, l)
         if hover:
@@ -192,22 +193,22 @@ def _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, rotors, 
 
 
 @njit(**_OPTS)
-def _fly_ideal(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da):
-    _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, False, False)
+def _fly_ideal(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, nl):
+    _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, nl, False, False)
 
 
 @njit(**_OPTS)
-def _fly_rotors(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da):
-    _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, True, P[kernel.MOTOR_LAG] != 0.0)
+def _fly_rotors(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, nl):
+    _fly(S, Q, WR, E, SUM, SAT, alive, kd, Pc, P, R, W, lim, dt, k, da, nl, True, P[kernel.MOTOR_LAG] != 0.0)
 
 
 @njit(**_OPTS)
-def _plain(S, LAW, IN, E, SUM, alive, kd, Pc, P, R, W, lim, dt, k):
+def _plain(S, LAW, IN, E, SUM, alive, kd, Pc, P, R, W, lim, dt, k, nl):
     """Control step k of every lane without sensors' noise or delays, an actuation delay or the rotor model: the
     two loops above in one, the law reading the true state and sharing its sines and cosines with RK4's first
     stage (the same numbers as the two loops give: 1.5x as fast on the paper's episode, measured)."""
     ref, ref_next, wind = kernel._ref(R, k), kernel._ref(R, k + 1), kernel._row3(W, k)
-    for l in range(LANES):
+    for l in range(nl):
         s = _lanes12(S, 0, l)
         gains, ki, windup = _law_of(LAW, l)
         sp, cp = sincos(s[6])
@@ -222,19 +223,20 @@ def _plain(S, LAW, IN, E, SUM, alive, kd, Pc, P, R, W, lim, dt, k):
 
 @njit(**_OPTS)
 def _block(j, c0, C, x0, gains, ki, windup, Pc, P, R, W, N, dm, da, lim, obj, dt, steps, want, status, metrics):
-    """Candidates c0 .. c0 + LANES - 1 (the last repeated past C) in scenario j, to the end of their episodes;
-    drone c * per + j gets its status and metrics."""
-    per = x0.shape[0]
+    """Candidates c0 .. c0 + nl - 1 (nl at most LANES, fewer in the last block) in scenario j, to the end of their
+    episodes; drone c * per + j gets its status and metrics. The loops over the lanes run over the nl that fly."""
+    per, nl = x0.shape[0], min(LANES, C - c0)
     S, H, Q = np.empty(12 * LANES), np.empty(12 * (dm + 1) * LANES), np.empty(4 * (da + 1) * LANES)
     LAW, IN, WR, U = np.empty(20 * LANES), np.zeros(4 * LANES), np.empty(4 * LANES), np.empty(4 * LANES)
-    E, SUM, SAT, alive, kd = np.empty(4 * LANES), np.zeros(4 * LANES), np.zeros(LANES), np.ones(LANES), \
+    E, SUM, SAT, alive, kd = np.empty(4 * LANES), np.zeros(4 * LANES), np.zeros(LANES), np.zeros(LANES), \
         np.zeros(LANES)
+    alive[:nl] = 1.0
     a = np.zeros((objectives.ACC_ROWS, 4))
     start = kernel._row12(x0, j)
     first = objectives.start(start, kernel._ref(R, 0), obj, a)
     speeds = kernel.hover_speeds(Pc, P)
-    for l in range(LANES):
-        c = min(c0 + l, C - 1)
+    for l in range(nl):
+        c = c0 + l
         for q in range(12):
             S[q * LANES + l] = start[q]
             H[q * LANES + l] = start[q]
@@ -250,22 +252,22 @@ def _block(j, c0, C, x0, gains, ki, windup, Pc, P, R, W, N, dm, da, lim, obj, dt
     plain = dm == 0 and da == 0 and P[kernel.ROTOR_ON] == 0.0 and not np.any(N != 0.0)
     for k in range(steps):
         if plain:
-            _plain(S, LAW, IN, E, SUM, alive, kd, Pc_t, P_t, R, W, lim, dt, k)
+            _plain(S, LAW, IN, E, SUM, alive, kd, Pc_t, P_t, R, W, lim, dt, k, nl)
         else:
-            _command(H, U, LAW, IN, Pc_t, R, N, start, dt, k, dm)
+            _command(H, U, LAW, IN, Pc_t, R, N, start, dt, k, dm, nl)
             queued = 4 * LANES * (k % (da + 1))   # the commands into the actuation ring, in a loop of its own
             for q in range(4 * LANES):
                 Q[queued + q] = U[q]
             if P[kernel.ROTOR_ON] == 0.0:
-                _fly_ideal(S, Q, WR, E, SUM, SAT, alive, kd, Pc_t, P_t, R, W, lim, dt, k, da)
+                _fly_ideal(S, Q, WR, E, SUM, SAT, alive, kd, Pc_t, P_t, R, W, lim, dt, k, da, nl)
             else:
-                _fly_rotors(S, Q, WR, E, SUM, SAT, alive, kd, Pc_t, P_t, R, W, lim, dt, k, da)
+                _fly_rotors(S, Q, WR, E, SUM, SAT, alive, kd, Pc_t, P_t, R, W, lim, dt, k, da, nl)
             kept = 12 * LANES * ((k + 1) % (dm + 1))   # the new state into the measurement ring, likewise
             for q in range(12 * LANES):
                 H[kept + q] = S[q]
         if alive.max() == 0.0:
             break
-    for l in range(min(LANES, C - c0)):
+    for l in range(nl):
         i = (c0 + l) * per + j
         status[i, 0] = alive[l]
         status[i, 1] = 0.0 if alive[l] != 0.0 else kd[l]
