@@ -96,13 +96,6 @@ def _peak_rss_mb(drones: int) -> float:
     return float(proc.stdout.split()[-1])
 
 
-def best_time(batches, repeats: int, evaluate=None) -> float:
-    """Wall time of evaluating every batch (default: ``rollout``), each batch's best of ``repeats``."""
-    if evaluate is None:
-        from ..model import rollout as evaluate
-    return best_times(batches, repeats, [evaluate])[0]
-
-
 def best_times(batches, repeats: int, evaluators) -> list:
     """Per evaluator, the wall time of every batch, each batch's best of ``repeats``.
 
