@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_UPPER, BatchController, BatchSimulator,
                                  QuadrotorParams, Scenario, ScenarioArrays, kernel, rollout)
 from dronetune_ros.model.arrays import pack_params
+from dronetune_ros.model.reference import MISSION
 
 PAPER = QuadrotorParams()
 #: Distinct inertias, so that a swapped Ixx/Iyy in a formula cannot hide behind the paper's Ixx = Iyy.
@@ -206,6 +207,56 @@ def test_fused_rollout_equals_stepwise_simulator_and_controller_bitwise(params, 
     assert fused.diverged.any()
     assert_lockstep_equals_fused(BatchSimulator(params, scenario, len(gains)),
                                  BatchController(params, scenario, gains, ki=ki), fused)
+
+
+PLAIN_SETS = {
+    'paper': None,
+    'drawn': {'seed': 2, 'n_scenarios': 8, 'profiles': ['hover', 'altitude_step', 'yaw_step', 'roll_doublet'],
+              'initial_attitude': [-0.5, 0.5], 'initial_altitude': [-1.0, 1.0], 'initial_rate': [-0.3, 0.3],
+              'step_time': [1.0, 3.0], 'ramp_time': [0.0, 0.5], 'mass': [0.8, 1.2], 'inertia': [0.7, 1.3],
+              'drag': [0.5, 1.5]},
+}
+
+
+@pytest.mark.parametrize('params', [PAPER, replace(ASYMMETRIC, torque_input='body')], ids=['paper', 'body'])
+@pytest.mark.parametrize('ki', [None, [0.3, 0.2, 0.1, 0.4]], ids=['pd', 'pid'])
+@pytest.mark.parametrize('set_name', PLAIN_SETS)
+def test_the_plain_kernel_gives_the_full_kernel_s_numbers_bitwise(monkeypatch, params, ki, set_name):
+    from dronetune_ros.scenarios import ScenarioSet
+    spec = PLAIN_SETS[set_name]
+    arrays = ScenarioSet(spec, params).arrays() if spec else ScenarioArrays.nominal(params, Scenario())
+    assert arrays.plain
+    gains = np.vstack([random_gains(200, seed=6), np.zeros(8), CONVENTIONAL_GAINS])
+    plain = rollout(gains, ki=ki, scenarios=arrays)
+    monkeypatch.setattr(kernel, 'plain_rollout_kernel', kernel.rollout_kernel)
+    full = rollout(gains, ki=ki, scenarios=arrays)
+    assert plain.diverged.any() and not plain.diverged.all()
+    for field in ('objectives', 'cost', 'divergence_time', 'saturation'):
+        np.testing.assert_array_equal(getattr(plain, field), getattr(full, field), err_msg=field)
+    np.testing.assert_array_equal(plain.metrics[:, 0], full.metrics[:, 0])
+
+
+@pytest.mark.parametrize('case,plain', [
+    ({}, True), ({'ki': [0.1, 0.1, 0.1, 0.1]}, True), ({'traces': True}, False), ({'kinds': ('iae', 'ise')}, False),
+    ({'integral_limit': [1.0, 1.0, 1.0, 1.0], 'ki': [0.1, 0.1, 0.1, 0.1]}, False),
+    ({'params': QuadrotorParams(rotor_model=True)}, False), ({'set': {'n_scenarios': 2, 'wind_speed': 1.0}}, False),
+    ({'set': {'n_scenarios': 2, 'noise_rate': 0.01}}, False), ({'set': {'n_scenarios': 2, 'actuation_delay': 1}}, False),
+    ({'mission': True}, False), ({'set': {'n_scenarios': 2, 'mass': 1.1}}, True)],
+    ids=['pd', 'pid', 'traces', 'kinds', 'windup', 'rotors', 'wind', 'noise', 'delay', 'mission', 'mass'])
+def test_a_batch_flies_the_plain_kernel_exactly_when_it_has_nothing_the_plain_kernel_drops(monkeypatch, case, plain):
+    from dronetune_ros.scenarios import ScenarioSet
+    flown = []
+    for name in ('rollout_kernel', 'plain_rollout_kernel'):
+        monkeypatch.setattr(kernel, name, lambda *a, _f=getattr(kernel, name), _n=name: flown.append(_n) or _f(*a))
+    case = dict(case)
+    spec, params = case.pop('set', None), case.pop('params', PAPER)
+    arrays = ScenarioSet(spec, params).arrays() if spec else ScenarioArrays.nominal(params, Scenario())
+    if case.pop('mission', False):   # the references of a mission (the flight-stack families fly them)
+        references = arrays.references.copy()
+        references[..., MISSION] = 1.0
+        arrays = replace(arrays, references=references)
+    rollout(CONVENTIONAL_GAINS, scenarios=arrays, **case)
+    assert flown == ['plain_rollout_kernel' if plain else 'rollout_kernel']
 
 
 def assert_lockstep_equals_fused(sim, ctl, fused):

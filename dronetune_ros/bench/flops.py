@@ -69,17 +69,19 @@ def _count(steps: int) -> dict:
 
     from ..model import CONVENTIONAL_GAINS, Scenario, kernel, objectives, rollout
     kernel.math = objectives.math = _CountingMath()
-    fused = kernel.rollout_kernel
 
-    def counted(*args):
-        objects = [np.vectorize(Counted, otypes=[object])(a) if isinstance(a, np.ndarray) and a.dtype == float
-                   and a.size else (Counted(a) if isinstance(a, float) else a) for a in args]
-        COUNTS.clear()
-        fused(*objects)
-        for a, o in zip(args, objects):
-            if a is not o and isinstance(a, np.ndarray):
-                a[...] = o.astype(float)
-    kernel.rollout_kernel = counted
+    def counting(fused):
+        def counted(*args):
+            objects = [np.vectorize(Counted, otypes=[object])(a) if isinstance(a, np.ndarray) and a.dtype == float
+                       and a.size else (Counted(a) if isinstance(a, float) else a) for a in args]
+            COUNTS.clear()
+            fused(*objects)
+            for a, o in zip(args, objects):
+                if a is not o and isinstance(a, np.ndarray):
+                    a[...] = o.astype(float)
+        return counted
+    kernel.rollout_kernel = counting(kernel.rollout_kernel)
+    kernel.plain_rollout_kernel = counting(kernel.plain_rollout_kernel)
     scenario = dataclasses.replace(Scenario(), duration=steps * Scenario().dt)
     result = rollout(np.asarray([CONVENTIONAL_GAINS]), scenario=scenario)
     if result.diverged[0]:

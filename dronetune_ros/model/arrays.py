@@ -175,6 +175,13 @@ class ScenarioArrays:
         return len(self.initial_states)
 
     @property
+    def plain(self) -> bool:
+        """Whether no scenario has a disturbance: wind, sensors' noise or bias, a delay, the rotor model, or a
+        mission (such a batch may fly ``kernel.plain_rollout_kernel``)."""
+        return not (self.wind.any() or self.noise.any() or self.delays.any()
+                    or self.plant[:, kernel.ROTOR_ON].any() or self.references[..., reference.MISSION].any())
+
+    @property
     def max_delays(self) -> tuple:
         """(measurement, actuation): the longest delays in steps."""
         return int(self.delays[:, 0].max()), int(self.delays[:, 1].max())

@@ -121,20 +121,24 @@ def control(m, gains, ki, windup, integ, ref, P, dt):
     while the axis's measured rate (dphi, dtheta, dpsi, vz) is within its gate, i.e. near a
     steady state (conditional integration). Infinite bounds and gates leave the plain PID.
     """
-    return law(m, gains, ki, windup, integ, ref, P, dt, math.cos(m[6]), math.cos(m[7]))
+    return law(m, gains, ki, windup, integ, ref, P, dt, math.cos(m[6]), math.cos(m[7]), True)
 
 
 @njit(**_INLINE)
-def law(m, gains, ki, windup, integ, ref, P, dt, cphi, ctheta):
-    """:func:`control` given the cosines of the measured roll and pitch."""
+def law(m, gains, ki, windup, integ, ref, P, dt, cphi, ctheta, clamped):
+    """:func:`control` given the cosines of the measured roll and pitch; without ``clamped`` (the plain path's,
+    whose windup is infinite) the integrators run free, the same numbers for finite measurements."""
     e_phi = ref[0] - m[6]
     e_th = ref[1] - m[7]
     e_psi = ref[2] - m[8]
     e_z = ref[3] - m[2]
-    i_phi = min(max(integ[0] + (e_phi * dt if abs(m[9]) <= windup[4] else 0.0), -windup[0]), windup[0])
-    i_th = min(max(integ[1] + (e_th * dt if abs(m[10]) <= windup[5] else 0.0), -windup[1]), windup[1])
-    i_psi = min(max(integ[2] + (e_psi * dt if abs(m[11]) <= windup[6] else 0.0), -windup[2]), windup[2])
-    i_z = min(max(integ[3] + (e_z * dt if abs(m[5]) <= windup[7] else 0.0), -windup[3]), windup[3])
+    if clamped:
+        i_phi = min(max(integ[0] + (e_phi * dt if abs(m[9]) <= windup[4] else 0.0), -windup[0]), windup[0])
+        i_th = min(max(integ[1] + (e_th * dt if abs(m[10]) <= windup[5] else 0.0), -windup[1]), windup[1])
+        i_psi = min(max(integ[2] + (e_psi * dt if abs(m[11]) <= windup[6] else 0.0), -windup[2]), windup[2])
+        i_z = min(max(integ[3] + (e_z * dt if abs(m[5]) <= windup[7] else 0.0), -windup[3]), windup[3])
+    else:
+        i_phi, i_th, i_psi, i_z = integ[0] + e_phi * dt, integ[1] + e_th * dt, integ[2] + e_psi * dt, integ[3] + e_z * dt
     u = ((P[GRAVITY] + gains[7] * (-m[5]) + gains[6] * e_z + ki[3] * i_z) * P[MASS] / (cphi * ctheta),
          (gains[1] * (-m[9]) + gains[0] * e_phi + ki[0] * i_phi) * P[IXX],
          (gains[3] * (-m[10]) + gains[2] * e_th + ki[1] * i_th) * P[IYY],
@@ -302,15 +306,13 @@ def _axpy(s, a, k):
 def rk4(s, u0, u_half, u1, P, wind, h):
     """One classical RK4 step of length h; the command is u0 at the start, u_half midway, u1 at the end.
 
-    The three later stages run in a loop (one copy of the derivatives to compile for them); the sum
-    k1 + 2 k2 + 2 k3 + k4 is accumulated in that order, so the result is the written-out formula's."""
-    k = derivatives(s, u0, P, wind)
-    acc = k
-    for stage in range(3):
-        a, w, u = (0.5 * h, 2.0, u_half) if stage < 2 else (h, 1.0, u1)
-        k = derivatives(_axpy(s, a, k), u, P, wind)
-        acc = _axpy(acc, w, k)
-    return _axpy(s, h / 6.0, acc)
+    Written out (the stages in a loop compiled as fast and ran 1-2 % slower); k1 + 2 k2 + 2 k3 + k4 is summed in
+    that order."""
+    k1 = derivatives(s, u0, P, wind)
+    k2 = derivatives(_axpy(s, 0.5 * h, k1), u_half, P, wind)
+    k3 = derivatives(_axpy(s, 0.5 * h, k2), u_half, P, wind)
+    k4 = derivatives(_axpy(s, h, k3), u1, P, wind)
+    return _axpy(s, h / 6.0, _axpy(_axpy(_axpy(k1, 2.0, k2), 2.0, k3), 1.0, k4))
 
 
 @njit(**_INLINE)
@@ -405,8 +407,8 @@ def _remember(history, i, step, dm, s):
 
 
 # The steps of a fused episode around a controller (rings, fly, ended, trace), for the other controller
-# families (controllers/). Luukkonen's loop below spells them out: through them it ran 4 % slower
-# (bench sim, 1 core, best of 5 alternating with the loop written out: 4057 against 4227 episodes/s).
+# families (controllers/). Luukkonen's full episode spells them out: through them it ran 4 % slower
+# (config/robust.yaml's 32 scenarios, 1 core, best of 3 in turns with the loop written out, three times: 0.964-0.966x).
 @njit(**_INLINE)
 def rings(i, j, x0, dm, da, trace_s):
     """Drone i's delay rings for a fused episode in scenario j, kept as the nodes' steps keep theirs
@@ -458,63 +460,85 @@ def trace(i, k, alive, s, u, w, trace_s, trace_u, trace_w):
         trace_w[i, k + 1:] = np.nan
 
 
-@njit(**_OPTS)
-def _rollout_drone(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
-                   substeps, acc, status, trace_s, trace_u, trace_w):
-    c, j = i // per, i % per
-    s = _row12(x0, j)
-    P, R, W, N = plant[j], ref[j], wind[j], noise[j]
-    dm, da = delays[j, 0], delays[j, 1]
-    g_i, ki_i, wu_i = _row8(gains, c), _row4(ki, c), _row8(windup, c)
-    a = acc[i]
-    prev, iae = objectives.start(s, _ref(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
-    integ = (0.0, 0.0, 0.0, 0.0)
-    w = hover_speeds(Pc, P)
-    # This drone's delay rings, kept as the nodes' steps keep theirs (_seen, _remember, _delayed).
-    history = np.empty((1, dm + 1, 12))
-    history[0, 0] = x0[j]
-    queue = np.empty((da + 1, 4))
-    start = _row12(x0, j)
-    traced = trace_s.shape[0] > 0
-    if traced:
-        trace_s[i, 0] = x0[j]
-    alive, k = True, 0
-    while alive and k < steps:
-        seen = _seen(s, history, 0, k, dm, start)
-        ref_k = _ref(R, k)
-        u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
-        act = _delayed(u, queue, k, da, Pc)
-        s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
-        alive, prev, iae = objectives.accumulate(s, _ref(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj, want,
-                                                 a, prev, iae)
-        _remember(history, 0, k, dm, s)
+def _episode(plain):
+    """Drone i's fused episode, compiled with ``plain`` a constant: it drops what a plain batch has not (sensors'
+    noise and delay, actuation delay, the rotor model, wind, windup, a mission, objective kinds besides the IAE,
+    traces), and LLVM the branches and loads of them; the same numbers as without it."""
+    @njit(**_OPTS)
+    def episode(i, per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
+                substeps, acc, status, trace_s, trace_u, trace_w):
+        c, j = i // per, i % per
+        s = _row12(x0, j)
+        P, R, W, N = plant[j], ref[j], wind[j], noise[j]
+        dm, da = delays[j, 0], delays[j, 1]
+        g_i, ki_i, wu_i = _row8(gains, c), _row4(ki, c), _row8(windup, c)
+        a = acc[i]
+        prev, iae = objectives.start(s, _ref(R, 0), obj, a), (0.0, 0.0, 0.0, 0.0)
+        integ = (0.0, 0.0, 0.0, 0.0)
+        w = hover_speeds(Pc, P)
+        history = np.empty((1, dm + 1, 12))
+        history[0, 0] = x0[j]
+        queue = np.empty((da + 1, 4))
+        traced = not plain and trace_s.shape[0] > 0
         if traced:
-            for q in range(4):
-                trace_u[i, k, q] = u[q]
-                trace_w[i, k, q] = w[q]
-            for q in range(12):
-                trace_s[i, k + 1, q] = s[q]
-            if not alive:
-                trace_s[i, k + 2:] = np.nan
-                trace_u[i, k + 1:] = np.nan
-                trace_w[i, k + 1:] = np.nan
-        k += 1
-    objectives.keep(a, prev, iae)
-    st = status[i]
-    st[0] = 1.0 if alive else 0.0
-    st[1] = 0.0 if alive else k
+            trace_s[i, 0] = x0[j]
+        start = _row12(x0, j)
+        alive, k = True, 0
+        while alive and k < steps:
+            ref_k = _ref(R, k)
+            if plain:
+                u, integ = law(s, g_i, ki_i, wu_i, integ, ref_k, Pc, dt, math.cos(s[6]), math.cos(s[7]), False)
+                for _ in range(substeps):
+                    s = rk4(s, u, u, u, P, (0.0, 0.0, 0.0), dt / substeps)
+                alive, prev, iae = objectives.iae_step(s, _ref(R, k + 1), lim, prev, iae)
+            else:
+                seen = _seen(s, history, 0, k, dm, start)
+                u, integ = control(measure(seen, _row8(N, k)), g_i, ki_i, wu_i, integ, ref_k, Pc, dt)
+                act = _delayed(u, queue, k, da, Pc)
+                s, w, cut, clipped = plant_step(s, act, P, _row3(W, k), dt, substeps, w)
+                alive, prev, iae = objectives.accumulate(s, _ref(R, k + 1), ref_k, lim, k + 1, u, cut, clipped, obj,
+                                                         want, a, prev, iae)
+                _remember(history, 0, k, dm, s)
+                if traced:
+                    for q in range(4):
+                        trace_u[i, k, q] = u[q]
+                        trace_w[i, k, q] = w[q]
+                    for q in range(12):
+                        trace_s[i, k + 1, q] = s[q]
+                    if not alive:
+                        trace_s[i, k + 2:] = np.nan
+                        trace_u[i, k + 1:] = np.nan
+                        trace_w[i, k + 1:] = np.nan
+            k += 1
+        ended(a, prev, iae, alive, k, status[i])
+    return episode
 
 
-@njit(parallel=True, **_OPTS)
-def rollout_kernel(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
-                   substeps, acc, status, metrics, trace_s, trace_u, trace_w):
-    """Fused closed-loop episodes, in parallel over drones; drone i flies candidate i // per in scenario i % per."""
-    for i in prange(acc.shape[0]):
-        # np.int64: the parfor lowers i as uint64 where typing saw int64, and _rollout_drone was compiled
-        # twice (19 s and 45 s of a first run's 70 s; 25 s with one compilation)
-        _rollout_drone(np.int64(i), per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps,
-                       substeps, acc, status, trace_s, trace_u, trace_w)
-        objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
+_full_episode, _plain_episode = _episode(False), _episode(True)
+
+
+def _fused(plain):
+    """The fused rollout kernel, compiled with ``plain`` as a constant (LLVM drops the branches it decides)."""
+    @njit(parallel=True, **_OPTS)
+    def fused(per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj, want, dt, steps, substeps,
+              acc, status, metrics, trace_s, trace_u, trace_w):
+        for i in prange(acc.shape[0]):
+            # np.int64: the parfor lowers i as uint64 where typing saw int64, and the episode was compiled
+            # twice (19 s and 45 s of a first run's 70 s; 25 s with one compilation)
+            if plain:
+                _plain_episode(np.int64(i), per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj,
+                               want, dt, steps, substeps, acc, status, trace_s, trace_u, trace_w)
+            else:
+                _full_episode(np.int64(i), per, x0, gains, ki, windup, Pc, plant, ref, wind, noise, delays, lim, obj,
+                              want, dt, steps, substeps, acc, status, trace_s, trace_u, trace_w)
+            objectives.finish(acc[i], status[i], lim, dt, steps, want, metrics[i])
+    return fused
+
+
+#: Fused closed-loop episodes, in parallel over drones; drone i flies candidate i // per in scenario i % per.
+#: ``plain_rollout_kernel`` is the same for a batch with no disturbance (``ScenarioArrays.plain``), infinite
+#: windup, the IAE alone and no traces: the off features' branches and loads are gone from its loop.
+rollout_kernel, plain_rollout_kernel = _fused(False), _fused(True)
 
 
 # The nodes' steps (batch_measure, batch_control, batch_plant_step) split the drones into k contiguous

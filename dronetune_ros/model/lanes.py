@@ -144,7 +144,7 @@ def _command(H, U, LAW, IN, Pc, R, N, x0, dt, k, dm, nl):
         gains, ki, windup = _law_of(LAW, l)
         _, cphi = sincos(m[6])
         _, ctheta = sincos(m[7])
-        u, integ = kernel.law(m, gains, ki, windup, _lanes4(IN, 0, l), ref, Pc, dt, cphi, ctheta)
+        u, integ = kernel.law(m, gains, ki, windup, _lanes4(IN, 0, l), ref, Pc, dt, cphi, ctheta, True)
         for q in range(4):
             U[q * LANES + l] = u[q]
             IN[q * LANES + l] = integ[q]
@@ -214,7 +214,7 @@ def _plain(S, LAW, IN, E, SUM, alive, kd, Pc, P, R, W, lim, dt, k, nl):
         sp, cp = sincos(s[6])
         st, ct = sincos(s[7])
         ss, cs = sincos(s[8])
-        u, integ = kernel.law(s, gains, ki, windup, _lanes4(IN, 0, l), ref, Pc, dt, cp, ct)
+        u, integ = kernel.law(s, gains, ki, windup, _lanes4(IN, 0, l), ref, Pc, dt, cp, ct, True)
         n = _rk4(s, u, u, u, P, wind, dt, sp, cp, st, ct, ss, cs)
         _score(n, ref_next, lim, l, k, S, E, SUM, alive, kd)
         for ax in range(4):

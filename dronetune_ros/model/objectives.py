@@ -54,7 +54,20 @@ def _signed_errors(s, ref):
     if ref[MISSION] != 0.0:
         ex, ey = s[0] - ref[X], s[1] - ref[Y]
         return (ex * ref[TX] + ey * ref[TY], ey * ref[TX] - ex * ref[TY], s[8] - ref[PSI], s[2] - ref[Z])
+    return _attitude_errors(s, ref)
+
+
+@njit(**_OPTS)
+def _attitude_errors(s, ref):
     return (s[6] - ref[PHI], s[7] - ref[THETA], s[8] - ref[PSI], s[2] - ref[Z])
+
+
+@njit(**_OPTS)
+def _iae_sums(e, prev, iae):
+    """(|errors|, IAE sums with the trapezoid's new term) of the signed errors ``e``."""
+    ea = (abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]))
+    return ea, (iae[0] + (prev[0] + ea[0]), iae[1] + (prev[1] + ea[1]), iae[2] + (prev[2] + ea[2]),
+                iae[3] + (prev[3] + ea[3]))
 
 
 @njit(**_OPTS)
@@ -102,9 +115,7 @@ def accumulate(s, ref, ref_prev, lim, n, u, cut, clipped, obj, want, a, prev, ia
     if has_diverged(s, ref, lim):
         return False, prev, iae
     e = _signed_errors(s, ref)
-    ea = (abs(e[0]), abs(e[1]), abs(e[2]), abs(e[3]))
-    sums = (iae[0] + (prev[0] + ea[0]), iae[1] + (prev[1] + ea[1]), iae[2] + (prev[2] + ea[2]),
-            iae[3] + (prev[3] + ea[3]))
+    ea, sums = _iae_sums(e, prev, iae)
     if want[0]:
         for ax in range(4):
             now, ep = ea[ax], prev[ax]
@@ -132,6 +143,15 @@ def accumulate(s, ref, ref_prev, lim, n, u, cut, clipped, obj, want, a, prev, ia
                 a[FINAL_ERROR, ax] = max(a[FINAL_ERROR, ax], now)
     if clipped:
         a[_SATURATED, 0] += 1.0
+    return True, ea, sums
+
+
+@njit(**_OPTS)
+def iae_step(s, ref, lim, prev, iae):
+    """:func:`accumulate` of the plain path (``kernel.plain_rollout_kernel``): the IAE alone, no mission."""
+    if has_diverged(s, ref, lim):
+        return False, prev, iae
+    ea, sums = _iae_sums(_attitude_errors(s, ref), prev, iae)
     return True, ea, sums
 
 

@@ -61,31 +61,28 @@ RclLoader.add_implicit_resolver('tag:yaml.org,2002:float',
                                  list('-+0123456789.'))
 
 
-def _number(name: str, value, condition: str) -> float:
-    """``value`` as a finite float (booleans and strings are not numbers), else a ValueError naming it."""
-    message = f'{name} must be a finite number{condition}, got {value!r}'
-    if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise ValueError(message)
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(message) from None
-    if not math.isfinite(number):
-        raise ValueError(message)
+def _number(name: str, value, rng: Range | None = None) -> float:
+    """``value`` as a finite float (booleans and strings are not numbers) in ``rng`` if given, else a ValueError
+    naming it (the message is built only then: a vehicle's checks run on every rollout)."""
+    number = math.nan
+    if not isinstance(value, (bool, np.bool_, str, bytes)):
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            pass
+    if not math.isfinite(number) or (rng is not None and not rng.contains(number)):
+        condition = '' if rng is None else ' ' + rng.words()
+        raise ValueError(f'{name} must be a finite number{condition}, got {number if math.isfinite(number) else value!r}')
     return number
 
 
 def _ranged(name: str, value, rng: Range | None = None) -> float:
     """``value`` as a finite float in ``rng`` (default: the range of model key ``name``), else a ValueError."""
-    rng = MODEL_FIELDS[name.split('[')[0]].range if rng is None else rng
-    number = _number(name, value, ' ' + rng.words())
-    if not rng.contains(number):
-        raise ValueError(f'{name} must be a finite number {rng.words()}, got {number!r}')
-    return number
+    return _number(name, value, MODEL_FIELDS[name.split('[')[0]].range if rng is None else rng)
 
 
 def _finite(name: str, value) -> float:
-    return _number(name, value, '')
+    return _number(name, value)
 
 
 def _vector(name: str, value, length: int, check=_finite) -> tuple:

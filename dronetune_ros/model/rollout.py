@@ -5,6 +5,7 @@ in scenario j. Without a scenario set there is one scenario, the paper's (or the
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,9 +125,12 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
     windup = windup_bounds(k_i, integral_limit, integral_gate)
     base = arr.scenario
     acc, status, metrics, trace_s, trace_u, trace_w = buffers(len(g) * len(arr), base.steps, traces)
-    kernel.rollout_kernel(len(arr), arr.initial_states, g, k_i, windup, arr.controller, arr.plant, arr.references,
-                          arr.wind, arr.noise, arr.delays, arr.limits, arr.objective, wanted(kinds), base.dt, base.steps,
-                          base.substeps, acc, status, metrics, trace_s, trace_u, trace_w)
+    want = wanted(kinds)
+    plain = arr.plain and not traces and not want[0] and np.isinf(windup).all()
+    fused = kernel.plain_rollout_kernel if plain else kernel.rollout_kernel
+    fused(len(arr), arr.initial_states, g, k_i, windup, arr.controller, arr.plant, arr.references, arr.wind, arr.noise,
+          arr.delays, arr.limits, arr.objective, want, base.dt, base.steps, base.substeps, acc, status, metrics,
+          trace_s, trace_u, trace_w)
     tr = traces_of(arr, trace_s, trace_u, trace_w) if traces else None
     return _result(metrics, status, base, tr)
 
@@ -136,10 +140,22 @@ def episode_arrays(params: QuadrotorParams | None, scenario: Scenario | None,
     """The scenarios a rollout flies: ``scenarios``, or the one of ``params`` and ``scenario`` (the paper's
     by default); not both."""
     if scenarios is None:
-        return ScenarioArrays.nominal(params or QuadrotorParams(), scenario or Scenario())
+        return _nominal(params or _paper()[0], scenario or _paper()[1])
     if params is not None or scenario is not None:
         raise ValueError('give either params and scenario or scenarios, not both')
     return scenarios
+
+
+@functools.cache
+def _paper() -> tuple:
+    return QuadrotorParams(), Scenario()
+
+
+@functools.lru_cache(maxsize=32)
+def _nominal(params: QuadrotorParams, scenario: Scenario) -> ScenarioArrays:
+    """The one scenario of ``params`` and ``scenario``, built once (no kernel writes its arrays): building it
+    took 200 us, 3 % of a batch of 32 paper episodes on one core."""
+    return ScenarioArrays.nominal(params, scenario)
 
 
 def buffers(n: int, steps: int, traces: bool) -> tuple:
