@@ -8,8 +8,8 @@ from scipy.integrate import solve_ivp
 
 from dronetune_ros.model import (CONVENTIONAL_GAINS, GAIN_UPPER, BatchController, BatchSimulator,
                                  QuadrotorParams, Scenario, ScenarioArrays, kernel, rollout)
-from dronetune_ros.model.arrays import pack_params
-from dronetune_ros.model.reference import MISSION
+from dronetune_ros.model.arrays import pack_params, reference_rows
+from dronetune_ros.model.reference import MISSION, X
 
 PAPER = QuadrotorParams()
 #: Distinct inertias, so that a swapped Ixx/Iyy in a formula cannot hide behind the paper's Ixx = Iyy.
@@ -556,6 +556,11 @@ def test_a_non_finite_measurement_never_enters_the_controller_state():
     np.testing.assert_array_equal(ctl.integ[1:], integ[1:])          # integrators untouched
     assert np.isfinite(ctl.integ).all() and (ctl.integ[0] != integ[0]).any()
     np.testing.assert_array_equal(BatchController(PAPER, Scenario(), CONVENTIONAL_GAINS).compute(bad[1:2]), 0.0)
+    references = reference_rows(np.tile(Scenario().reference, (3, 1)))
+    references[2, X] = -np.inf                                        # a column the law does not read, garbled
+    third = ctl.compute(states, references)
+    np.testing.assert_array_equal(third[2], second[2])
+    assert (third[:2] != second[:2]).any()
 
 
 def test_a_torque_priority_mixer_keeps_the_torques_and_gives_up_thrust():

@@ -576,10 +576,11 @@ def _setpoints(a, k):
 @njit(**_OPTS)
 def _control_range(lo, hi, observed, per, gains, ki, windup, integ, P, dt, commands):
     for i in range(lo, hi):
-        total = 0.0
+        bad = False
         for q in range(OBSERVATION):
-            total += observed[i, q]
-        if not math.isfinite(total):
+            v = observed[i, q]
+            bad = bad | ((v - v) != 0.0)   # NaN exactly where v is not finite; no chain of adds to wait on
+        if bad:
             continue
         c = i // per
         u, ig = control(_row12(observed, i), _row8(gains, c), _row4(ki, c), _row8(windup, c), _row4(integ, i),
@@ -593,7 +594,7 @@ def _control_range(lo, hi, observed, per, gains, ki, windup, integ, P, dt, comma
 def batch_control(observed, per, gains, ki, windup, integ, P, dt, commands, k):
     """The controller node's step: commands[N, 4] from observations[N, OBSERVATION] (measured state, reference row);
     drone i flies gains[i // per]. A drone whose observation is not finite keeps its command and its
-    integrator (the sum of the values is not finite exactly when one of them is not, barring overflow)."""
+    integrator."""
     n = observed.shape[0]
     for t in prange(k):
         _control_range(n * t // k, n * (t + 1) // k, observed, per, gains, ki, windup, integ, P, dt, commands)

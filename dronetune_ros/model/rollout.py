@@ -118,6 +118,8 @@ def rollout(gains, params: QuadrotorParams | None = None, scenario: Scenario | N
     ``scenarios`` (from a ``ScenarioSet``) replaces ``params`` and ``scenario`` by S scenarios:
     the result has C * S rows, candidate-major. ``kinds`` are the objective kinds computed besides
     IAE (``'all'``: every kind and the envelope rows); the others come out NaN in ``metrics``.
+    A batch with no disturbance, windup, other kind or traces flies ``kernel.plain_rollout_kernel`` (the same
+    numbers, faster).
     """
     arr = episode_arrays(params, scenario, scenarios)
     g = as_gain_matrix(gains, None)
