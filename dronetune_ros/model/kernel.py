@@ -306,12 +306,27 @@ def _axpy(s, a, k):
 def rk4(s, u0, u_half, u1, P, wind, h):
     """One classical RK4 step of length h; the command is u0 at the start, u_half midway, u1 at the end.
 
-    Written out (the stages in a loop compiled as fast and ran 1-2 % slower); k1 + 2 k2 + 2 k3 + k4 is summed in
-    that order."""
-    k1 = derivatives(s, u0, P, wind)
-    k2 = derivatives(_axpy(s, 0.5 * h, k1), u_half, P, wind)
-    k3 = derivatives(_axpy(s, 0.5 * h, k2), u_half, P, wind)
-    k4 = derivatives(_axpy(s, h, k3), u1, P, wind)
+    The three later stages run in a loop (one copy of the derivatives to compile for them); the sum
+    k1 + 2 k2 + 2 k3 + k4 is accumulated in that order, so the result is the written-out formula's
+    (:func:`rk4_held`)."""
+    k = derivatives(s, u0, P, wind)
+    acc = k
+    for stage in range(3):
+        a, w, u = (0.5 * h, 2.0, u_half) if stage < 2 else (h, 1.0, u1)
+        k = derivatives(_axpy(s, a, k), u, P, wind)
+        acc = _axpy(acc, w, k)
+    return _axpy(s, h / 6.0, acc)
+
+
+@njit(**_INLINE)
+def rk4_held(s, u, P, h):
+    """:func:`rk4` under a command held over the step in still air, its stages written out: the plain kernel's
+    (faster there, where the loop is faster in the flight-stack families' kernels: docs/architecture.md)."""
+    calm = (0.0, 0.0, 0.0)
+    k1 = derivatives(s, u, P, calm)
+    k2 = derivatives(_axpy(s, 0.5 * h, k1), u, P, calm)
+    k3 = derivatives(_axpy(s, 0.5 * h, k2), u, P, calm)
+    k4 = derivatives(_axpy(s, h, k3), u, P, calm)
     return _axpy(s, h / 6.0, _axpy(_axpy(_axpy(k1, 2.0, k2), 2.0, k3), 1.0, k4))
 
 
@@ -489,7 +504,7 @@ def _episode(plain):
             if plain:
                 u, integ = law(s, g_i, ki_i, wu_i, integ, ref_k, Pc, dt, math.cos(s[6]), math.cos(s[7]), False)
                 for _ in range(substeps):
-                    s = rk4(s, u, u, u, P, (0.0, 0.0, 0.0), dt / substeps)
+                    s = rk4_held(s, u, P, dt / substeps)
                 alive, prev, iae = objectives.iae_step(s, _ref(R, k + 1), lim, prev, iae)
             else:
                 seen = _seen(s, history, 0, k, dm, start)
