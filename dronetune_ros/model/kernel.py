@@ -423,7 +423,7 @@ def _remember(history, i, step, dm, s):
 
 # The steps of a fused episode around a controller (rings, fly, ended, trace), for the other controller
 # families (controllers/). Luukkonen's full episode spells them out: through them it ran 4 % slower
-# (config/robust.yaml's 32 scenarios, 1 core, best of 3 in turns with the loop written out, three times: 0.964-0.966x).
+# (docs/architecture.md, "The plain kernel").
 @njit(**_INLINE)
 def rings(i, j, x0, dm, da, trace_s):
     """Drone i's delay rings for a fused episode in scenario j, kept as the nodes' steps keep theirs

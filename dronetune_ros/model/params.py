@@ -63,7 +63,7 @@ RclLoader.add_implicit_resolver('tag:yaml.org,2002:float',
 
 def _number(name: str, value, rng: Range | None = None) -> float:
     """``value`` as a finite float (booleans and strings are not numbers) in ``rng`` if given, else a ValueError
-    naming it (the message is built only then: a vehicle's checks run on every rollout)."""
+    naming it (the message is built only then: every vehicle built runs these checks)."""
     number = math.nan
     if not isinstance(value, (bool, np.bool_, str, bytes)):
         try:
